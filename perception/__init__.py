@@ -1,0 +1,1 @@
+"""qsn3d perception."""

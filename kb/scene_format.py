@@ -1,0 +1,205 @@
+"""The scene format: perceived objects as JSON, validated before they reach Prolog.
+
+A scene is ``{"id": str, "objects": [object, ...], "params": {...}?, "name"?, "tags"?}``; an
+object is ``{"id": str, "category": str, "centre": [x, y, z], "size": [w, h, d],
+"facing": [x, y, z] | null, "confidence": float?}`` in the observer's floor frame (metres,
+x right, y down, z forward). ``facing`` is the object's front, a non-zero vector normalised
+here; null for a non-oriented object.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+PARAMETERS = {
+    "distance_threshold": "number",
+    "distance_bounds": "numbers",
+    "distance_labels": "labels",
+    "location_angles": "numbers",
+    "location_labels": "labels",
+    "close_distance": "number",
+    "location_vagueness": "number",
+    "distance_vagueness": "number",
+    "intrinsic_front_angle": "number",
+    "intrinsic_back_angle": "number",
+    "in_between_ratio": "number",
+}
+_LABEL = re.compile(r"^[a-z][A-Za-z0-9_]*$")
+
+
+class SceneError(ValueError):
+    """A scene or a parameter that is not in the documented format."""
+
+
+def _vector(value: Any, where: str) -> list[float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise SceneError(f"{where} must be a list of 3 numbers, got {json.dumps(value)[:60]}")
+    numbers = []
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise SceneError(f"{where} must hold numbers, got {json.dumps(item)[:40]}")
+        if not math.isfinite(item):
+            raise SceneError(f"{where} must hold finite numbers, got {item}")
+        numbers.append(float(item))
+    return numbers
+
+
+def _text(value: Any, where: str) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise SceneError(f"{where} must be a non-empty string")
+    if len(value) > 200:
+        raise SceneError(f"{where} is longer than 200 characters")
+    return value
+
+
+def validate_object(obj: Any, index: int) -> dict[str, Any]:
+    """A validated copy of one perceived object (facing normalised to a unit vector)."""
+    where = f"objects[{index}]"
+    if not isinstance(obj, dict):
+        raise SceneError(f"{where} must be an object")
+    for key in ("id", "category", "centre", "size"):
+        if key not in obj:
+            raise SceneError(f"{where} has no {key!r}")
+    out: dict[str, Any] = {
+        "id": _text(obj["id"], f"{where}.id"),
+        "category": _text(obj["category"], f"{where}.category"),
+        "centre": _vector(obj["centre"], f"{where}.centre"),
+        "size": _vector(obj["size"], f"{where}.size"),
+    }
+    if any(s < 0 for s in out["size"]):
+        raise SceneError(f"{where}.size must not be negative")
+    facing = obj.get("facing")
+    if facing is None:
+        out["facing"] = None
+    else:
+        fx, fy, fz = _vector(facing, f"{where}.facing")
+        length = math.sqrt(fx * fx + fz * fz)
+        if length < 1e-9:
+            raise SceneError(f"{where}.facing must have a non-zero horizontal direction (x, z)")
+        out["facing"] = [fx / length, 0.0, fz / length]
+    if "confidence" in obj and obj["confidence"] is not None:
+        confidence = obj["confidence"]
+        if isinstance(confidence, bool) or not isinstance(confidence, int | float) or not (
+            0.0 <= confidence <= 1.0
+        ):
+            raise SceneError(f"{where}.confidence must be a number in [0, 1]")
+        out["confidence"] = float(confidence)
+    return out
+
+
+def validate_params(params: Any) -> dict[str, Any]:
+    """A validated copy of knowledge-base parameter overrides (names as in kb/params.pl)."""
+    if params is None:
+        return {}
+    if not isinstance(params, dict):
+        raise SceneError("params must be an object of NAME: VALUE")
+    out: dict[str, Any] = {}
+    for name, value in params.items():
+        kind = PARAMETERS.get(name)
+        if kind is None:
+            known = ", ".join(sorted(PARAMETERS))
+            raise SceneError(f"unknown parameter {name!r} (known: {known})")
+        if kind == "number":
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                raise SceneError(f"parameter {name} must be a number")
+            if value < 0 or (value == 0 and not name.endswith("vagueness")):
+                raise SceneError(f"parameter {name} must be positive")
+            out[name] = float(value)
+        elif kind == "numbers":
+            if not isinstance(value, list) or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in value
+            ):
+                raise SceneError(f"parameter {name} must be a list of numbers")
+            if any(b <= a for a, b in zip(value, value[1:], strict=False)):
+                raise SceneError(f"parameter {name} must be increasing")
+            out[name] = [float(v) for v in value]
+        else:
+            if not isinstance(value, list) or not value or not all(
+                isinstance(v, str) and _LABEL.match(v) for v in value
+            ):
+                raise SceneError(f"parameter {name} must be a list of lower-case label names")
+            if len(set(value)) != len(value):
+                raise SceneError(f"parameter {name} has a repeated label")
+            out[name] = list(value)
+    return out
+
+
+def parse_param_assignment(text: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` from the command line; lists are comma-separated."""
+    if "=" not in text:
+        raise SceneError(f"--set expects NAME=VALUE, got {text!r}")
+    name, _, raw = text.partition("=")
+    name = name.strip()
+    kind = PARAMETERS.get(name)
+    if kind is None:
+        known = ", ".join(sorted(PARAMETERS))
+        raise SceneError(f"unknown parameter {name!r} (known: {known})")
+    raw = raw.strip()
+    try:
+        if kind == "number":
+            value: Any = float(raw)
+        elif kind == "numbers":
+            value = [float(v) for v in raw.split(",") if v.strip()]
+        else:
+            value = [v.strip() for v in raw.split(",") if v.strip()]
+    except ValueError:
+        raise SceneError(f"parameter {name} needs {'a number' if kind == 'number' else 'numbers'}, "
+                         f"got {raw!r}") from None
+    validate_params({name: value})
+    return name, value
+
+
+def validate_scene(scene: Any) -> dict[str, Any]:
+    """A validated, normalised copy of a scene; raises :class:`SceneError` on bad input."""
+    if not isinstance(scene, dict):
+        raise SceneError("a scene must be a JSON object with 'objects'")
+    if "objects" not in scene:
+        raise SceneError("the scene has no 'objects'")
+    if not isinstance(scene["objects"], list):
+        raise SceneError("'objects' must be a list")
+    objects = [validate_object(obj, i) for i, obj in enumerate(scene["objects"])]
+    seen: set[str] = set()
+    for obj in objects:
+        if obj["id"] in seen:
+            raise SceneError(f"duplicate object id {obj['id']!r}")
+        seen.add(obj["id"])
+    out: dict[str, Any] = {"id": _text(scene.get("id", "scene"), "id"), "objects": objects}
+    params = validate_params(scene.get("params"))
+    if params:
+        out["params"] = params
+    for key in ("name", "source"):
+        if isinstance(scene.get(key), str):
+            out[key] = scene[key]
+    if "tags" in scene:
+        tags = scene["tags"]
+        if not isinstance(tags, list) or not all(isinstance(t, str) for t in tags):
+            raise SceneError("tags must be a list of strings")
+        out["tags"] = list(tags)
+    return out
+
+
+def load_scene(path: str | Path) -> dict[str, Any]:
+    """Read and validate a scene JSON file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a directory, not a scene file") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a UTF-8 text file") from None
+    if not text.strip():
+        raise SceneError(f"{path}: empty file")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise SceneError(f"{path}: invalid JSON ({error.msg} at line {error.lineno})") from None
+    try:
+        return validate_scene(data)
+    except SceneError as error:
+        raise SceneError(f"{path}: {error}") from None

@@ -1,0 +1,57 @@
+"""``qsn3d facts SCENE.json``: the qualitative facts the knowledge base derives for a scene."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from kb import api
+from kb.scene_format import load_scene, parse_param_assignment
+
+
+# The paper prints facts object by object, so a predicate's clauses are not together.
+PROLOG_HEADER = (
+    ":- discontiguous is_categorized/2, location_wrt_observer/2, distance_wrt_observer/2,\n"
+    "                 close_object/2, is_oriented/3, location_wrt_close_object/3.\n"
+)
+
+
+def add_parameter_option(parser: argparse.ArgumentParser) -> None:
+    """``--set NAME=VALUE`` (repeatable): knowledge-base parameters, as in kb/params.pl."""
+    parser.add_argument(
+        "--set",
+        metavar="NAME=VALUE",
+        action="append",
+        default=[],
+        help="override a parameter: distance_threshold (d_n, metres), location_angles (e.g. 80,100), "
+        "location_labels, distance_bounds, distance_labels, close_distance (metres), ...",
+    )
+
+
+def parameters(assignments: list[str]) -> dict[str, Any]:
+    return dict(parse_param_assignment(text) for text in assignments)
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("facts", help="print the qualitative facts derived for a scene JSON")
+    parser.add_argument("scene", metavar="SCENE.json")
+    parser.add_argument("--format", choices=["prolog", "json"], default="prolog")
+    add_parameter_option(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = parameters(args.set)
+    scene = load_scene(args.scene)
+    derived = api.derive(scene, params)
+    if args.format == "prolog":
+        sys.stdout.write(f"% qualitative facts of scene {scene['id']} (QSn3D, Table 1)\n")
+        sys.stdout.write(PROLOG_HEADER)
+        for clause in derived["clauses"]:
+            sys.stdout.write(clause + "\n")
+    else:
+        json.dump({"id": scene["id"], "facts": derived["clauses"], "terms": derived["terms"]}, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    return 0

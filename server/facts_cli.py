@@ -10,7 +10,6 @@ from typing import Any
 from kb import api
 from kb.scene_format import load_scene, parse_param_assignment
 
-
 # The paper prints facts object by object, so a predicate's clauses are not together.
 PROLOG_HEADER = (
     ":- discontiguous is_categorized/2, location_wrt_observer/2, distance_wrt_observer/2,\n"

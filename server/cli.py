@@ -10,13 +10,19 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import os
 import sys
 from collections.abc import Sequence
 
 # Modules that register sub-commands, in the order ``qsn3d --help`` lists them.
 COMMAND_MODULES = [
-    "server.facts_cli",
+    "server.facts_cli",        # facts
+    "server.narrate_cli",      # narrate, parse
+    "server.perception_cli",   # describe, features, train, synth, render-views, evaluate, bench
+    "server.serve_cli",        # serve
+    "server.repl_cli",         # repl
+    "server.render_cli",       # render
 ]
 
 
@@ -34,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="qsn3d", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMAND_MODULES:
+        if importlib.util.find_spec(name) is None:  # a command not built yet
+            continue
         importlib.import_module(name).add_parser(subparsers)
     return parser
 

@@ -27,7 +27,7 @@ PROJECT_ROOT = KB_DIR.parent
 
 # The Prolog modules of the knowledge base, in load order.
 KB_MODULES = ["params", "model"]
-OPTIONAL_KB_MODULES = ["lexicon", "saliency", "grammar", "facts_file"]
+OPTIONAL_KB_MODULES = ["lexicon", "saliency", "grammar", "facts_file", "diff", "tidy_grammar", "history", "questions"]
 
 
 class PrologError(RuntimeError):

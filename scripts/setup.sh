@@ -132,20 +132,29 @@ ensure_swipl() {
     mv "$LOCAL/swipl-path.new" "$LOCAL/swipl-path"
 }
 
+pip_quietly() {  # pip with its chatter in a log, shown only when it fails
+    if ! "$VENV/bin/python" -m pip "$@" >"$LOCAL/pip.log" 2>&1; then
+        grep -v '^WARNING: Location' "$LOCAL/pip.log" | tail -n 30 >&2
+        exit 1
+    fi
+}
+
 ensure_venv() {
-    local stamp="$VENV/.qsn3d-stamp" want
+    local stamp="$VENV/.qsn3d-stamp" want home
     want="$(cat "$ROOT/pyproject.toml" "$LOCAL/swipl-path" | sha256sum | cut -c1-16)"
+    home="$(cat "$LOCAL/swipl-home")"
+    # janus must start in its own SWI-Prolog's home, whatever other SWI-Prolog is installed.
     if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] \
-       && "$VENV/bin/python" -c 'import janus_swi' 2>/dev/null; then
+       && SWI_HOME_DIR="$home" "$VENV/bin/python" -c 'import janus_swi' 2>/dev/null; then
         return 0
     fi
     [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
     log "installing Python packages into .venv"
-    "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
+    pip_quietly install -q --upgrade pip
     # janus-swi compiles against the SWI-Prolog named by $SWIPL; rebuild it when that changes.
-    SWIPL="$(cat "$LOCAL/swipl-path")" "$VENV/bin/python" -m pip install -q --no-cache-dir \
-        --force-reinstall --no-deps --no-binary janus-swi 'janus-swi>=1.5' >/dev/null
-    SWIPL="$(cat "$LOCAL/swipl-path")" "$VENV/bin/python" -m pip install -q -e "$ROOT[dev]" >/dev/null
+    SWIPL="$(cat "$LOCAL/swipl-path")" pip_quietly install -q --no-cache-dir \
+        --force-reinstall --no-deps --no-binary janus-swi 'janus-swi>=1.5'
+    SWIPL="$(cat "$LOCAL/swipl-path")" pip_quietly install -q -e "$ROOT[dev]"
     echo "$want" > "$stamp"
 }
 

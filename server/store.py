@@ -1,0 +1,373 @@
+"""The scene store: stored scenes in SQLite, one transaction per acknowledged write.
+
+A stored scene is its perceived objects, its parameter overrides, a time stamp and an optional
+name and tags, under an id the store gives it (``s1``, ``s2``, ...; never reused).  The store
+keeps every scene in memory too — the service reads from memory, SQLite is the durable copy —
+so reads never touch the disk and start-up is one sequential scan.
+
+Durability: the database runs in WAL mode with ``synchronous=FULL``, so ``add`` returns only
+after the transaction's WAL frames are on disk; a scene the caller has been told about survives
+``kill -9`` and power loss.  A crash in the middle of a write leaves at most a torn tail in the
+write-ahead log, which SQLite discards when it next opens the database (its frames carry
+checksums); :func:`inspect_wal` reads the log before SQLite does, so that the store can say
+what was dropped.  Every row also carries a SHA-256 of its content: a row that does not match
+(damage below SQLite) is left on disk, skipped, and reported, never fatal.
+
+This module knows nothing of Prolog or HTTP.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sqlite3
+import struct
+import threading
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+SCHEMA_VERSION = 1
+DATABASE_NAME = "scenes.db"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS scenes (
+    seq      INTEGER PRIMARY KEY AUTOINCREMENT,   -- the id is 's' || seq; AUTOINCREMENT: never reused
+    time     REAL NOT NULL,                       -- seconds since the epoch (UTC)
+    name     TEXT,
+    tags     TEXT NOT NULL,                       -- JSON list of strings
+    params   TEXT NOT NULL,                       -- JSON object of parameter overrides
+    objects  TEXT NOT NULL,                       -- JSON list of perceived objects
+    checksum TEXT NOT NULL                        -- SHA-256 of the four fields above
+);
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+
+
+def default_data_dir() -> Path:
+    """$QSN3D_DATA, else $XDG_DATA_HOME/qsn3d, else ~/.local/share/qsn3d."""
+    explicit = os.environ.get("QSN3D_DATA")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "qsn3d"
+
+
+def scene_id(seq: int) -> str:
+    return f"s{seq}"
+
+
+def _seq(identifier: str) -> int | None:
+    if len(identifier) < 2 or identifier[0] != "s" or not identifier[1:].isdigit() or len(identifier) > 20:
+        return None
+    return int(identifier[1:])
+
+
+def _checksum(time_stamp: float, name: str | None, tags: str, params: str, objects: str) -> str:
+    digest = hashlib.sha256()
+    for part in (repr(float(time_stamp)), name if name is not None else "\0", tags, params, objects):
+        digest.update(part.encode("utf-8"))
+        digest.update(b"\x1f")
+    return digest.hexdigest()
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+
+
+@dataclass(frozen=True)
+class StoredScene:
+    """One stored scene; ``scene`` is the dict the knowledge base takes (the scene format)."""
+
+    id: str
+    time: float
+    name: str | None
+    tags: list[str]
+    params: dict[str, Any]
+    objects: list[dict[str, Any]]
+
+    @property
+    def scene(self) -> dict[str, Any]:
+        scene: dict[str, Any] = {"id": self.id, "objects": self.objects}
+        if self.params:
+            scene["params"] = self.params
+        if self.name is not None:
+            scene["name"] = self.name
+        if self.tags:
+            scene["tags"] = self.tags
+        return scene
+
+
+@dataclass
+class WalReport:
+    """What :func:`inspect_wal` found in a write-ahead log left by a crash."""
+
+    frames: int = 0              # whole frames with valid checksums
+    committed_frames: int = 0    # of which belong to committed transactions
+    discarded_bytes: int = 0     # bytes after the last commit: a write that was never acknowledged
+
+    def message(self) -> str | None:
+        if not self.discarded_bytes:
+            return None
+        return (f"the write-ahead log ended in {self.discarded_bytes} bytes that are not a whole committed "
+                f"transaction (a write cut off by a crash, never acknowledged); SQLite discarded them and kept "
+                f"{self.committed_frames} committed frames")
+
+
+def _wal_checksum(data: bytes, big_endian: bool, s0: int, s1: int) -> tuple[int, int]:
+    words = struct.unpack((">" if big_endian else "<") + f"{len(data) // 4}I", data)
+    mask = 0xFFFFFFFF
+    for i in range(0, len(words), 2):
+        s0 = (s0 + words[i] + s1) & mask
+        s1 = (s1 + words[i + 1] + s0) & mask
+    return s0, s1
+
+
+def inspect_wal(path: str | os.PathLike[str]) -> WalReport:
+    """Walk a SQLite write-ahead log as SQLite's recovery does (salts, cumulative checksums, commit
+    frames) and report how much of it is a torn or uncommitted tail.  Does not change the file."""
+    report = WalReport()
+    try:
+        data = Path(path).read_bytes()
+    except OSError:
+        return report
+    if len(data) < 32:
+        report.discarded_bytes = len(data)
+        return report
+    magic, _version, page_size, _checkpoint, salt1, salt2, c0, c1 = struct.unpack(">8I", data[:32])
+    if magic not in (0x377F0682, 0x377F0683) or page_size < 512 or page_size & (page_size - 1):
+        report.discarded_bytes = len(data)
+        return report
+    big_endian = bool(magic & 1)
+    s0, s1 = _wal_checksum(data[:24], big_endian, 0, 0)
+    if (s0, s1) != (c0, c1):
+        report.discarded_bytes = len(data)
+        return report
+    # Frames of the current generation carry the header's salts; frames with other salts are left
+    # over from before the log was last reset and are not a loss.  After the last commit frame,
+    # frames with the current salts (whole or not, valid checksum or not) are a cut-off write.
+    offset, committed_end, current_end, chain_valid = 32, 32, 32, True
+    frame_size = 24 + page_size
+    reached_end = True
+    while offset + frame_size <= len(data):
+        header = data[offset:offset + 24]
+        _page, commit_size, fsalt1, fsalt2, f0, f1 = struct.unpack(">6I", header)
+        if (fsalt1, fsalt2) != (salt1, salt2):
+            reached_end = False
+            break
+        current_end = offset + frame_size
+        if chain_valid:
+            s0, s1 = _wal_checksum(header[:8], big_endian, s0, s1)
+            s0, s1 = _wal_checksum(data[offset + 24:offset + frame_size], big_endian, s0, s1)
+            chain_valid = (s0, s1) == (f0, f1)
+            if chain_valid:
+                report.frames += 1
+                if commit_size:
+                    report.committed_frames = report.frames
+                    committed_end = current_end
+        offset += frame_size
+    tail = len(data) - offset if reached_end else 0
+    report.discarded_bytes = current_end - committed_end + tail
+    return report
+
+
+@dataclass
+class OpenReport:
+    """What opening the store found: how many scenes it loaded and what it had to drop."""
+
+    loaded: int = 0
+    seconds: float = 0.0
+    dropped: list[str] = field(default_factory=list)
+
+
+class StoreError(ValueError):
+    """A scene the store cannot hold (e.g. not JSON-serialisable)."""
+
+
+class SceneStore:
+    """Scenes kept in ``DIR/scenes.db``; open with :meth:`open`, then add, get, delete."""
+
+    def __init__(self, data_dir: str | os.PathLike[str]) -> None:
+        self.data_dir = Path(data_dir)
+        self.path = self.data_dir / DATABASE_NAME
+        self.report = OpenReport()
+        self._connection: sqlite3.Connection | None = None
+        self._scenes: dict[str, StoredScene] = {}   # insertion order = seq order
+        self._lock = threading.Lock()
+
+    # -- opening -----------------------------------------------------------------------------
+
+    @classmethod
+    def open(cls, data_dir: str | os.PathLike[str]) -> SceneStore:
+        store = cls(data_dir)
+        store._open()
+        return store
+
+    def _connect(self) -> sqlite3.Connection:
+        connection = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=30)
+        connection.execute("PRAGMA journal_mode=WAL")
+        connection.execute("PRAGMA synchronous=FULL")
+        connection.execute("PRAGMA journal_size_limit=0")   # truncate the log when it is reset
+        connection.executescript(_SCHEMA)
+        connection.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+        return connection
+
+    def _open(self) -> None:
+        started = time.perf_counter()
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        wal = inspect_wal(f"{self.path}-wal")
+        if wal.message():
+            self.report.dropped.append(wal.message())
+        try:
+            self._connection = self._connect()
+            rows = self._connection.execute(
+                "SELECT seq, time, name, tags, params, objects, checksum FROM scenes ORDER BY seq").fetchall()
+        except sqlite3.DatabaseError as error:
+            rows = self._salvage(error)
+        for row in rows:
+            self._load_row(row)
+        self.report.loaded = len(self._scenes)
+        self.report.seconds = time.perf_counter() - started
+
+    def _salvage(self, error: sqlite3.DatabaseError) -> list[tuple[Any, ...]]:
+        """The database file itself is damaged: keep it aside, read what rows can still be read
+        one by one, and start a fresh database holding them."""
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
+        aside = self.path.with_name(f"{DATABASE_NAME}.damaged-{int(time.time())}")
+        for suffix in ("", "-wal", "-shm"):
+            source = Path(f"{self.path}{suffix}")
+            if source.exists():
+                source.rename(f"{aside}{suffix}")
+        self.report.dropped.append(f"{self.path.name} could not be read ({error}); kept it as {aside.name} "
+                                   "and salvaged the rows still readable")
+        rows: list[tuple[Any, ...]] = []
+        try:
+            old = sqlite3.connect(f"file:{aside}?mode=ro", uri=True)
+            last = old.execute("SELECT max(seq) FROM scenes").fetchone()[0] or 0
+            for seq in range(1, last + 1):
+                try:
+                    row = old.execute("SELECT seq, time, name, tags, params, objects, checksum FROM scenes "
+                                      "WHERE seq = ?", (seq,)).fetchone()
+                except sqlite3.DatabaseError:
+                    self.report.dropped.append(f"{scene_id(seq)}: unreadable row")
+                    continue
+                if row is not None:
+                    rows.append(row)
+            old.close()
+        except sqlite3.DatabaseError as second:
+            self.report.dropped.append(f"nothing could be salvaged: {second}")
+        self._connection = self._connect()
+        with self._lock:
+            self._connection.execute("BEGIN IMMEDIATE")
+            self._connection.executemany("INSERT INTO scenes VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
+            self._connection.execute("COMMIT")
+        return rows
+
+    def _load_row(self, row: tuple[Any, ...]) -> None:
+        seq, time_stamp, name, tags, params, objects, checksum = row
+        identifier = scene_id(seq)
+        try:
+            if checksum != _checksum(time_stamp, name, tags, params, objects):
+                raise ValueError("its checksum does not match its content")
+            stored = StoredScene(identifier, float(time_stamp), name, json.loads(tags), json.loads(params),
+                                 json.loads(objects))
+        except (ValueError, TypeError) as error:
+            self.report.dropped.append(f"{identifier}: {error}; left in the database, not loaded")
+            return
+        self._scenes[identifier] = stored
+
+    def close(self) -> None:
+        with self._lock:
+            if self._connection is not None:
+                self._connection.close()
+                self._connection = None
+
+    # -- writing -----------------------------------------------------------------------------
+
+    @staticmethod
+    def _row(scene: dict[str, Any], time_stamp: float | None) -> tuple[Any, ...]:
+        stamp = float(time.time() if time_stamp is None else time_stamp)
+        name = scene.get("name")
+        try:
+            tags = _dumps(list(scene.get("tags") or []))
+            params = _dumps(dict(scene.get("params") or {}))
+            objects = _dumps(list(scene["objects"]))
+        except (TypeError, ValueError, KeyError) as error:
+            raise StoreError(f"the scene cannot be stored: {error}") from None
+        return stamp, name, tags, params, objects, _checksum(stamp, name, tags, params, objects)
+
+    def add(self, scene: dict[str, Any], time_stamp: float | None = None) -> StoredScene:
+        """Store ``scene`` (a validated scene dict); returns once it is durable on disk."""
+        return self.add_many([scene], [time_stamp])[0]
+
+    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
+                 ) -> list[StoredScene]:
+        """Store several scenes in one transaction (imports and benchmarks)."""
+        scenes = list(scenes)
+        stamps = list(time_stamps) if time_stamps is not None else [None] * len(scenes)
+        rows = [self._row(scene, stamp) for scene, stamp in zip(scenes, stamps, strict=True)]
+        stored: list[StoredScene] = []
+        with self._lock:
+            connection = self._require()
+            connection.execute("BEGIN IMMEDIATE")
+            try:
+                for row in rows:
+                    cursor = connection.execute(
+                        "INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
+                        row)
+                    stored.append(StoredScene(scene_id(cursor.lastrowid), row[0], row[1], json.loads(row[2]),
+                                              json.loads(row[3]), json.loads(row[4])))
+                connection.execute("COMMIT")
+            except BaseException:
+                connection.execute("ROLLBACK")
+                raise
+            for item in stored:
+                self._scenes[item.id] = item
+        return stored
+
+    def delete(self, identifier: str) -> bool:
+        """Remove a scene; False when there is none with that id."""
+        seq = _seq(identifier)
+        with self._lock:
+            if seq is None or identifier not in self._scenes:
+                return False
+            connection = self._require()
+            connection.execute("BEGIN IMMEDIATE")
+            try:
+                connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,))
+                connection.execute("COMMIT")
+            except BaseException:
+                connection.execute("ROLLBACK")
+                raise
+            del self._scenes[identifier]
+        return True
+
+    def _require(self) -> sqlite3.Connection:
+        if self._connection is None:
+            raise StoreError("the store is closed")
+        return self._connection
+
+    # -- reading (from memory) ---------------------------------------------------------------
+
+    def get(self, identifier: str) -> StoredScene | None:
+        return self._scenes.get(identifier)
+
+    def __contains__(self, identifier: object) -> bool:
+        return identifier in self._scenes
+
+    def __len__(self) -> int:
+        return len(self._scenes)
+
+    def all(self) -> list[StoredScene]:
+        """Every stored scene, oldest first."""
+        with self._lock:
+            return list(self._scenes.values())
+
+    def latest(self) -> StoredScene | None:
+        with self._lock:
+            return next(reversed(self._scenes.values()), None)

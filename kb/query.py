@@ -1,0 +1,87 @@
+"""Untrusted Prolog goals about a scene, through the sandbox of kb/sandbox.pl.
+
+The goal is text; it travels to Prolog as a query input and is read there (with its variable
+names), checked against a whitelist and by library(sandbox), and run in a temporary module that
+holds only the scene's paper facts, under time, inference, stack, answer-count and answer-size
+limits.  Nothing here formats user text into a goal.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from kb import prolog
+from kb.scene_format import validate_scene
+
+SANDBOX_FILE = Path(__file__).resolve().parent / "sandbox.pl"
+
+
+@dataclass(frozen=True)
+class QueryLimits:
+    """How much one untrusted goal may use."""
+
+    time: float = 2.0             # seconds (call_with_time_limit)
+    inferences: int = 5_000_000   # call_with_inference_limit
+    answers: int = 100            # answers kept; more set "truncated"
+    cells: int = 200_000          # size of all kept answers (term_size/2)
+    stack: int = 64_000_000       # bytes, the stack limit of the goal's thread
+    text: int = 4_000             # characters of goal text
+    json_chars: int = 1_000_000   # characters of the answers as JSON
+
+
+class QueryError(ValueError):
+    """The goal was refused or stopped; ``kind`` says why (syntax, refused, time_limit,
+    inference_limit, resource, too_large, error, busy)."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+_load_lock = threading.Lock()
+_loaded = False
+# A few goals at a time: each may use its whole time limit, and the service must stay responsive.
+_slots = threading.BoundedSemaphore(4)
+
+
+def _load() -> None:
+    global _loaded
+    if _loaded:
+        return
+    with _load_lock:
+        if not _loaded:
+            prolog.query_once("ensure_loaded(File)", File=str(SANDBOX_FILE))
+            _loaded = True
+
+
+def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = None) -> dict[str, Any]:
+    """``{"bindings": [{"Var": value, ...}, ...], "truncated": bool}`` for the goal text ``goal``
+    against the facts of ``scene``; raises :class:`QueryError` when it is refused or cut off."""
+    limits = limits or QueryLimits()
+    if not isinstance(goal, str):
+        raise QueryError("syntax", "the goal must be a string of Prolog text")
+    if len(goal) > limits.text:
+        raise QueryError("too_large", f"the goal text is longer than {limits.text} characters")
+    checked = validate_scene(scene)
+    _load()
+    if not _slots.acquire(timeout=limits.time * 2 + 1):
+        raise QueryError("busy", "too many goals are running; try again")
+    try:
+        answer = prolog.query_once(
+            "qsn3d_sandbox:sandbox_query(Text, Scene, Limits, Status, Answers, Truncated, Message)",
+            Text=goal, Scene=checked, Limits={k: v for k, v in asdict(limits).items() if k != "json_chars"})
+    finally:
+        _slots.release()
+    if answer is None:  # sandbox_query/7 is det; failing would be a bug of ours
+        raise QueryError("error", "the sandbox could not run the goal")
+    if answer["Status"] != "ok":
+        raise QueryError(str(answer["Status"]), str(answer["Message"]))
+    bindings = [dict(binding) for binding in answer["Answers"]]
+    if len(json.dumps(bindings, default=str)) > limits.json_chars:
+        raise QueryError("too_large", f"the answers are longer than {limits.json_chars} characters as JSON")
+    truncated = answer["Truncated"]
+    return {"bindings": bindings, "truncated": truncated is True or truncated == "true"}

@@ -1,0 +1,508 @@
+"""Global 3D features of an object cluster: VFH and GRSD, as PCL 1.13 computes them (paper, section 4.1).
+
+The QSn3D paper describes each cluster by
+
+- (a) the Viewpoint Feature Histogram (VFH, Rusu et al. 2010): 308 bins, from the angles between the
+  cluster's centroid (with the mean normal) and every point, plus the angle of each normal to the viewing
+  direction; and
+- (b) the Global Radius-based Surface Descriptor (GRSD, Marton et al. 2010): 21 counts of transitions between
+  the surface classes (plane, cylinder, sphere/corner, edge, noise, empty) of neighbouring voxels,
+
+and feeds their concatenation (:func:`features`, 329 values) to an SVM.
+
+Both follow PCL 1.13's ``VFHEstimation`` (``vfh.hpp``, ``pcl::computePairFeatures`` in ``pfh.cpp``) and
+``GRSDEstimation`` / ``RSDEstimation`` (``grsd.hpp``, ``rsd.hpp``) with their default options. PCL works in
+float32; the steps where rounding decides a bin (the pair features, the centroid, radius tests) are done in
+float32 here too, in the same order, so that the histograms agree with PCL's bin for bin. Everything is
+whole-array numpy: no Python loop over points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from perception.normals import within_radius_float32
+
+__all__ = [
+    "FEATURE_LENGTH",
+    "GRSD_LENGTH",
+    "SURFACE_CLASSES",
+    "VFH_LENGTH",
+    "FeatureSettings",
+    "features",
+    "grsd",
+    "pair_features",
+    "surface_classes",
+    "vfh",
+]
+
+VFH_LENGTH = 308
+GRSD_LENGTH = 21
+FEATURE_LENGTH = VFH_LENGTH + GRSD_LENGTH
+
+# VFH layout (PCL's VFHSignature308): f1, f2, f3 and the distance f4, 45 bins each, then 128 viewpoint bins.
+_ANGLE_BINS = 45
+_VIEWPOINT_BINS = 128
+
+# GRSD surface classes, as numbered by pcl::GRSDEstimation::getSimpleType; "empty" marks an unoccupied voxel.
+SURFACE_CLASSES = ("noise", "plane", "cylinder", "sphere", "edge", "empty")
+_EMPTY = 5
+
+_F32 = np.float32
+# PCL's d_pi_ = 1 / (2 pi) in float32.
+_INVERSE_TWO_PI = float(_F32(1.0) / (_F32(2.0) * _F32(np.pi)))
+
+
+@dataclass(frozen=True)
+class FeatureSettings:
+    """The parameters features were computed with, stored alongside a trained model.
+
+    ``normal_radius`` is the radius the normals were estimated with (:func:`perception.normals.
+    estimate_normals`), ``grsd_radius`` the GRSD voxel size and RSD search radius, ``viewpoint`` the sensor
+    origin in the cloud's frame, ``legacy_binning`` selects the (x + 1) / 2 binning of f2 and f3 used by
+    PCL before 1.10.1 (the paper's era) instead of 1.13's (x + pi) / 2pi.
+    """
+
+    normal_radius: float = 0.03
+    grsd_radius: float = 0.05
+    viewpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    legacy_binning: bool = False
+
+    def to_dict(self) -> dict[str, object]:
+        return asdict(self) | {"viewpoint": list(self.viewpoint)}
+
+    @classmethod
+    def from_dict(cls, values: dict[str, object]) -> FeatureSettings:
+        known = {key: values[key] for key in ("normal_radius", "grsd_radius", "legacy_binning") if key in values}
+        if "viewpoint" in values:
+            known["viewpoint"] = tuple(float(v) for v in values["viewpoint"])  # type: ignore[union-attr]
+        return cls(**known)  # type: ignore[arg-type]
+
+
+def features(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings | None = None) -> np.ndarray:
+    """The paper's feature vector of one cluster: VFH (308) followed by GRSD (21), shape (329,)."""
+    settings = settings or FeatureSettings()
+    return np.concatenate([
+        vfh(points, normals, viewpoint=settings.viewpoint, legacy_binning=settings.legacy_binning),
+        grsd(points, normals, radius=settings.grsd_radius),
+    ])
+
+
+def _finite_cloud(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """float32 copies of the points that have a finite position and normal (PCL's VFH would turn NaN)."""
+    points = np.asarray(points)
+    normals = np.asarray(normals)
+    if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape:
+        raise ValueError(f"points and normals must both be (N, 3), got {points.shape} and {normals.shape}")
+    keep = np.isfinite(points).all(axis=1) & np.isfinite(normals).all(axis=1)
+    return points[keep].astype(_F32), normals[keep].astype(_F32)
+
+
+def _dot4(a: list[np.ndarray], b: list[np.ndarray]) -> np.ndarray:
+    """Eigen's SSE dot product of 4-vectors, (a0 b0 + a2 b2) + (a1 b1 + a3 b3), in float32.
+
+    The vectors are given as lists of 3 or 4 components (a missing 4th is 0).
+    """
+    products = [x * y for x, y in zip(a, b, strict=False)]
+    first = products[0] + products[2]
+    second = products[1] + products[3] if len(products) > 3 else products[1]
+    return first + second
+
+
+def _cross(a: list[np.ndarray], b: list[np.ndarray]) -> list[np.ndarray]:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def pair_features(p1: np.ndarray, n1: np.ndarray, p2: np.ndarray, n2: np.ndarray,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``pcl::computePairFeatures`` for many pairs at once, in float32.
+
+    ``p1``, ``n1``, ``p2``, ``n2`` broadcast to (K, 3). Returns f1 (the angle atan2(w·n2, u·n2)), f2 (v·n2),
+    f3 (u·d/|d|), f4 (|d|) and a mask of the pairs PCL accepts (it rejects coincident points and a normal
+    parallel to the line between the points). As in PCL, the Darboux frame u-v-w is put on the point whose
+    normal makes the smaller angle with the line p1-p2 (swapping the roles and negating f3 when that is
+    p2), so that the result does not depend on the order of the pair.
+    """
+    p1, n1, p2, n2 = (np.broadcast_to(np.asarray(a, dtype=_F32), np.broadcast_shapes(
+        np.shape(p1), np.shape(n1), np.shape(p2), np.shape(n2))) for a in (p1, n1, p2, n2))
+    delta = [p2[:, i] - p1[:, i] for i in range(3)]
+    source = [n1[:, i] for i in range(3)]
+    target = [n2[:, i] for i in range(3)]
+    f4 = np.sqrt(_dot4(delta, delta))
+    valid = f4 != 0
+    safe_f4 = np.where(valid, f4, _F32(1))
+    angle1 = _dot4(source, delta) / safe_f4
+    angle2 = _dot4(target, delta) / safe_f4
+    swap = np.arccos(np.abs(angle1)) > np.arccos(np.abs(angle2))
+    f3 = np.where(swap, -angle2, angle1)
+    u = [np.where(swap, t, s) for s, t in zip(source, target, strict=True)]
+    other = [np.where(swap, s, t) for s, t in zip(source, target, strict=True)]
+    delta = [np.where(swap, -d, d) for d in delta]
+    v = _cross(delta, u)
+    v_norm = np.sqrt(_dot4(v, v))
+    valid &= v_norm != 0
+    safe_v_norm = np.where(v_norm != 0, v_norm, _F32(1))
+    v = [component / safe_v_norm for component in v]
+    w = _cross(u, v)
+    f2 = _dot4(v, other)
+    f1 = np.arctan2(_dot4(w, other), _dot4(u, other))
+    return f1, f2, f3, f4, valid
+
+
+def _sequential_mean(values: np.ndarray) -> np.ndarray:
+    """Column means summed one row after the other in float32, like PCL's centroid loops."""
+    return np.cumsum(values, axis=0, dtype=_F32)[-1] / _F32(len(values))
+
+
+def vfh(points: np.ndarray, normals: np.ndarray, viewpoint: tuple[float, float, float] | np.ndarray =
+        (0.0, 0.0, 0.0), legacy_binning: bool = False) -> np.ndarray:
+    """PCL 1.13's VFH (``VFHEstimation`` with default options) of a cluster, shape (308,).
+
+    Points without a finite normal are left out (PCL would return NaN everywhere). Bins 0-44 hold f1,
+    45-89 f2, 90-134 f3 (each point adds 100 / (N - 1)), 135-179 the distance f4 (all zero: PCL's default
+    has no size component) and 180-307 the viewpoint angle (each point adds 100 / N).
+    """
+    points, normals = _finite_cloud(points, normals)
+    count = len(points)
+    if count < 2:
+        raise ValueError(f"VFH needs at least 2 points with normals, got {count}")
+    centroid = _sequential_mean(points)
+    mean_normal = _sequential_mean(normals)  # not renormalised, as in PCL
+    f1, f2, f3, _, valid = pair_features(centroid[None, :], mean_normal[None, :], points, normals)
+
+    histogram = np.zeros(VFH_LENGTH)
+    increment = _F32(100.0) / _F32(count - 1)
+    angle_bins = [np.floor(_ANGLE_BINS * ((f1[valid].astype(np.float64) + np.pi) * _INVERSE_TWO_PI))]
+    for value in (f2[valid].astype(np.float64), f3[valid].astype(np.float64)):
+        if legacy_binning:
+            angle_bins.append(np.floor(_ANGLE_BINS * ((value + 1.0) * 0.5)))
+        else:
+            angle_bins.append(np.floor(_ANGLE_BINS * ((value + np.pi) * _INVERSE_TWO_PI)))
+    for block, bins in enumerate(angle_bins):
+        bins = np.clip(bins, 0, _ANGLE_BINS - 1).astype(np.intp)
+        histogram[block * _ANGLE_BINS: (block + 1) * _ANGLE_BINS] = _float32_tally(
+            np.bincount(bins, minlength=_ANGLE_BINS), increment)
+
+    # Viewing direction: PCL subtracts the centroid (w = 1) from the viewpoint (w = 0), so the 4-vector
+    # (dx, dy, dz, -1) is what gets normalised.
+    direction = [_F32(v) - c for v, c in zip(np.asarray(viewpoint, dtype=_F32), centroid, strict=True)]
+    direction.append(_F32(-1.0))
+    length = np.sqrt(_dot4(direction, direction))
+    direction = [component / length for component in direction]
+    cosines = _dot4([normals[:, i] for i in range(3)], [np.full(count, d, dtype=_F32) for d in direction[:3]])
+    alpha = (cosines.astype(np.float64) + 1.0) * 0.5
+    bins = np.clip(np.floor(alpha * _VIEWPOINT_BINS), 0, _VIEWPOINT_BINS - 1).astype(np.intp)
+    histogram[4 * _ANGLE_BINS:] = _float32_tally(np.bincount(bins, minlength=_VIEWPOINT_BINS),
+                                                 _F32(100.0 / count))
+    return histogram
+
+
+def _float32_tally(counts: np.ndarray, increment: np.float32) -> np.ndarray:
+    """What PCL's float32 histogram holds after adding ``increment`` ``counts`` times, bin by bin."""
+    running = np.concatenate([[_F32(0)], np.cumsum(np.full(int(counts.max()), increment, dtype=_F32),
+                                                   dtype=_F32)])
+    return running[counts].astype(np.float64)
+
+
+# --- GRSD ------------------------------------------------------------------------------------------------
+
+# RSDEstimation's defaults, which GRSDEstimation leaves in place: distance bins and the largest radius.
+_RSD_SUBDIVISIONS = 5
+_RSD_PLANE_RADIUS = 0.2
+
+
+def _voxel_grid(points: np.ndarray, leaf: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                           np.ndarray]:
+    """pcl::VoxelGrid with cubic ``leaf`` on float32 ``points``.
+
+    Returns the voxels' centroids (V, 3) float32, their sorted linear cell indices (V,), the grid's lower
+    and upper cell bounds (3,) and the multipliers that turn a cell (i, j, k) into a linear index (3,).
+    """
+    inverse = _F32(1.0) / _F32(leaf)
+    cells = np.floor(points * inverse).astype(np.int64)  # (N, 3) absolute cell coordinates
+    lower, upper = cells.min(axis=0), cells.max(axis=0)
+    divisions = upper - lower + 1
+    multipliers = np.array([1, divisions[0], divisions[0] * divisions[1]], dtype=np.int64)
+    linear = (cells - lower) @ multipliers
+    occupied, voxel_of_point = np.unique(linear, return_inverse=True)
+    # PCL sums each voxel's points in float32, one after the other. Its order within a voxel comes from an
+    # unstable sort; the cloud's own order is the closest reproducible choice.
+    by_voxel = np.argsort(voxel_of_point, kind="stable")
+    sizes = np.bincount(voxel_of_point, minlength=len(occupied))
+    starts = np.cumsum(sizes) - sizes
+    sums = np.zeros((len(occupied), 3), dtype=_F32)
+    for rank in range(int(sizes.max())):
+        voxels = np.flatnonzero(sizes > rank)
+        sums[voxels] += points[by_voxel[starts[voxels] + rank]]
+    centroids = sums / sizes[:, None].astype(_F32)
+    return centroids, occupied, lower, upper, multipliers
+
+
+class _FlannTraversal:
+    """The order in which PCL's default search finds a radius neighbourhood.
+
+    ``RSDEstimation`` takes the first neighbour its search returns as the reference normal, and PCL features
+    search with an *unsorted* ``pcl::search::KdTree``: the neighbours come in the order FLANN's
+    ``KDTreeSingleIndex`` (15 points per leaf, as PCL builds it; ``middleSplit`` as in Debian's FLANN 1.9.2)
+    visits them, depth first, nearer child first. This class builds the same tree, level by level with
+    whole-array operations, and gives every (query, point) pair a key that sorts in that visiting order.
+    """
+
+    _LEAF_SIZE = 15
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = points  # (N, 3) float32
+        count = len(points)
+        order = np.arange(count)  # FLANN's vind_: tree position -> point
+        # Per level: for every tree position, the index of the internal node holding it (-1 if in a leaf),
+        # and each node's first position, split position (start of its second child) and cut axis.
+        self.node_of_position: list[np.ndarray] = []
+        self.split: list[np.ndarray] = []
+        self.cut_axis: list[np.ndarray] = []
+        self.start: list[np.ndarray] = []
+        self.end: list[np.ndarray] = []
+        starts, ends = np.array([0]), np.array([count])
+        low, high = points.min(axis=0)[None, :], points.max(axis=0)[None, :]  # approximate boxes (S, 3)
+        while True:
+            internal = ends - starts > self._LEAF_SIZE
+            starts, ends, low, high = starts[internal], ends[internal], low[internal], high[internal]
+            if len(starts) == 0:
+                break
+            nodes = len(starts)
+            lengths = ends - starts
+            node = np.repeat(np.arange(nodes), lengths)
+            position = np.arange(lengths.sum()) + np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+            values = points[order[position]]  # (P, 3)
+            smallest = np.minimum.reduceat(values, np.cumsum(lengths) - lengths, axis=0)
+            largest = np.maximum.reduceat(values, np.cumsum(lengths) - lengths, axis=0)
+            axis, cut = self._middle_split(low, high, smallest, largest)
+
+            # planeSplit: two Hoare passes, < cut to the front, then == cut after them.
+            local = position - starts[node]
+            below = values[np.arange(len(position)), axis[node]] < cut[node]
+            before = np.bincount(node, below, minlength=nodes).astype(np.int64)
+            self._swap(order, position, node, ~below & (local < before[node]), below & (local >= before[node]))
+            values = points[order[position], axis[node]]
+            rest = local >= before[node]
+            equal = values <= cut[node]
+            ties = np.bincount(node, equal & rest, minlength=nodes).astype(np.int64)
+            bound = before + ties
+            self._swap(order, position, node, rest & ~equal & (local < bound[node]),
+                       rest & equal & (local >= bound[node]))
+            half = lengths // 2
+            index = np.where(before > half, before, np.where(bound < half, bound, half))
+
+            node_of_position = np.full(count, -1, dtype=np.int64)
+            node_of_position[position] = node
+            self.node_of_position.append(node_of_position)
+            self.split.append(starts + index)
+            self.cut_axis.append(axis)
+            self.start.append(starts)
+            self.end.append(ends)
+
+            rows = np.arange(nodes)
+            first_high = high.copy()
+            first_high[rows, axis] = cut
+            second_low = low.copy()
+            second_low[rows, axis] = cut
+            starts = np.stack([starts, starts + index], axis=1).ravel()
+            ends = np.stack([starts[0::2] + index, ends], axis=1).ravel()
+            low = np.stack([low, second_low], axis=1).reshape(-1, 3)
+            high = np.stack([first_high, high], axis=1).reshape(-1, 3)
+        self.point_at_position = order
+        self.position_of_point = np.empty(count, dtype=np.int64)
+        self.position_of_point[order] = np.arange(count)
+        # A node's divlow / divhigh: the exact extent of its first child's points (max) and second's (min).
+        sorted_points = points[order]
+        self.divide_low: list[np.ndarray] = []
+        self.divide_high: list[np.ndarray] = []
+        padded = np.vstack([sorted_points, sorted_points[:1]])
+        for starts, splits, ends, axis in zip(self.start, self.split, self.end, self.cut_axis, strict=True):
+            rows = np.arange(len(starts))
+            first = np.maximum.reduceat(padded, np.stack([starts, splits], axis=1).ravel(), axis=0)[0::2]
+            second = np.minimum.reduceat(padded, np.stack([splits, ends], axis=1).ravel(), axis=0)[0::2]
+            self.divide_low.append(first[rows, axis])
+            self.divide_high.append(second[rows, axis])
+
+    @staticmethod
+    def _middle_split(low: np.ndarray, high: np.ndarray, smallest: np.ndarray, largest: np.ndarray,
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """FLANN's middleSplit: the axis of largest spread (guessed from the approximate box, checked on the
+        points) and the middle of the points' extent along it."""
+        nodes = len(low)
+        rows = np.arange(nodes)
+        box_span = high - low
+        axis = np.argmax(box_span, axis=1)  # first largest, as FLANN's strict > scan
+        span = largest[rows, axis] - smallest[rows, axis]
+        cut = (smallest[rows, axis] + largest[rows, axis]) / _F32(2)
+        first_axis = axis.copy()
+        for other in range(3):
+            exact = largest[:, other] - smallest[:, other]
+            better = (first_axis != other) & (box_span[:, other] > span) & (exact > span)
+            span = np.where(better, exact, span)
+            axis = np.where(better, other, axis)
+            cut = np.where(better, (smallest[:, other] + largest[:, other]) / _F32(2), cut)
+        return axis, cut.astype(_F32)
+
+    @staticmethod
+    def _swap(order: np.ndarray, position: np.ndarray, node: np.ndarray, misplaced_front: np.ndarray,
+              misplaced_back: np.ndarray) -> None:
+        """Hoare's exchanges: the k-th misplaced element from the front of a node with the k-th from its back."""
+        front = position[misplaced_front]
+        back = position[misplaced_back]
+        back = back[np.lexsort((-back, node[misplaced_back]))]
+        order[front], order[back] = order[back], order[front].copy()
+
+    def first_found(self, queries: np.ndarray, group: np.ndarray, points: np.ndarray, groups: int,
+                    ) -> np.ndarray:
+        """For each group of pairs (query ``queries[i]`` (float32), point ``points[i]``), the point that a
+        search from the query reaches first; -1 for an empty group. ``group`` (M,) numbers the groups.
+
+        Goes down the tree level by level, keeping the pairs in the subtree the search enters first.
+        """
+        position = self.position_of_point[points]
+        alive = np.arange(len(points))
+        for level, node_of_position in enumerate(self.node_of_position):
+            node = node_of_position[position[alive]]
+            inside = node >= 0
+            node = np.where(inside, node, 0)
+            value = queries[alive, self.cut_axis[level][node]]
+            first_child_first = ((value - self.divide_low[level][node])
+                                 + (value - self.divide_high[level][node])) < 0
+            in_second_child = position[alive] >= self.split[level][node]
+            later = inside & (in_second_child == first_child_first)
+            earlier_exists = np.zeros(groups, dtype=bool)
+            earlier_exists[group[alive[~later]]] = True
+            alive = alive[~later | ~earlier_exists[group[alive]]]
+        # The survivors of each group share a leaf, whose points are visited in tree order.
+        first_position = np.full(groups, np.iinfo(np.int64).max)
+        np.minimum.at(first_position, group[alive], position[alive])
+        found = first_position < len(self.points)
+        first = np.full(groups, -1, dtype=np.int64)
+        first[found] = self.point_at_position[first_position[found]]
+        return first
+
+
+def _principal_radii(centroids: np.ndarray, points: np.ndarray, normals: np.ndarray, search_radius: float,
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """pcl::RSDEstimation at each voxel centroid over the whole cloud: (r_min, r_max) per voxel, float32.
+
+    As in ``pcl::computeRSD``, the reference normal is that of the first neighbour PCL's search returns;
+    the other neighbours within ``search_radius`` are binned by their distance to the centroid, and the
+    radius of the circle that best fits the smallest (largest) normal angle per distance bin is r_min
+    (r_max).
+    """
+    voxels = len(centroids)
+    subdivisions = _RSD_SUBDIVISIONS
+    pairs = cKDTree(centroids.astype(np.float64)).sparse_distance_matrix(
+        cKDTree(points.astype(np.float64)), search_radius * (1 + 1e-6), output_type="ndarray")
+    voxel, point = pairs["i"].astype(np.intp), pairs["j"].astype(np.intp)
+    offsets = [centroids[voxel, axis] - points[point, axis] for axis in range(3)]
+    inside = within_radius_float32(offsets, search_radius)
+    voxel, point = voxel[inside], point[inside]
+    dx, dy, dz = (offset[inside] for offset in offsets)
+    squared = (dx * dx + dy * dy) + dz * dz  # float32, as FLANN sums it
+
+    reference = _FlannTraversal(points).first_found(centroids[voxel], voxel, point, voxels)
+    neighbourhood_sizes = np.bincount(voxel, minlength=voxels)
+    others = point != reference[voxel]
+    voxel, point, squared = voxel[others], point[others], squared[others]
+
+    reference_normals = normals[reference[voxel]]
+    cosine = ((normals[point, 0] * reference_normals[:, 0] + normals[point, 1] * reference_normals[:, 1])
+              + normals[point, 2] * reference_normals[:, 2]).astype(np.float64)
+    angle = np.arccos(np.clip(cosine, -1.0, 1.0))
+    angle = np.where(angle > np.pi / 2, np.pi - angle, angle)  # the orientation of a normal is ignored
+    distance = np.sqrt(squared.astype(np.float64))
+    distance_bin = np.floor(subdivisions * distance / search_radius)
+    kept = (distance <= search_radius) & (distance_bin < subdivisions)
+    cell = voxel[kept] * subdivisions + distance_bin[kept].astype(np.intp)
+    angle = angle[kept]
+
+    smallest = np.full(voxels * subdivisions, np.inf)
+    largest = np.full(voxels * subdivisions, -np.inf)
+    smallest[::subdivisions] = 0.0  # PCL starts the first distance bin at (0, 0)
+    largest[::subdivisions] = 0.0
+    np.minimum.at(smallest, cell, angle)
+    np.maximum.at(largest, cell, angle)
+    smallest = smallest.reshape(voxels, subdivisions)
+    largest = largest.reshape(voxels, subdivisions)
+
+    # Least squares fit of distance = radius * angle through the origin, summed bin by bin as PCL does.
+    min_squares = np.zeros(voxels)
+    min_products = np.zeros(voxels)
+    max_squares = np.zeros(voxels)
+    max_products = np.zeros(voxels)
+    for bin_index in range(subdivisions):
+        present = largest[:, bin_index] >= 0
+        middle = (bin_index + 0.5) * search_radius / subdivisions
+        low = np.where(present, smallest[:, bin_index], 0.0)
+        high = np.where(present, largest[:, bin_index], 0.0)
+        min_squares += low * low
+        min_products += low * middle
+        max_squares += high * high
+        max_products += high * middle
+    with np.errstate(divide="ignore", invalid="ignore"):
+        min_radius = np.where(min_squares == 0, _RSD_PLANE_RADIUS,
+                              np.minimum(min_products / min_squares, _RSD_PLANE_RADIUS)).astype(_F32)
+        max_radius = np.where(max_squares == 0, _RSD_PLANE_RADIUS,
+                              np.minimum(max_products / max_squares, _RSD_PLANE_RADIUS)).astype(_F32)
+    # PCL's correction of the estimate's systematic error (tuned for 5 subdivisions).
+    min_radius = min_radius * _F32(1.1)
+    max_radius = max_radius * _F32(0.9)
+    r_min = np.minimum(min_radius, max_radius)
+    r_max = np.maximum(min_radius, max_radius)
+    too_few = neighbourhood_sizes < 2
+    r_min[too_few] = 0
+    r_max[too_few] = 0
+    return r_min, r_max
+
+
+def surface_classes(r_min: np.ndarray, r_max: np.ndarray) -> np.ndarray:
+    """pcl::GRSDEstimation::getSimpleType with its default thresholds: indices into SURFACE_CLASSES."""
+    r_min = np.asarray(r_min, dtype=_F32)
+    r_max = np.asarray(r_max, dtype=_F32)
+    return np.select(
+        [r_min > 0.100, r_max > 0.175, r_min < 0.015, (r_max - r_min) < 0.050],
+        [1, 2, 0, 3], default=4)
+
+
+# The 26 neighbouring cells of a voxel.
+_NEIGHBOUR_CELLS = np.array([(i, j, k) for k in (-1, 0, 1) for j in (-1, 0, 1) for i in (-1, 0, 1)
+                             if (i, j, k) != (0, 0, 0)], dtype=np.int64)
+
+
+def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05) -> np.ndarray:
+    """PCL 1.13's GRSD (``GRSDEstimation`` with ``setRadiusSearch(radius)``) of a cluster, shape (21,).
+
+    The cloud is voxelised at ``radius``; each voxel gets a surface class from its RSD radii; the result
+    counts, for every pair of classes {a, b} (a <= b, in SURFACE_CLASSES order, "empty" last), how often a
+    voxel of one class has a voxel of the other among its 26 neighbours (a pair of the same class counts
+    twice, once from each side, as in PCL). Points without a finite normal are left out.
+    """
+    points, normals = _finite_cloud(points, normals)
+    if len(points) == 0:
+        raise ValueError("GRSD needs at least one point with a normal")
+    centroids, occupied, lower, upper, multipliers = _voxel_grid(points, radius)
+    search_radius = max(radius, np.sqrt(3.0) * radius / 2)
+    r_min, r_max = _principal_radii(centroids, points, normals, search_radius)
+    classes = surface_classes(r_min, r_max)
+
+    inverse = _F32(1.0) / _F32(radius)
+    cells = np.floor(centroids * inverse).astype(np.int64)  # (V, 3), as getNeighborCentroidIndices does
+    neighbours = cells[:, None, :] + _NEIGHBOUR_CELLS[None, :, :]  # (V, 26, 3)
+    in_grid = ((neighbours >= lower) & (neighbours <= upper)).all(axis=2)
+    linear = (neighbours - lower) @ multipliers
+    position = np.clip(np.searchsorted(occupied, linear), 0, len(occupied) - 1)
+    found = in_grid & (occupied[position] == linear)
+    neighbour_classes = np.where(found, classes[position], _EMPTY)
+    source_classes = np.broadcast_to(classes[:, None], neighbour_classes.shape)
+    size = len(SURFACE_CLASSES)
+    transitions = np.bincount((source_classes * size + neighbour_classes).ravel(),
+                              minlength=size * size).reshape(size, size)
+    symmetric = transitions + transitions.T
+    rows, columns = np.triu_indices(size)
+    return symmetric[rows, columns].astype(np.float64)

@@ -1,0 +1,138 @@
+"""Surface normals by radius PCA, like PCL's ``NormalEstimation`` (the normals under VFH and GRSD).
+
+For every point, the neighbours within ``radius`` (the point itself included) give a covariance matrix; the
+eigenvector of its smallest eigenvalue is the normal, flipped to face the viewpoint, and the surface
+variation λ0 / (λ0 + λ1 + λ2) is the curvature. Points with fewer than 3 neighbours get NaN, as in PCL.
+
+The neighbourhood sums are accumulated over the k-d tree's neighbour pairs with ``np.bincount``, so there is
+no Python loop over points; coordinates are taken relative to each query point, which keeps the one-pass
+covariance accurate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = ["estimate_normals", "neighbour_pairs", "smallest_eigenpairs", "within_radius_float32"]
+
+# Upper-triangle entries of a 3x3 symmetric matrix, in the order the sums are kept.
+_ROWS = np.array([0, 0, 0, 1, 1, 2])
+_COLUMNS = np.array([0, 1, 2, 1, 2, 2])
+
+
+def within_radius_float32(offsets: tuple[np.ndarray, np.ndarray, np.ndarray], radius: float) -> np.ndarray:
+    """Which offsets (dx, dy, dz) are inside ``radius`` the way PCL's FLANN search decides it: the squared
+    distance summed in float32, x first, strictly below float32(radius²)."""
+    dx, dy, dz = (np.asarray(axis, dtype=np.float32) for axis in offsets)
+    squared = (dx * dx + dy * dy) + dz * dz
+    return squared < np.float32(radius * radius)
+
+
+def neighbour_pairs(points: np.ndarray, radius: float) -> np.ndarray:
+    """All pairs (i, j), i < j, of ``points`` (N, 3) closer than ``radius``, as an (M, 2) int array.
+
+    Distances are judged like PCL (float32 coordinates, strict inequality), so that points right at the
+    radius, common on a voxel-grid-filtered cloud, count as PCL counts them.
+    """
+    single = np.asarray(points, dtype=np.float32)
+    tree = cKDTree(single.astype(np.float64))
+    pairs = tree.query_pairs(radius * (1 + 1e-6), output_type="ndarray")
+    first, second = pairs[:, 0], pairs[:, 1]
+    inside = within_radius_float32(tuple(single[second, axis] - single[first, axis] for axis in range(3)),
+                                   radius)
+    return pairs[inside]
+
+
+def smallest_eigenpairs(covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (K, 3), ascending, and the unit eigenvector of the smallest one (K, 3), of symmetric
+    3x3 matrices (K, 3, 3), in closed form (trigonometric solution, eigenvector as the widest cross product
+    of two rows of A - λ0 I). Near-degenerate matrices, where that is inaccurate, go to ``np.linalg.eigh``.
+    """
+    count = len(covariance)
+    scale = np.abs(covariance).reshape(count, 9).max(axis=1)
+    scale[scale == 0] = 1.0
+    a = covariance / scale[:, None, None]
+    a00, a11, a22 = a[:, 0, 0], a[:, 1, 1], a[:, 2, 2]
+    a01, a02, a12 = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
+    mean = (a00 + a11 + a22) / 3
+    off_diagonal = a01 * a01 + a02 * a02 + a12 * a12
+    spread = np.sqrt(((a00 - mean) ** 2 + (a11 - mean) ** 2 + (a22 - mean) ** 2 + 2 * off_diagonal) / 6)
+    safe = np.where(spread > 0, spread, 1.0)
+    b00, b11, b22 = (a00 - mean) / safe, (a11 - mean) / safe, (a22 - mean) / safe
+    b01, b02, b12 = a01 / safe, a02 / safe, a12 / safe
+    half_det = (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+                + b02 * (b01 * b12 - b11 * b02)) / 2
+    angle = np.arccos(np.clip(half_det, -1.0, 1.0)) / 3
+    largest = mean + 2 * spread * np.cos(angle)
+    smallest = mean + 2 * spread * np.cos(angle + 2 * np.pi / 3)
+    middle = 3 * mean - largest - smallest
+    eigenvalues = np.stack([smallest, middle, largest], axis=1)
+
+    rows = a - smallest[:, None, None] * np.eye(3)
+    crosses = np.stack([np.cross(rows[:, 0], rows[:, 1]), np.cross(rows[:, 0], rows[:, 2]),
+                        np.cross(rows[:, 1], rows[:, 2])], axis=1)  # (K, 3 pairs, 3)
+    lengths = np.einsum("kpi,kpi->kp", crosses, crosses)
+    widest = lengths.argmax(axis=1)
+    vector = crosses[np.arange(count), widest]
+    length = np.sqrt(lengths[np.arange(count), widest])
+    degenerate = (middle - smallest < 1e-5 * np.maximum(largest, 1e-300)) | (length == 0)
+    vector /= np.where(length > 0, length, 1.0)[:, None]
+    if degenerate.any():
+        values, vectors = np.linalg.eigh(a[degenerate])
+        eigenvalues[degenerate] = values
+        vector[degenerate] = vectors[:, :, 0]
+    return eigenvalues * scale[:, None], vector
+
+
+def estimate_normals(points: np.ndarray, radius: float = 0.03,
+                     viewpoint: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Normals (N, 3) and curvature (N,) of ``points`` (N, 3); NaN rows for non-finite points and for
+    points with fewer than 3 neighbours within ``radius``."""
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"points must be (N, 3), got {points.shape}")
+    count = len(points)
+    normals = np.full((count, 3), np.nan)
+    curvature = np.full(count, np.nan)
+    finite = np.flatnonzero(np.isfinite(points).all(axis=1))
+    if len(finite) < 3:
+        return normals, curvature
+    cloud = points[finite]
+    size = len(cloud)
+
+    pairs = neighbour_pairs(cloud, radius)
+    first, second = pairs[:, 0], pairs[:, 1]
+    coordinates = [np.ascontiguousarray(cloud[:, axis]) for axis in range(3)]
+    # (M,) per axis: the second point seen from the first; the reverse offset is its negative.
+    offsets = [coordinate[second] - coordinate[first] for coordinate in coordinates]
+    neighbours = 1 + np.bincount(first, minlength=size) + np.bincount(second, minlength=size)
+    sums = np.empty((size, 3))
+    for axis in range(3):
+        sums[:, axis] = (np.bincount(first, offsets[axis], minlength=size)
+                         - np.bincount(second, offsets[axis], minlength=size))
+    products = np.empty((size, 6))
+    for entry, (row, column) in enumerate(zip(_ROWS, _COLUMNS, strict=True)):
+        weights = offsets[row] * offsets[column]
+        products[:, entry] = (np.bincount(first, weights, minlength=size)
+                              + np.bincount(second, weights, minlength=size))
+
+    mean = sums / neighbours[:, None]
+    covariance = np.empty((size, 3, 3))
+    upper = products / neighbours[:, None] - mean[:, _ROWS] * mean[:, _COLUMNS]
+    covariance[:, _ROWS, _COLUMNS] = upper
+    covariance[:, _COLUMNS, _ROWS] = upper
+    eigenvalues, normal = smallest_eigenpairs(covariance)
+    eigenvalues = np.clip(eigenvalues, 0.0, None)
+    total = eigenvalues.sum(axis=1)
+    variation = np.divide(eigenvalues[:, 0], total, out=np.zeros(size), where=total > 0)
+
+    towards_viewpoint = np.asarray(viewpoint, dtype=np.float64) - cloud
+    flip = np.einsum("ij,ij->i", towards_viewpoint, normal) < 0
+    normal[flip] *= -1
+
+    enough = neighbours >= 3
+    normals[finite[enough]] = normal[enough]
+    curvature[finite[enough]] = variation[enough]
+    return normals, curvature

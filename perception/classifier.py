@@ -1,0 +1,413 @@
+"""Object categories from cluster features: an RBF support vector machine (paper, section 4.1).
+
+The paper trains LIBSVM on the VFH + GRSD vectors of labelled single-object views; scikit-learn's
+:class:`~sklearn.svm.SVC` *is* LIBSVM. :class:`CategoryClassifier` standardises the features, picks C and
+gamma by a grid search with stratified cross-validation and fits an RBF SVC with Platt-scaled
+probabilities, whose largest value is the confidence. "If the SVM is not able to classify a cluster, it is
+not further processed": a cluster whose confidence is below ``threshold`` is rejected (category ``None``).
+
+The feature vector
+------------------
+:func:`descriptor` is the paper's VFH + GRSD (329 values, :func:`perception.features.features`) followed by
+a small shape descriptor (:data:`SHAPE_LENGTH` values: the cluster's height, its footprint's two extents,
+and, in 10 cm bands from its top down, the share of its points and the width of the band). This is a
+deliberate addition to the paper: VFH is scale invariant and, on single partial views from 1-4 m, VFH +
+GRSD alone separate the seven categories only about 60 % of the time in cross-validation (a stool and a
+table, or the three small chairs, have similar normal distributions); with the shape descriptor, which
+needs the observer floor frame's "up" (y down), it is about 90 %. ``shape_weight=0`` gives the paper's
+features only. Histogram values are square-rooted (the Hellinger map, usual for histograms under an RBF
+kernel) and every column is standardised; the shape columns are then multiplied by ``shape_weight`` so
+that 23 values are not drowned by 329.
+
+A trained model is a file with its settings, not a pickle
+------------------------------------------------------------
+:meth:`CategoryClassifier.save` writes one ``.npz`` (read with ``allow_pickle=False``) holding
+
+- ``features`` (n, 352) float32 and ``labels`` (n,) unicode: the training set itself (raw descriptors);
+- ``settings``: a JSON document with the format version, the chosen ``C`` and ``gamma``, the grid, the
+  threshold, the :class:`~perception.features.FeatureSettings` the features were computed with, the
+  cross-validated accuracy and confusion matrix, and the library versions that fitted it.
+
+:meth:`CategoryClassifier.load` refits the scaler and the SVC on that training set with the stored C and
+gamma (no grid search). LIBSVM with a fixed ``random_state`` is deterministic, and a fit on a few hundred
+samples takes a fraction of a second, so this is both exact and cheap. It was preferred to storing the
+SVC's fitted arrays (support vectors, dual coefficients, Platt parameters) because rebuilding an SVC from
+those means writing scikit-learn's private attributes, which change between releases; the training set
+also lets a model be retrained with other settings or extended with new categories.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from perception.features import FEATURE_LENGTH, FeatureSettings, features
+
+__all__ = ["DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "SHAPE_LENGTH", "CategoryClassifier",
+           "ModelFormatError", "descriptor", "shape_descriptor"]
+
+FORMAT = "qsn3d-category-model"
+FORMAT_VERSION = 1
+
+# Normals on a 2 cm grid need a wider radius than PCL's 3 cm on a 1 cm grid to have enough neighbours.
+DEFAULT_FEATURE_SETTINGS = FeatureSettings(normal_radius=0.04, grsd_radius=0.05)
+
+DEFAULT_C_GRID = (1.0, 10.0, 100.0)
+# gamma for standardised ~350-dimensional vectors: 1/350 ~ 3e-3 is scikit-learn's "scale".
+DEFAULT_GAMMA_GRID = (1e-4, 3e-4, 1e-3, 3e-3)
+
+_BAND = 0.1  # metres: the height bands of the shape descriptor
+_BANDS = 10
+SHAPE_LENGTH = 3 + 2 * _BANDS
+DESCRIPTOR_LENGTH = FEATURE_LENGTH + SHAPE_LENGTH
+
+
+def shape_descriptor(points: np.ndarray) -> np.ndarray:
+    """(SHAPE_LENGTH,) of a cluster (M, 3) in the observer floor frame (y down): height, the footprint's
+    extents along its principal axes (2nd-98th percentile), then for each 10 cm band from the top the
+    share of the points in it and its width along the footprint's main axis (5th-95th percentile)."""
+    points = np.asarray(points, dtype=np.float64)
+    points = points[np.isfinite(points).all(axis=1)]
+    out = np.zeros(SHAPE_LENGTH)
+    if len(points) < 3:
+        return out
+    heights = -points[:, 1]
+    top, bottom = np.percentile(heights, [99.5, 0.5])
+    footprint = points[:, [0, 2]] - points[:, [0, 2]].mean(axis=0)
+    _, axes = np.linalg.eigh(footprint.T @ footprint)
+    along = footprint @ axes[:, ::-1]  # (M, 2), main axis first
+    low, high = np.percentile(along, [2, 98], axis=0)
+    out[0] = top - bottom
+    out[1:3] = high - low
+    band = np.clip(((top - heights) / _BAND).astype(np.int64), 0, _BANDS)  # _BANDS: below the last band
+    counts = np.bincount(band, minlength=_BANDS + 1)[:_BANDS]
+    out[3:3 + _BANDS] = counts / len(points)
+    order = np.lexsort((along[:, 0], band))  # by band, then along the main axis
+    starts = np.searchsorted(band[order], np.arange(_BANDS))
+    for index in np.flatnonzero(counts >= 5):  # 10 bands: a short loop, not one over points
+        values = along[order[starts[index]: starts[index] + counts[index]], 0]
+        out[3 + _BANDS + index] = values[int(0.95 * (len(values) - 1))] - values[int(0.05 * (len(values) - 1))]
+    return out
+
+
+def descriptor(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings | None = None) -> np.ndarray:
+    """(DESCRIPTOR_LENGTH,): the paper's VFH + GRSD of a floor-frame cluster, then its shape descriptor."""
+    return np.concatenate([features(points, normals, settings), shape_descriptor(points)])
+
+
+def thinned(points: np.ndarray, normals: np.ndarray | None, voxel: float | None,
+            ) -> tuple[np.ndarray, np.ndarray | None]:
+    """The cluster on a ``voxel`` grid: the mean point of each occupied cube (and, when given, the normal of
+    the cube's first point). Features on a 2 cm grid cost a quarter of those on the pipeline's 1 cm grid."""
+    points = np.asarray(points, dtype=np.float64)
+    keep = np.isfinite(points).all(axis=1)
+    if normals is not None:
+        normals = np.asarray(normals, dtype=np.float64)
+        keep &= np.isfinite(normals).all(axis=1)
+        normals = normals[keep]
+    points = points[keep]
+    if not voxel or len(points) == 0:
+        return points, normals
+    cells = np.floor(points / voxel).astype(np.int64)
+    _, first, inverse, counts = np.unique(cells, axis=0, return_index=True, return_inverse=True,
+                                          return_counts=True)
+    inverse = inverse.ravel()
+    means = np.stack([np.bincount(inverse, points[:, axis], len(counts)) for axis in range(3)], axis=1)
+    return means / counts[:, None], None if normals is None else normals[first]
+
+
+def cluster_descriptor(points: np.ndarray, normals: np.ndarray | None, settings: FeatureSettings,
+                       voxel: float | None) -> np.ndarray:
+    """Thin a floor-frame cluster to ``voxel``, estimate its normals unless given, and describe it."""
+    from perception.normals import estimate_normals
+
+    points, normals = thinned(points, normals, voxel)
+    if normals is None:
+        normals, _ = estimate_normals(points, settings.normal_radius, settings.viewpoint)
+    return descriptor(points, normals, settings)
+
+
+def _weighted(matrix: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    return matrix * weights
+
+
+def _hellinger(matrix: np.ndarray) -> np.ndarray:
+    """Square root of the histogram columns (VFH and GRSD are non-negative); shape columns untouched."""
+    out = np.array(matrix, dtype=np.float64)
+    out[:, :FEATURE_LENGTH] = np.sqrt(np.clip(out[:, :FEATURE_LENGTH], 0.0, None))
+    return out
+
+
+class ModelFormatError(ValueError):
+    """A file that is not a category model written by :meth:`CategoryClassifier.save`."""
+
+
+class CategoryClassifier:
+    """RBF SVC over standardised cluster features, with a confidence and a rejection threshold.
+
+    Parameters are only stored here (scikit-learn style); :meth:`fit` learns.
+
+    - ``C_grid``, ``gamma_grid``: the values tried by the grid search;
+    - ``cv``: number of stratified folds (reduced to the smallest class size when that is smaller);
+    - ``threshold``: clusters whose confidence (largest class probability) is below it are rejected;
+    - ``voxel``: clusters are thinned to this grid (metres) before their normals and features;
+    - ``shape_weight``: weight of the shape descriptor's standardised columns (0: the paper's features only);
+    - ``feature_settings``: how the features were (and must be) computed, stored with the model;
+    - ``random_state``: seeds the folds and LIBSVM's probability calibration.
+    """
+
+    def __init__(self, C_grid: Sequence[float] = DEFAULT_C_GRID, gamma_grid: Sequence[float] = DEFAULT_GAMMA_GRID,
+                 cv: int = 5, threshold: float = 0.5, shape_weight: float = 3.0, voxel: float | None = 0.02,
+                 feature_settings: FeatureSettings | None = None, random_state: int = 0) -> None:
+        self.C_grid = C_grid
+        self.gamma_grid = gamma_grid
+        self.cv = cv
+        self.threshold = threshold
+        self.shape_weight = shape_weight
+        self.voxel = voxel
+        self.feature_settings = feature_settings
+        self.random_state = random_state
+
+    # --- learning ----------------------------------------------------------------------------------------
+
+    def fit(self, X: np.ndarray, y: Sequence[str]) -> CategoryClassifier:
+        """Grid search over C and gamma (stratified k-fold accuracy), then a probability SVC on all of X."""
+        from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_predict
+
+        features_matrix, labels = self._checked_training_set(X, y)
+        folds = self._folds(labels)
+        search = GridSearchCV(
+            self._pipeline(1.0, 1e-3, probability=False),
+            {"svc__C": list(self.C_grid), "svc__gamma": list(self.gamma_grid)},
+            cv=StratifiedKFold(folds, shuffle=True, random_state=self.random_state),
+            scoring="accuracy", refit=False, n_jobs=1)
+        search.fit(features_matrix, labels)
+        self.C_ = float(search.best_params_["svc__C"])
+        self.gamma_ = float(search.best_params_["svc__gamma"])
+        # Cross-validated predictions with the chosen C and gamma: what training reports.
+        predicted = cross_val_predict(
+            self._pipeline(self.C_, self.gamma_, probability=False), features_matrix, labels,
+            cv=StratifiedKFold(folds, shuffle=True, random_state=self.random_state))
+        self.cv_accuracy_ = float(np.mean(predicted == labels))
+        self.classes_ = np.unique(labels)
+        self.cv_confusion_ = _confusion(labels, predicted, self.classes_)
+        self._fit_final(features_matrix, labels)
+        return self
+
+    def _fit_final(self, features_matrix: np.ndarray, labels: np.ndarray) -> None:
+        self.training_features_ = features_matrix
+        self.training_labels_ = labels
+        pipeline = self._pipeline(self.C_, self.gamma_, probability=True)
+        pipeline.fit(features_matrix, labels)
+        self.pipeline_ = pipeline
+        self.classes_ = np.asarray(pipeline.classes_)
+
+    def _pipeline(self, C: float, gamma: float, probability: bool):
+        """Hellinger map, standardisation, shape weighting, RBF SVC; with ``probability`` the SVC is wrapped
+        in a sigmoid (Platt) calibration fitted on cross-validated decisions, as LIBSVM's ``-b 1`` does."""
+        from sklearn.calibration import CalibratedClassifierCV
+        from sklearn.model_selection import StratifiedKFold
+        from sklearn.pipeline import Pipeline
+        from sklearn.preprocessing import FunctionTransformer, StandardScaler
+        from sklearn.svm import SVC
+
+        weights = np.ones(DESCRIPTOR_LENGTH)
+        weights[FEATURE_LENGTH:] = self.shape_weight
+        svc = SVC(kernel="rbf", C=C, gamma=gamma, random_state=self.random_state)
+        if probability:
+            folds = self._folds(self.training_labels_) if hasattr(self, "training_labels_") else self.cv
+            svc = CalibratedClassifierCV(
+                svc, method="sigmoid", ensemble=False,
+                cv=StratifiedKFold(folds, shuffle=True, random_state=self.random_state))
+        return Pipeline([("hellinger", FunctionTransformer(_hellinger)),
+                         ("scale", StandardScaler()),
+                         ("weight", FunctionTransformer(_weighted, kw_args={"weights": weights})),
+                         ("svc", svc)])
+
+    def _folds(self, labels: np.ndarray) -> int:
+        smallest = int(np.unique(labels, return_counts=True)[1].min())
+        if smallest < 2:
+            raise ValueError("every category needs at least 2 training views for cross-validation")
+        return max(2, min(self.cv, smallest))
+
+    @staticmethod
+    def _checked_training_set(X: np.ndarray, y: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        features_matrix = np.asarray(X, dtype=np.float64)
+        labels = np.asarray([str(label) for label in y])
+        if features_matrix.ndim != 2 or features_matrix.shape[1] != DESCRIPTOR_LENGTH:
+            raise ValueError(f"features must be (n, {DESCRIPTOR_LENGTH}) descriptors, got {features_matrix.shape}")
+        if len(features_matrix) != len(labels):
+            raise ValueError(f"{len(features_matrix)} feature vectors but {len(labels)} labels")
+        if not np.isfinite(features_matrix).all():
+            raise ValueError("training features hold NaN or infinite values")
+        if len(np.unique(labels)) < 2:
+            raise ValueError("training needs views of at least 2 categories")
+        return features_matrix, labels
+
+    # --- answering ---------------------------------------------------------------------------------------
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "pipeline_"):
+            raise RuntimeError("the classifier is not fitted: call fit() or load() first")
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """(n, n_classes) class probabilities, columns in ``classes_`` order."""
+        self._check_fitted()
+        features_matrix = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        return self.pipeline_.predict_proba(features_matrix)
+
+    def predict_with_confidence(self, X: np.ndarray, reject: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Labels (n,) object array and confidences (n,) float; with ``reject`` a label whose confidence is
+        below ``threshold`` is ``None`` (the cluster is not further processed, paper section 4.1)."""
+        probabilities = self.predict_proba(X)
+        best = probabilities.argmax(axis=1)
+        confidences = probabilities[np.arange(len(best)), best]
+        labels = self.classes_[best].astype(object)
+        if reject:
+            labels[confidences < self.threshold] = None
+        return labels, confidences
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Best labels (n,), without rejection."""
+        return self.predict_with_confidence(X, reject=False)[0]
+
+    def classify_cluster(self, points: np.ndarray, normals: np.ndarray | None = None) -> tuple[str, float] | None:
+        """``(category, confidence)`` of one cluster, or None when it is rejected or has too few normals.
+
+        ``points`` and ``normals`` (N, 3) must be in the observer floor frame (origin at the camera, y down):
+        the shape descriptor needs to know which way is up.
+        """
+        self._check_fitted()
+        try:
+            vector = self.cluster_descriptor(points, normals)
+        except ValueError:  # fewer than 2 points with a normal
+            return None
+        if not np.isfinite(vector).all():
+            return None
+        labels, confidences = self.predict_with_confidence(vector[None, :])
+        if labels[0] is None:
+            return None
+        return str(labels[0]), float(confidences[0])
+
+    __call__ = classify_cluster
+
+    @property
+    def settings(self) -> FeatureSettings:
+        return self.feature_settings or DEFAULT_FEATURE_SETTINGS
+
+    def cluster_descriptor(self, points: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
+        """The descriptor of one floor-frame cluster as this model computes it: thinned to ``voxel``, normals
+        estimated (radius ``settings.normal_radius``, towards the camera at the origin) unless given."""
+        return cluster_descriptor(points, normals, self.settings, self.voxel)
+
+    # --- the model file ----------------------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the model file (see the module docstring); float32 features keep it small."""
+        import scipy
+        import sklearn
+
+        self._check_fitted()
+        settings = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "C": self.C_,
+            "gamma": self.gamma_,
+            "C_grid": [float(c) for c in self.C_grid],
+            "gamma_grid": [float(g) for g in self.gamma_grid],
+            "cv": int(self.cv),
+            "threshold": float(self.threshold),
+            "shape_weight": float(self.shape_weight),
+            "voxel": None if not self.voxel else float(self.voxel),
+            "random_state": int(self.random_state),
+            "feature_settings": self.settings.to_dict(),
+            "descriptor": {"vfh_grsd": FEATURE_LENGTH, "shape": SHAPE_LENGTH, "frame": "observer floor frame"},
+            "classes": [str(c) for c in self.classes_],
+            "cv_accuracy": getattr(self, "cv_accuracy_", None),
+            "cv_confusion": None if getattr(self, "cv_confusion_", None) is None
+            else self.cv_confusion_.tolist(),
+            "fitted_with": {"numpy": np.__version__, "scipy": scipy.__version__, "scikit-learn": sklearn.__version__},
+        }
+        path = Path(path)
+        with open(path, "wb") as out:  # an open file keeps numpy from appending ".npz" to the name
+            np.savez_compressed(out, features=self.training_features_.astype(np.float32),
+                                labels=np.asarray(self.training_labels_, dtype=str),
+                                settings=np.asarray(json.dumps(settings)))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], threshold: float | None = None) -> CategoryClassifier:
+        """Read a model file and refit its SVC with the stored C and gamma (deterministic, well under a
+        second). ``threshold`` overrides the stored rejection threshold."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                settings = json.loads(str(archive["settings"][()]))
+                features_matrix = np.asarray(archive["features"], dtype=np.float64)
+                labels = np.asarray(archive["labels"], dtype=str)
+        except FileNotFoundError:
+            raise ModelFormatError(f"{path}: no such model file") from None
+        except (OSError, ValueError, KeyError, json.JSONDecodeError) as error:
+            raise ModelFormatError(f"{path}: not a qsn3d category model ({type(error).__name__}: {error})") from None
+        if not isinstance(settings, dict) or settings.get("format") != FORMAT:
+            raise ModelFormatError(f"{path}: not a qsn3d category model")
+        if settings.get("format_version") != FORMAT_VERSION:
+            raise ModelFormatError(f"{path}: model format version {settings.get('format_version')} is not "
+                                   f"supported (this qsn3d reads version {FORMAT_VERSION})")
+        try:
+            model = cls(C_grid=tuple(settings["C_grid"]), gamma_grid=tuple(settings["gamma_grid"]),
+                        cv=int(settings["cv"]),
+                        threshold=float(settings["threshold"] if threshold is None else threshold),
+                        shape_weight=float(settings["shape_weight"]),
+                        voxel=None if settings.get("voxel") is None else float(settings["voxel"]),
+                        feature_settings=FeatureSettings.from_dict(settings["feature_settings"]),
+                        random_state=int(settings["random_state"]))
+            model.C_, model.gamma_ = float(settings["C"]), float(settings["gamma"])
+            checked_features, checked_labels = cls._checked_training_set(features_matrix, labels)
+        except (KeyError, TypeError, ValueError) as error:
+            raise ModelFormatError(f"{path}: damaged model file ({error})") from None
+        model.cv_accuracy_ = settings.get("cv_accuracy")
+        confusion = settings.get("cv_confusion")
+        model._fit_final(checked_features, checked_labels)
+        model.cv_confusion_ = None if confusion is None else np.asarray(confusion, dtype=int)
+        return model
+
+    def describe(self) -> dict[str, Any]:
+        """A summary for people: classes, C, gamma, threshold, training size and cross-validated accuracy."""
+        self._check_fitted()
+        counts = dict(zip(*np.unique(self.training_labels_, return_counts=True), strict=True))
+        return {"classes": [str(c) for c in self.classes_], "C": self.C_, "gamma": self.gamma_,
+                "threshold": self.threshold, "views": {str(k): int(v) for k, v in counts.items()},
+                "cv_accuracy": getattr(self, "cv_accuracy_", None)}
+
+
+def _confusion(truth: np.ndarray, predicted: np.ndarray, classes: np.ndarray) -> np.ndarray:
+    """(k, k) counts: row = true class, column = predicted class, in ``classes`` order."""
+    index = {label: i for i, label in enumerate(classes)}
+    matrix = np.zeros((len(classes), len(classes)), dtype=int)
+    np.add.at(matrix, ([index[t] for t in truth], [index[p] for p in predicted]), 1)
+    return matrix
+
+
+def confusion_matrix(truth: Sequence[Any], predicted: Sequence[Any], classes: Sequence[Any]) -> np.ndarray:
+    """Public helper for reports: counts with rows = truth, columns = prediction; unknown labels skipped."""
+    index = {label: i for i, label in enumerate(classes)}
+    matrix = np.zeros((len(classes), len(classes)), dtype=int)
+    for t, p in zip(truth, predicted, strict=True):
+        if t in index and p in index:
+            matrix[index[t], index[p]] += 1
+    return matrix
+
+
+def format_confusion(matrix: np.ndarray, classes: Sequence[str], extra_columns: Sequence[str] = ()) -> str:
+    """The confusion matrix as an aligned text table (rows: truth, columns: prediction)."""
+    names = [str(c) for c in classes] + list(extra_columns)
+    width = max(6, *(len(n) for n in names)) + 1
+    lines = ["truth \\ predicted".ljust(width + 4) + "".join(n[:width - 1].rjust(width) for n in names)]
+    for name, row in zip(classes, matrix, strict=False):
+        lines.append(str(name).ljust(width + 4) + "".join(str(int(v)).rjust(width) for v in row))
+    return "\n".join(lines)

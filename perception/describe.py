@@ -1,0 +1,312 @@
+"""Live mode end to end (paper, Fig. 5): a capture file in, perceived objects, facts and narratives out.
+
+:func:`perceive_file` reads a capture and returns the perceived objects as a scene (the format of
+:mod:`kb.scene_format`, observer floor frame). It accepts
+
+- point clouds: PCD (ascii, binary, binary_compressed) and PLY, in the camera optical frame (x right, y
+  down, z forward, metres), organised or not;
+- depth images: 16-bit PNG or PGM (NYU style), 32-bit TIFF or ``.npy``, back-projected with pinhole
+  intrinsics: ``options={"intrinsics": PATH}``, else an ``*_intrinsics*.json`` beside the image whose name
+  starts the image's name (``nyu_diningroom_intrinsics.json`` for ``nyu_diningroom_f5_depth.pgm``), else
+  Kinect v1's; the depth scale (units per metre) comes from ``options["depth_scale"]``, the intrinsics
+  file, or 1000 (millimetres);
+- layouts (``*.layout.json``, see :mod:`perception.synth`): rendered on the fly as a synthetic Kinect v1
+  frame (seed ``options["seed"]``, default 0), then perceived like a capture. This is how ``make demo``
+  describes a bundled scene without a multi-megabyte cloud in the repository.
+
+Each cluster of the segmentation (:func:`perception.pipeline.segment`) is classified by a
+:class:`~perception.classifier.CategoryClassifier` on its floor-frame points; a cluster the classifier
+rejects (confidence below its threshold) is not further processed, as in the paper (section 4.1), and
+only counted.
+
+:func:`describe` adds what the knowledge base derives (:func:`kb.api.derive`, facts as Prolog clauses) and
+narratives A and B (:func:`kb.narrative.narratives`, when that module exists).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from perception.classifier import CategoryClassifier
+from perception.cloud_io import (
+    DEFAULT_MAX_POINTS,
+    CameraIntrinsics,
+    CloudFormatError,
+    read_cloud,
+    read_depth_image,
+    read_intrinsics,
+)
+
+__all__ = [
+    "DEPTH_SUFFIXES",
+    "LAYOUT_SUFFIX",
+    "Perceived",
+    "describe",
+    "load_model",
+    "perceive_file",
+    "perceive_points",
+    "read_points",
+]
+
+DEPTH_SUFFIXES = (".png", ".pgm", ".tif", ".tiff", ".npy")
+LAYOUT_SUFFIX = ".layout.json"
+
+# Perception options and their defaults (``options`` of perceive_file / describe).
+DEFAULT_OPTIONS: dict[str, Any] = {
+    "intrinsics": None,  # depth images: a CameraIntrinsics or a path to an intrinsics JSON
+    "depth_scale": None,  # depth images: units per metre
+    "seed": 0,  # layouts: the rendering seed; and the RANSAC seed of the segmentation
+    "threshold": None,  # overrides the model's rejection threshold
+    "max_points": DEFAULT_MAX_POINTS,
+    "segment": None,  # keyword arguments for perception.pipeline.segment
+}
+
+
+class DescribeError(ValueError):
+    """Input that cannot be described (reported as one line, exit status 2, by the command line)."""
+
+
+@dataclass
+class Perceived:
+    """What perception made of a capture: the scene and how it was obtained."""
+
+    scene: dict[str, Any]  # scene format: {"id", "objects": [...]} (and "params" when given)
+    points: int  # points read from the file (NaN rows of an organised cloud included)
+    rejected: list[dict[str, Any]] = field(default_factory=list)  # clusters not recognised: centre, size, best
+    camera_height: float | None = None
+    timings: dict[str, float] = field(default_factory=dict)  # stage -> milliseconds
+
+
+@contextmanager
+def _timed(timings: dict[str, float], stage: str) -> Iterator[None]:
+    start = time.perf_counter()
+    yield
+    timings[stage] = timings.get(stage, 0.0) + 1000.0 * (time.perf_counter() - start)
+
+
+# --- the model ------------------------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=4)
+def _load_cached(path: str, modified: float, size: int) -> CategoryClassifier:
+    return CategoryClassifier.load(path)
+
+
+def load_model(model: CategoryClassifier | str | os.PathLike[str] | None = None) -> CategoryClassifier:
+    """A classifier: ``model`` itself, the model file at ``model``, or the default model (the bundled one
+    in ``models/``, else one trained once on synthetic views and cached under ``.local/``). Files are
+    loaded once per process (keyed by path, size and modification time)."""
+    if isinstance(model, CategoryClassifier):
+        return model
+    if model is None:
+        from perception.training import default_model_path
+
+        path = default_model_path()
+        if not path.exists():
+            from perception.training import default_model
+
+            default_model()
+    else:
+        path = Path(model)
+    try:
+        status = os.stat(path)
+    except FileNotFoundError:
+        raise DescribeError(f"{path}: no such model file") from None
+    return _load_cached(str(Path(path).resolve()), status.st_mtime, status.st_size)
+
+
+# --- reading -------------------------------------------------------------------------------------------
+
+
+def _is_layout(path: Path) -> bool:
+    return path.name.lower().endswith(LAYOUT_SUFFIX) or path.suffix.lower() == ".json"
+
+
+def _sibling_intrinsics(path: Path) -> Path | None:
+    """An ``<prefix>_intrinsics*.json`` beside a depth image whose name starts with ``<prefix>``."""
+    best: Path | None = None
+    for candidate in path.parent.glob("*intrinsics*.json"):
+        prefix = candidate.name.split("_intrinsics")[0].split("intrinsics")[0].rstrip("_-")
+        if prefix and path.name.startswith(prefix) and (best is None or len(candidate.name) > len(best.name)):
+            best = candidate
+    return best
+
+
+def read_points(path: str | os.PathLike[str], options: dict[str, Any] | None = None) -> np.ndarray:
+    """The camera-frame points (N, 3) of a capture file (cloud, depth image or layout), NaN rows allowed."""
+    options = {**DEFAULT_OPTIONS, **(options or {})}
+    path = Path(path)
+    if not path.exists():
+        raise DescribeError(f"{path}: no such file")
+    if path.is_dir():
+        raise DescribeError(f"{path}: is a directory, not a point cloud")
+    if _is_layout(path):
+        return _render_layout_file(path, int(options["seed"]))
+    if path.suffix.lower() in DEPTH_SUFFIXES:
+        intrinsics = options["intrinsics"]
+        if intrinsics is None:
+            sibling = _sibling_intrinsics(path)
+            intrinsics = read_intrinsics(sibling) if sibling is not None else None
+        elif not isinstance(intrinsics, CameraIntrinsics):
+            intrinsics = read_intrinsics(intrinsics)
+        cloud = read_depth_image(path, intrinsics, options["depth_scale"])
+    else:
+        cloud = read_cloud(path, max_points=int(options["max_points"]))
+    if len(cloud) > int(options["max_points"]):
+        raise CloudFormatError(f"{path}: {len(cloud)} points is over the limit of {options['max_points']}")
+    return cloud.points
+
+
+def _render_layout_file(path: Path, seed: int) -> np.ndarray:
+    from perception import synth
+
+    try:
+        layout = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise DescribeError(f"{path}: not a UTF-8 layout JSON") from None
+    except json.JSONDecodeError as error:
+        raise DescribeError(f"{path}: invalid JSON ({error.msg} at line {error.lineno})") from None
+    if not isinstance(layout, dict) or not isinstance(layout.get("objects"), list):
+        raise DescribeError(f"{path}: a layout is a JSON object with 'objects' (see perception/synth.py)")
+    if layout["objects"] and all(isinstance(item, dict) and "centre" in item for item in layout["objects"]):
+        try:  # a scene file (scene format): re-created as a layout in a room with the default walls
+            layout = synth.layout_from_scene(layout, walls=layout.get("walls", True))
+        except (KeyError, TypeError, ValueError) as error:
+            raise DescribeError(f"{path}: cannot render this scene ({error})") from None
+    for index, item in enumerate(layout["objects"]):
+        if not isinstance(item, dict) or not {"category", "x", "z"} <= item.keys():
+            raise DescribeError(f"{path}: objects[{index}] needs 'category', 'x' and 'z' (a layout, not a scene)")
+        if item["category"] not in synth.FURNITURE:
+            raise DescribeError(f"{path}: objects[{index}] has unknown category {item['category']!r} "
+                                f"(known: {', '.join(synth.CATEGORIES)})")
+    try:
+        points, _ = synth.render_layout(layout, seed)
+    except (KeyError, TypeError) as error:
+        raise DescribeError(f"{path}: bad layout ({type(error).__name__}: {error})") from None
+    return points
+
+
+# --- perceiving ----------------------------------------------------------------------------------------
+
+
+def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
+                    options: dict[str, Any] | None = None, scene_id: str = "scene") -> Perceived:
+    """Perceive a camera-frame cloud (N, 3): segmentation, then the category of each cluster."""
+    from perception.pipeline import perceived_object, segment
+
+    options = {**DEFAULT_OPTIONS, **(options or {})}
+    timings: dict[str, float] = {}
+    segmentation = segment(points, seed=int(options["seed"]), **(options["segment"] or {}))
+    classifier = load_model(model)  # after the segmentation: bad input fails before a model is loaded
+    timings.update({stage: value for stage, value in segmentation.timings.items() if stage != "total"})
+    threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
+    objects: list[dict[str, Any]] = []
+    rejected: list[dict[str, Any]] = []
+    with _timed(timings, "classify"):
+        for cluster in segmentation.clusters:
+            try:
+                vector = classifier.cluster_descriptor(cluster.points)
+            except ValueError:  # too few points with a normal to describe
+                vector = None
+            if vector is None or not np.isfinite(vector).all():
+                best, confidence = None, 0.0
+            else:
+                labels, confidences = classifier.predict_with_confidence(vector[None, :], reject=False)
+                best, confidence = str(labels[0]), float(confidences[0])
+            if best is not None and confidence >= threshold:
+                objects.append(perceived_object(cluster, len(objects), best, confidence))
+            else:  # "not further processed" (section 4.1): only counted
+                unknown = perceived_object(cluster, len(rejected), best or "unknown", confidence)
+                rejected.append({key: unknown[key] for key in ("category", "confidence", "centre", "size")})
+    scene = {"id": scene_id, "objects": objects}
+    return Perceived(scene, len(points), rejected, segmentation.camera_height, timings)
+
+
+def perceive_file(path: str | os.PathLike[str], model: CategoryClassifier | str | os.PathLike[str] | None = None,
+                  params: dict[str, Any] | None = None, *, options: dict[str, Any] | None = None,
+                  details: bool = False) -> dict[str, Any] | Perceived:
+    """The scene perceived in a capture file: ``{"id", "objects": [{"id", "category", "confidence",
+    "centre", "size", "facing"}]}`` in the observer floor frame. ``params`` (knowledge-base parameter
+    overrides, names as in kb/params.pl) are validated and stored as the scene's ``params``; ``options``
+    are perception options (see DEFAULT_OPTIONS). With ``details`` the whole :class:`Perceived` is
+    returned (rejected clusters, camera height, per-stage timings)."""
+    from kb.scene_format import validate_params
+
+    path = Path(path)
+    checked_params = validate_params(params)
+    start = time.perf_counter()
+    points = read_points(path, options)
+    read_ms = 1000.0 * (time.perf_counter() - start)
+    perceived = perceive_points(points, model, options, scene_id=_scene_id(path))
+    perceived.timings = {"read": read_ms, **perceived.timings}
+    if checked_params:
+        perceived.scene["params"] = checked_params
+    return perceived if details else perceived.scene
+
+
+def _scene_id(path: Path) -> str:
+    name = path.name
+    for suffix in (LAYOUT_SUFFIX, *DEPTH_SUFFIXES, ".pcd", ".ply", ".json"):
+        if name.lower().endswith(suffix):
+            name = name[: -len(suffix)]
+            break
+    return name or "scene"
+
+
+# --- describing ----------------------------------------------------------------------------------------
+
+
+def narratives_of(scene: dict[str, Any], params: dict[str, Any] | None = None,
+                  ) -> tuple[dict[str, str | None], str | None]:
+    """Narratives A and B of a scene, and a note when they cannot be produced (no kb.narrative yet)."""
+    try:
+        from kb import narrative
+    except ImportError:
+        return {"A": None, "B": None}, "narratives omitted: kb/narrative.py is not available yet"
+    texts = narrative.narratives(scene, params=params or None)
+    return {"A": texts.get("A"), "B": texts.get("B")}, None
+
+
+def describe(path: str | os.PathLike[str], model: CategoryClassifier | str | os.PathLike[str] | None = None,
+             params: dict[str, Any] | None = None, *, options: dict[str, Any] | None = None,
+             details: bool = False) -> dict[str, Any]:
+    """``{"objects": [...], "facts": ["location_wrt_observer(object_0, left).", ...], "narratives": {"A",
+    "B"}}`` for a capture file. ``params`` are knowledge-base parameter overrides (``--set``).
+
+    With ``details`` the answer also has ``"rejected"`` (clusters not recognised), ``"camera_height"``,
+    ``"points"``, ``"notes"`` and ``"timings"`` (milliseconds per stage, from reading the file to the
+    narratives)."""
+    from kb import api
+
+    perceived = perceive_file(path, model, params, options=options, details=True)
+    assert isinstance(perceived, Perceived)
+    timings = perceived.timings
+    scene = perceived.scene
+    with _timed(timings, "facts"):
+        facts = api.derive(scene, params)["clauses"] if scene["objects"] else []
+    notes: list[str] = []
+    with _timed(timings, "narratives"):
+        if scene["objects"]:
+            texts, note = narratives_of(scene, params)
+        else:
+            texts, note = {"A": None, "B": None}, "no object recognised: nothing to narrate"
+    if note:
+        notes.append(note)
+    if perceived.rejected:
+        notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (confidence below the threshold) "
+                     f"were not further processed")
+    answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts}
+    if details:
+        answer |= {"id": scene["id"], "rejected": perceived.rejected, "camera_height": perceived.camera_height,
+                   "points": perceived.points, "notes": notes, "timings": timings}
+    return answer

@@ -1,0 +1,177 @@
+"""Evaluation on rendered scenes with known ground truth: how well perception feeds the knowledge base.
+
+Each scene is a random layout of 2-5 pieces of furniture (the seven categories) in a room with a back and
+a left wall, seen by a Kinect v1 at a random height and pitch. No scene shares a seed or a pose with the
+training views: furniture instances here are drawn with seeds >= 2**31 (training instances use seeds
+below 2**31, :func:`perception.synth.render_training_views`), and the poses are continuous random values
+from a generator of their own.
+
+Perceived objects are matched to ground truth one to one (Hungarian assignment on the floor distance of
+centres, at most ``match_distance`` apart). Reported:
+
+- category accuracy: matched with the right category, over all ground-truth objects (a missed object
+  counts as wrong), with the confusion matrix (extra column ``missed``);
+- facing sector: the ``is_oriented`` fact of each matched object (eight 45-degree sectors or ``none``)
+  equal to that of its ground truth;
+- ``location_wrt_observer`` and ``distance_wrt_observer``: each matched object's fact equal to the fact
+  :func:`kb.api.derive` gives for its ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from perception.classifier import CategoryClassifier, confusion_matrix, format_confusion
+
+__all__ = ["evaluate", "random_layout", "report"]
+
+TRAINING_SEED_LIMIT = 2**31
+
+
+def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: int = 5) -> dict[str, Any]:
+    """A random room layout: 2-5 objects at least 1 m apart, 1.4-3.9 m ahead, within the field of view."""
+    from perception import synth
+
+    count = int(rng.integers(min_objects, max_objects + 1))
+    objects: list[dict[str, Any]] = []
+    attempts = 0
+    while len(objects) < count and attempts < 500:
+        attempts += 1
+        z = rng.uniform(1.4, 3.9)
+        x = rng.uniform(-1.0, 1.0) * min(1.5, 0.45 * z)  # inside the 58-degree field of view
+        if any(math.hypot(x - o["x"], z - o["z"]) < 1.0 for o in objects):
+            continue
+        objects.append({"category": str(rng.choice(synth.CATEGORIES)), "x": round(float(x), 3),
+                        "z": round(float(z), 3), "yaw_deg": round(float(rng.uniform(-180.0, 180.0)), 1),
+                        "seed": int(rng.integers(TRAINING_SEED_LIMIT, 2**32))})
+    camera = {"height": round(float(rng.uniform(0.8, 1.3)), 3), "pitch_deg": round(float(rng.uniform(8.0, 25.0)), 1),
+              "roll_deg": round(float(rng.uniform(-3.0, 3.0)), 1)}
+    return {"camera": camera, "walls": True, "objects": objects}
+
+
+def _facts_by_object(scene: dict[str, Any]) -> dict[str, dict[str, str]]:
+    """object id -> {"location": label, "distance": label, "oriented": sector or "none"} from kb.api."""
+    from kb import api
+
+    out: dict[str, dict[str, str]] = {obj["id"]: {} for obj in scene["objects"]}
+    if not scene["objects"]:
+        return out
+    for term in api.derive(scene)["terms"]:
+        name, arguments = str(term[0]), [str(a) for a in term[1:]]
+        if name == "location_wrt_observer" and arguments[0] in out:
+            out[arguments[0]]["location"] = arguments[1]
+        elif name == "distance_wrt_observer" and arguments[0] in out:
+            out[arguments[0]]["distance"] = arguments[1]
+        elif name == "is_oriented" and arguments[1] in out:
+            out[arguments[1]]["oriented"] = arguments[2]
+    return out
+
+
+def _match(truth: Sequence[dict[str, Any]], perceived: Sequence[dict[str, Any]], limit: float) -> list[tuple[int, int]]:
+    from scipy.optimize import linear_sum_assignment
+
+    if not truth or not perceived:
+        return []
+    true_xz = np.array([[o["centre"][0], o["centre"][2]] for o in truth])
+    seen_xz = np.array([[o["centre"][0], o["centre"][2]] for o in perceived])
+    distances = np.linalg.norm(true_xz[:, None, :] - seen_xz[None, :, :], axis=2)
+    rows, columns = linear_sum_assignment(np.where(distances <= limit, distances, 1e6))
+    return [(int(r), int(c)) for r, c in zip(rows, columns, strict=True) if distances[r, c] <= limit]
+
+
+def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | None = None,
+             match_distance: float = 0.6, progress: bool = True) -> dict[str, Any]:
+    """Render ``scenes`` random scenes, perceive them, compare with ground truth (see the module docstring)."""
+    from perception import synth
+    from perception.describe import load_model, perceive_points
+    from perception.training import ProgressBar
+
+    if scenes < 1:
+        raise ValueError("--scenes must be at least 1")
+    classifier = load_model(model)
+    rng = np.random.default_rng([seed, 0x5EED])
+    classes = list(synth.CATEGORIES)
+    truth_categories: list[str] = []
+    seen_categories: list[str] = []
+    counts = {"objects": 0, "matched": 0, "category": 0, "facing": 0, "location": 0, "distance": 0,
+              "spurious": 0, "rejected": 0}
+    failures: list[str] = []
+    bar = ProgressBar(scenes, "evaluate", enabled=progress)
+    start = time.perf_counter()
+    for index in range(scenes):
+        layout = random_layout(rng)
+        points, truth = synth.render_layout(layout, int(rng.integers(TRAINING_SEED_LIMIT, 2**32)))
+        truth_scene = {"id": f"truth{index}", "objects": truth}
+        try:
+            perceived = perceive_points(points, classifier, {"seed": index}, scene_id=f"scene{index}")
+        except ValueError as error:  # e.g. no floor: every object missed
+            failures.append(f"scene {index}: {error}")
+            perceived = None
+        objects = perceived.scene["objects"] if perceived else []
+        counts["rejected"] += len(perceived.rejected) if perceived else 0
+        pairs = _match(truth, objects, match_distance)
+        truth_facts = _facts_by_object(truth_scene)
+        seen_facts = _facts_by_object({"id": f"scene{index}", "objects": objects})
+        matched_truth = {t for t, _ in pairs}
+        counts["objects"] += len(truth)
+        counts["matched"] += len(pairs)
+        counts["spurious"] += len(objects) - len(pairs)
+        for t, p in pairs:
+            true_object, seen_object = truth[t], objects[p]
+            truth_categories.append(true_object["category"])
+            seen_categories.append(seen_object["category"])
+            counts["category"] += true_object["category"] == seen_object["category"]
+            expected, got = truth_facts[true_object["id"]], seen_facts[seen_object["id"]]
+            for key, fact in (("facing", "oriented"), ("location", "location"), ("distance", "distance")):
+                counts[key] += expected.get(fact) == got.get(fact)
+        for t, true_object in enumerate(truth):
+            if t not in matched_truth:
+                truth_categories.append(true_object["category"])
+                seen_categories.append("missed")
+        bar.step()
+    matrix = confusion_matrix(truth_categories, seen_categories, classes + ["missed"])[:, :]
+    total, matched = max(1, counts["objects"]), max(1, counts["matched"])
+    return {
+        "scenes": scenes, "seed": seed, "objects": counts["objects"], "matched": counts["matched"],
+        "spurious": counts["spurious"], "rejected_clusters": counts["rejected"],
+        "category_accuracy": counts["category"] / total,
+        "category_accuracy_matched": counts["category"] / matched,
+        "facing_sector_accuracy": counts["facing"] / matched,
+        "location_agreement": counts["location"] / matched,
+        "distance_agreement": counts["distance"] / matched,
+        "classes": classes,
+        "confusion": matrix[: len(classes)].tolist(),
+        "failures": failures,
+        "seconds": round(time.perf_counter() - start, 1),
+    }
+
+
+def report(result: dict[str, Any]) -> str:
+    """The evaluation as text."""
+    def percent(value: float) -> str:
+        return f"{100 * value:.1f} %"
+
+    lines = [
+        f"{result['scenes']} synthetic scenes (seed {result['seed']}), {result['objects']} objects, "
+        f"{result['matched']} matched, {result['spurious']} spurious, {result['rejected_clusters']} clusters "
+        f"rejected, {result['seconds']} s",
+        f"category accuracy:            {percent(result['category_accuracy'])} of all objects "
+        f"({percent(result['category_accuracy_matched'])} of matched)   target >= 95 %",
+        f"facing sector (is_oriented):  {percent(result['facing_sector_accuracy'])} of matched   target >= 90 %",
+        f"location_wrt_observer:        {percent(result['location_agreement'])} of matched   target >= 95 %",
+        f"distance_wrt_observer:        {percent(result['distance_agreement'])} of matched   target >= 95 %",
+        "confusion matrix (rows: truth, columns: perceived category; missed = no perceived object matched):",
+        format_confusion(np.asarray(result["confusion"]), result["classes"], ["missed"]),
+    ]
+    lines += [f"failure: {failure}" for failure in result["failures"]]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(report(evaluate(int(sys.argv[1]) if len(sys.argv) > 1 else 50)))

@@ -1,0 +1,232 @@
+"""Training mode (paper, section 4.1 and Fig. 4): labelled single-object views → features → SVM model.
+
+A training directory holds one sub-directory per category, named by the category atom, each with
+single-object views as PCD or PLY files::
+
+    views/armChair/view_000.pcd
+    views/stool/view_000.pcd
+    ...
+
+Each file's own normals are used when it has them (``normal_x normal_y normal_z`` in a PCD, ``nx ny nz``
+in a PLY); otherwise they are estimated with the radius of the :class:`~perception.features.FeatureSettings`.
+Views are in the observer floor frame of :mod:`perception.floor` (origin at the camera, which is the VFH
+viewpoint; y down along the floor normal), as rendered by :func:`render_views` or as clusters cut out of
+a capture by the pipeline: the classifier's shape descriptor needs to know which way is up.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from perception.classifier import CategoryClassifier, format_confusion
+from perception.cloud_io import read_cloud, write_pcd
+
+__all__ = [
+    "DEFAULT_TRAINING_SEED",
+    "DEFAULT_VIEWS_PER_CATEGORY",
+    "ProgressBar",
+    "default_model",
+    "default_model_path",
+    "load_training_directory",
+    "render_views",
+    "synthetic_training_set",
+    "train_directory",
+    "training_report",
+]
+
+VIEW_SUFFIXES = (".pcd", ".ply")
+DEFAULT_VIEWS_PER_CATEGORY = 40
+DEFAULT_TRAINING_SEED = 20180701  # the synthetic views of the bundled model; evaluation never uses it
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+BUNDLED_MODEL = REPOSITORY / "models" / "qsn3d-synthetic.npz"
+CACHED_MODEL = REPOSITORY / ".local" / "models" / "qsn3d-synthetic.npz"
+
+
+class TrainingDataError(ValueError):
+    """A training directory that cannot be used (missing, empty, unreadable views)."""
+
+
+class ProgressBar:
+    """A plain text progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise."""
+
+    def __init__(self, total: int, label: str, stream: TextIO | None = None, width: int = 30,
+                 enabled: bool = True) -> None:
+        self.total = max(1, total)
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.enabled = enabled
+        self.done = 0
+        self._last_decile = -1
+        self._start = time.perf_counter()
+        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def step(self, count: int = 1) -> None:
+        self.done = min(self.total, self.done + count)
+        if not self.enabled:
+            return
+        fraction = self.done / self.total
+        filled = int(round(fraction * self.width))
+        text = (f"{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {self.done}/{self.total} "
+                f"{time.perf_counter() - self._start:.0f}s")
+        if self._tty:
+            self.stream.write("\r" + text + ("\n" if self.done == self.total else ""))
+            self.stream.flush()
+        elif int(fraction * 10) > self._last_decile:
+            self._last_decile = int(fraction * 10)
+            self.stream.write(text + "\n")
+            self.stream.flush()
+
+
+def _category_directories(directory: Path) -> list[Path]:
+    if not directory.exists():
+        raise TrainingDataError(f"{directory}: no such directory")
+    if not directory.is_dir():
+        raise TrainingDataError(f"{directory}: not a directory (expected DIR/<category>/*.pcd)")
+    categories = sorted(p for p in directory.iterdir() if p.is_dir() and not p.name.startswith("."))
+    if not categories:
+        raise TrainingDataError(f"{directory}: no category sub-directories (expected DIR/<category>/*.pcd)")
+    return categories
+
+
+def load_training_directory(directory: str | os.PathLike[str], model: CategoryClassifier | None = None,
+                            progress: bool = True) -> tuple[np.ndarray, np.ndarray, list[Path]]:
+    """``(descriptors (n, DESCRIPTOR_LENGTH), labels (n,), files)`` of every view in ``directory/<category>/``,
+    computed as ``model`` (its voxel and feature settings) computes them."""
+    model = model or CategoryClassifier()
+    directory = Path(directory)
+    files: list[tuple[str, Path]] = []
+    for category_directory in _category_directories(directory):
+        views = sorted(p for p in category_directory.iterdir() if p.suffix.lower() in VIEW_SUFFIXES)
+        files += [(category_directory.name, view) for view in views]
+    if not files:
+        raise TrainingDataError(f"{directory}: no .pcd or .ply views in its category directories")
+    bar = ProgressBar(len(files), "features", enabled=progress and len(files) > 20)
+    vectors, labels = [], []
+    for category, path in files:
+        cloud = read_cloud(path)
+        try:
+            vector = model.cluster_descriptor(cloud.points, cloud.normals)
+        except ValueError as error:
+            raise TrainingDataError(f"{path}: cannot compute features ({error})") from None
+        vectors.append(vector)
+        labels.append(category)
+        bar.step()
+    return np.vstack(vectors), np.asarray(labels), [path for _, path in files]
+
+
+def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike[str] | None = None,
+                    model: CategoryClassifier | None = None, progress: bool = True) -> CategoryClassifier:
+    """Fit ``model`` (default: :class:`CategoryClassifier` defaults) on a training directory, save it to
+    ``output``."""
+    model = model or CategoryClassifier()
+    features_matrix, labels, _ = load_training_directory(directory, model, progress)
+    counts = np.unique(labels, return_counts=True)[1]
+    if len(counts) < 2:
+        raise TrainingDataError(f"{directory}: views of at least 2 categories are needed")
+    if counts.min() < 2:
+        raise TrainingDataError(f"{directory}: every category needs at least 2 views")
+    model.fit(features_matrix, labels)
+    if output is not None:
+        model.save(output)
+    return model
+
+
+def training_report(model: CategoryClassifier) -> str:
+    """Cross-validated accuracy, the chosen C and gamma and the confusion matrix, as text."""
+    summary = model.describe()
+    views = ", ".join(f"{name} {count}" for name, count in summary["views"].items())
+    lines = [f"views: {sum(summary['views'].values())} ({views})",
+             f"grid search: C = {model.C_:g}, gamma = {model.gamma_:g} ({model.cv}-fold stratified)",
+             f"cross-validated accuracy: {100 * model.cv_accuracy_:.1f} %",
+             "confusion matrix (cross-validated; rows: truth, columns: prediction):",
+             format_confusion(model.cv_confusion_, list(model.classes_))]
+    return "\n".join(lines)
+
+
+# --- synthetic training views ----------------------------------------------------------------------------
+
+
+def _category_seed(seed: int, index: int) -> int:
+    return int(seed) * 1009 + 7919 * (index + 1)
+
+
+def render_views(directory: str | os.PathLike[str], per_category: int = DEFAULT_VIEWS_PER_CATEGORY,
+                 seed: int = DEFAULT_TRAINING_SEED, categories: Sequence[str] | None = None,
+                 progress: bool = True) -> dict[str, int]:
+    """Render labelled single-object views into ``directory/<category>/view_XXX.pcd`` (binary PCD in the
+    observer floor frame, points only: :func:`train_directory` estimates their normals as for a capture)."""
+    from perception import synth
+
+    if per_category < 1:
+        raise ValueError("--per-category must be at least 1")
+    categories = list(categories or synth.CATEGORIES)
+    directory = Path(directory)
+    bar = ProgressBar(per_category * len(categories), "render", enabled=progress)
+    written = {}
+    for index, category in enumerate(categories):
+        target = directory / category
+        target.mkdir(parents=True, exist_ok=True)
+        for number, view in enumerate(_views(category, per_category, _category_seed(seed, index), bar.step)):
+            write_pcd(target / f"view_{number:03d}.pcd", view)
+        written[category] = per_category
+    return written
+
+
+def _views(category: str, count: int, seed: int, step: Callable[[], None]) -> Iterable[np.ndarray]:
+    """Rendered views one at a time (each ``render_training_views`` call renders one view, its own seed)."""
+    from perception import synth
+
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        (view,) = synth.render_training_views(category, 1, int(rng.integers(2**31)))
+        step()
+        # Camera frame -> observer floor frame (same origin, so the VFH viewpoint stays the origin).
+        yield view.points @ view.camera.camera_to_floor[:3, :3].T
+
+
+def synthetic_training_set(per_category: int = DEFAULT_VIEWS_PER_CATEGORY, seed: int = DEFAULT_TRAINING_SEED,
+                           model: CategoryClassifier | None = None, progress: bool = False,
+                           categories: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Features and labels of rendered views, without writing files (the same views as :func:`render_views`
+    up to the float32 rounding of a PCD file)."""
+    from perception import synth
+
+    model = model or CategoryClassifier()
+    categories = list(categories or synth.CATEGORIES)
+    bar = ProgressBar(per_category * len(categories), "render", enabled=progress)
+    vectors, labels = [], []
+    for index, category in enumerate(categories):
+        for points in _views(category, per_category, _category_seed(seed, index), bar.step):
+            vectors.append(model.cluster_descriptor(points.astype(np.float32).astype(np.float64)))
+            labels.append(category)
+    return np.vstack(vectors), np.asarray(labels)
+
+
+def default_model_path() -> Path:
+    """The bundled model when it is there, else the one cached under ``.local/`` (which may not exist yet)."""
+    return BUNDLED_MODEL if BUNDLED_MODEL.exists() else CACHED_MODEL
+
+
+def default_model(threshold: float | None = None, progress: bool = True) -> CategoryClassifier:
+    """The bundled model (``models/``); without it, one trained once on synthetic views with a fixed seed
+    and cached under ``.local/models/`` (about a minute on two cores)."""
+    path = default_model_path()
+    if not path.exists():
+        if progress:
+            print(f"qsn3d: no bundled model; training one on synthetic views into {path} (once)", file=sys.stderr)
+        features_matrix, labels = synthetic_training_set(progress=progress)
+        model = CategoryClassifier().fit(features_matrix, labels)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        temporary = path.with_suffix(".tmp")
+        model.save(temporary)
+        os.replace(temporary, path)
+    return CategoryClassifier.load(path, threshold=threshold)

@@ -1,0 +1,290 @@
+"""Perception commands: ``describe``, ``features``, ``train``, ``render-views``, ``synth``, ``evaluate``, ``bench``.
+
+The work is in :mod:`perception` (the pipeline, the classifier, training and evaluation); this module only
+parses arguments and prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from server.facts_cli import PROLOG_HEADER, add_parameter_option, parameters
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    describe = subparsers.add_parser(
+        "describe", help="perceive a capture (PCD, PLY, depth image or layout JSON): objects, facts, narratives")
+    describe.add_argument("scene", metavar="SCENE",
+                          help="a .pcd/.ply cloud, a depth image (.png/.pgm, with --intrinsics), or a "
+                          "*.layout.json (rendered on the fly as a synthetic Kinect frame)")
+    _model_options(describe)
+    describe.add_argument("--format", choices=["text", "json", "prolog"], default="text")
+    describe.add_argument("--intrinsics", metavar="JSON", help="depth images: pinhole intrinsics JSON "
+                          "(default: *_intrinsics*.json beside the image, else Kinect v1)")
+    describe.add_argument("--depth-scale", type=float, metavar="UNITS_PER_M",
+                          help="depth images: depth units per metre (default: from the intrinsics, else 1000)")
+    describe.add_argument("--seed", type=int, default=0, help="layouts: the rendering seed (default 0)")
+    add_parameter_option(describe)
+    describe.set_defaults(func=run_describe)
+
+    features = subparsers.add_parser("features", help="print the VFH (308) and GRSD (21) of one cluster")
+    features.add_argument("cluster", metavar="CLUSTER.pcd|.ply")
+    features.add_argument("--json", action="store_true", help="print JSON (the default output is JSON too)")
+    features.add_argument("--normal-radius", type=float, default=0.03, metavar="M",
+                          help="radius of the normal estimation when the file has no normals (default 0.03)")
+    features.add_argument("--grsd-radius", type=float, default=0.05, metavar="M")
+    features.set_defaults(func=run_features)
+
+    train = subparsers.add_parser("train", help="train the category SVM on DIR/<category>/*.pcd|*.ply views")
+    train.add_argument("directory", metavar="DIR")
+    train.add_argument("-o", "--output", metavar="MODEL", required=True, help="the model file to write (.npz)")
+    train.add_argument("--threshold", type=float, default=0.5,
+                       help="reject clusters whose confidence is below this (default 0.5)")
+    train.add_argument("--cv", type=int, default=5, help="cross-validation folds (default 5)")
+    train.add_argument("--paper-features", action="store_true",
+                       help="VFH + GRSD only, without the shape descriptor (see perception/classifier.py)")
+    train.set_defaults(func=run_train)
+
+    views = subparsers.add_parser("render-views", help="render labelled single-object training views")
+    views.add_argument("directory", metavar="DIR")
+    views.add_argument("--per-category", type=int, default=40, metavar="N")
+    views.add_argument("--seed", type=int, default=None, metavar="S",
+                       help="default: the seed of the bundled model's views")
+    views.set_defaults(func=run_render_views)
+
+    synth = subparsers.add_parser("synth", help="render a layout JSON to an organised binary PCD")
+    synth.add_argument("layout", metavar="LAYOUT.json")
+    synth.add_argument("-o", "--output", metavar="SCENE.pcd", required=True)
+    synth.add_argument("--truth", metavar="TRUTH.json", help="write the ground truth here (scene format)")
+    synth.add_argument("--seed", type=int, default=0, help="the sensor-noise seed (default 0)")
+    synth.set_defaults(func=run_synth)
+
+    evaluate = subparsers.add_parser("evaluate", help="accuracy on rendered scenes with known ground truth")
+    evaluate.add_argument("--scenes", type=int, default=50)
+    evaluate.add_argument("--seed", type=int, default=1)
+    evaluate.add_argument("--model", metavar="MODEL", help="a model file (default: the bundled model)")
+    evaluate.add_argument("--json", action="store_true")
+    evaluate.set_defaults(func=run_evaluate)
+
+    bench = subparsers.add_parser("bench", help="time the whole chain from file to both narratives")
+    bench.add_argument("scene", metavar="SCENE")
+    _model_options(bench)
+    bench.add_argument("--repeat", type=int, default=5, metavar="N")
+    bench.add_argument("--json", action="store_true")
+    bench.set_defaults(func=run_bench)
+
+
+def _model_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", metavar="MODEL", help="a model file from `qsn3d train` (default: the bundled "
+                        "model in models/)")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help="override the model's rejection threshold (confidence in [0, 1])")
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    options: dict[str, Any] = {"threshold": getattr(args, "threshold", None)}
+    for name in ("intrinsics", "depth_scale", "seed"):
+        if getattr(args, name, None) is not None:
+            options[name] = getattr(args, name)
+    return options
+
+
+# --- describe -------------------------------------------------------------------------------------------
+
+
+def run_describe(args: argparse.Namespace) -> int:
+    from perception.describe import describe
+
+    params = parameters(args.set)
+    result = describe(args.scene, args.model, params, options=_options(args), details=True)
+    for note in result["notes"]:
+        print(f"qsn3d: note: {note}", file=sys.stderr)
+    if args.format == "json":
+        json.dump({"objects": result["objects"], "facts": result["facts"], "narratives": result["narratives"]},
+                  sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    elif args.format == "prolog":
+        sys.stdout.write(f"% qualitative facts perceived in {args.scene} (QSn3D, Table 1)\n")
+        sys.stdout.write(PROLOG_HEADER)
+        for clause in result["facts"]:
+            sys.stdout.write(clause + "\n")
+    else:
+        sys.stdout.write(_describe_text(result))
+    return 0
+
+
+def _vector(values: list[float] | None) -> str:
+    return "none" if values is None else "(" + ", ".join(f"{v:.2f}" for v in values) + ")"
+
+
+def _describe_text(result: dict[str, Any]) -> str:
+    height = result["camera_height"]
+    lines = [f"scene {result['id']}: {result['points']} points, floor found"
+             + (f" (camera {height:.2f} m above it)" if height is not None else ""),
+             f"objects ({len(result['objects'])}):"]
+    for obj in result["objects"]:
+        lines.append(f"  {obj['id']}: {obj['category']} (confidence {obj['confidence']:.2f}) "
+                     f"centre {_vector(obj['centre'])} size {_vector(obj['size'])} facing {_vector(obj['facing'])}")
+    if not result["objects"]:
+        lines.append("  none recognised" + (f" ({len(result['rejected'])} cluster(s) could not be classified "
+                                            "with enough confidence)" if result["rejected"] else ""))
+    elif result["rejected"]:
+        lines.append(f"  ({len(result['rejected'])} more cluster(s) not recognised, not further processed)")
+    lines.append("facts:")
+    lines += [f"  {fact}" for fact in result["facts"]] or ["  none"]
+    lines.append("narratives:")
+    for key in ("A", "B"):
+        text = result["narratives"].get(key)
+        lines.append(f"  {key}: {text if text else '(none)'}")
+    return "\n".join(lines) + "\n"
+
+
+# --- features --------------------------------------------------------------------------------------------
+
+
+def run_features(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from perception.cloud_io import read_cloud
+    from perception.features import grsd, vfh
+    from perception.normals import estimate_normals
+
+    cloud = read_cloud(args.cluster)
+    points = cloud.points
+    normals = cloud.normals
+    if normals is None:
+        points = points[np.isfinite(points).all(axis=1)]
+        normals, _ = estimate_normals(points, args.normal_radius)
+    usable = np.isfinite(points).all(axis=1) & np.isfinite(normals).all(axis=1)
+    if usable.sum() < 2:
+        raise ValueError(f"{args.cluster}: fewer than 2 points with a normal; cannot compute VFH")
+    result = {"vfh": [float(v) for v in vfh(points, normals)],
+              "grsd": [float(v) for v in grsd(points, normals, radius=args.grsd_radius)]}
+    json.dump(result, sys.stdout)
+    sys.stdout.write("\n")
+    return 0
+
+
+# --- training ------------------------------------------------------------------------------------------
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from perception.classifier import CategoryClassifier
+    from perception.training import train_directory, training_report
+
+    if not 0.0 <= args.threshold <= 1.0:
+        raise ValueError("--threshold must be in [0, 1]")
+    if args.cv < 2:
+        raise ValueError("--cv must be at least 2")
+    output = Path(args.output)
+    if output.is_dir():
+        raise ValueError(f"{output}: is a directory; -o takes a model file name")
+    model = CategoryClassifier(threshold=args.threshold, cv=args.cv,
+                               shape_weight=0.0 if args.paper_features else 3.0)
+    start = time.perf_counter()
+    model = train_directory(args.directory, output, model, progress=True)
+    print(training_report(model))
+    print(f"model written to {output} ({output.stat().st_size // 1024} KiB, {time.perf_counter() - start:.0f} s)")
+    return 0
+
+
+def run_render_views(args: argparse.Namespace) -> int:
+    from perception.training import DEFAULT_TRAINING_SEED, render_views
+
+    seed = DEFAULT_TRAINING_SEED if args.seed is None else args.seed
+    written = render_views(args.directory, args.per_category, seed, progress=True)
+    for category, count in written.items():
+        print(f"{count} views of {category} in {Path(args.directory) / category}")
+    return 0
+
+
+def run_synth(args: argparse.Namespace) -> int:
+    from perception import synth
+    from perception.cloud_io import write_pcd
+    from perception.describe import DescribeError
+
+    path = Path(args.layout)
+    try:
+        layout = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DescribeError(f"{path}: no such file") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise DescribeError(f"{path}: not a layout JSON ({error})") from None
+    if not isinstance(layout, dict) or not isinstance(layout.get("objects"), list):
+        raise DescribeError(f"{path}: a layout is a JSON object with 'objects' (see perception/synth.py)")
+    if layout["objects"] and all(isinstance(o, dict) and "centre" in o for o in layout["objects"]):
+        layout = synth.layout_from_scene(layout, walls=layout.get("walls", True))
+    try:
+        points, truth = synth.render_layout(layout, args.seed)
+    except (KeyError, TypeError) as error:
+        raise DescribeError(f"{path}: bad layout ({type(error).__name__}: {error})") from None
+    write_pcd(args.output, points, width=synth.WIDTH, height=synth.HEIGHT)
+    scene = {"id": path.name.split(".")[0], "objects": truth}
+    if args.truth:
+        Path(args.truth).write_text(json.dumps(scene, indent=1) + "\n", encoding="utf-8")
+    print(f"{args.output}: {synth.WIDTH}x{synth.HEIGHT} organised cloud, {len(truth)} objects"
+          + (f"; ground truth in {args.truth}" if args.truth else ""))
+    return 0
+
+
+# --- evaluation and benchmark --------------------------------------------------------------------------
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    from perception.evaluate import evaluate, report
+
+    result = evaluate(args.scenes, args.seed, args.model, progress=True)
+    if args.json:
+        json.dump(result, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(report(result))
+    return 0
+
+
+def bench_describe(scene: str, model: str | None = None, repeat: int = 5, options: dict[str, Any] | None = None,
+                   ) -> dict[str, Any]:
+    """Per-stage medians (ms) and total min/median/max of ``repeat`` runs of describe, file to narratives.
+
+    The model is loaded (and the knowledge base started) once before timing, as a long-running service would.
+    """
+    from perception.describe import describe, load_model
+
+    if repeat < 1:
+        raise ValueError("--repeat must be at least 1")
+    classifier = load_model(model)
+    describe(scene, classifier, options=options, details=True)  # warm-up: Prolog, imports, caches
+    stages: dict[str, list[float]] = {}
+    totals = []
+    points = 0
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = describe(scene, classifier, options=options, details=True)
+        totals.append(1000.0 * (time.perf_counter() - start))
+        points = result["points"]
+        for stage, milliseconds in result["timings"].items():
+            stages.setdefault(stage, []).append(milliseconds)
+    return {"points": points, "repeat": repeat,
+            "stages_ms": {stage: round(statistics.median(values), 2) for stage, values in stages.items()},
+            "total_ms": {"min": round(min(totals), 2), "median": round(statistics.median(totals), 2),
+                         "max": round(max(totals), 2)}}
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    result = bench_describe(args.scene, args.model, args.repeat, _options(args))
+    if args.json:
+        json.dump(result, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(f"{result['points']} points, {result['repeat']} runs")
+        for stage, value in result["stages_ms"].items():
+            print(f"  {stage:<12} {value:8.1f} ms (median)")
+        total = result["total_ms"]
+        print(f"  total        {total['median']:8.1f} ms median ({total['min']:.1f} min, {total['max']:.1f} max)")
+    return 0

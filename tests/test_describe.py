@@ -1,0 +1,150 @@
+"""``qsn3d describe``: bad input gives one error line and exit status 2; a bundled layout is described."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception.cloud_io import write_pcd
+from server.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"
+
+
+def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def pcd_header(fields: str = "x y z", points: int = 3, data: str = "ascii", width: int | None = None) -> str:
+    count = len(fields.split())
+    return (f"VERSION 0.7\nFIELDS {fields}\nSIZE {' '.join(['4'] * count)}\nTYPE {' '.join(['F'] * count)}\n"
+            f"COUNT {' '.join(['1'] * count)}\nWIDTH {points if width is None else width}\nHEIGHT 1\n"
+            f"POINTS {points}\nDATA {data}\n")
+
+
+def no_floor_cloud() -> np.ndarray:
+    """A ball of points: no plane at all."""
+    rng = np.random.default_rng(0)
+    directions = rng.normal(size=(20000, 3))
+    return directions / np.linalg.norm(directions, axis=1, keepdims=True) * 0.5 + [0.0, 0.0, 2.0]
+
+
+def bad_inputs(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    """name -> (file, a word the error line must contain)."""
+    cases: dict[str, tuple[Path, str]] = {}
+
+    def add(name: str, content: bytes | str, expect: str) -> None:
+        path = tmp_path / name
+        path.write_bytes(content.encode() if isinstance(content, str) else content)
+        cases[name] = (path, expect)
+
+    add("empty.pcd", b"", "empty")
+    add("zero-points.pcd", pcd_header(points=0), "no points")
+    nan = np.full((640 * 480, 3), np.nan)
+    write_pcd(tmp_path / "all-nan.pcd", nan, width=640, height=480)
+    cases["all-nan.pcd"] = (tmp_path / "all-nan.pcd", "nan")
+    write_pcd(tmp_path / "no-floor.pcd", no_floor_cloud())
+    cases["no-floor.pcd"] = (tmp_path / "no-floor.pcd", "floor")
+    add("text.pcd", "this is not a point cloud\n" * 10, "not a point cloud")
+    add("image.pcd", bytes(range(256)) * 40, "not a point cloud")
+    good = tmp_path / "good.pcd"
+    write_pcd(good, np.random.default_rng(1).normal(size=(1000, 3)))
+    add("truncated.pcd", good.read_bytes()[:-3000], "truncated")
+    add("wrong-fields.pcd", pcd_header("a b c") + "1 2 3\n4 5 6\n7 8 9\n", "field")
+    add("ragged.pcd", pcd_header() + "1 2 3\n4 5\n7 8 9\n", "field layout")
+    add("huge.pcd", pcd_header(points=6_000_000, data="binary") + "\0" * 64, "limit")
+    add("bad.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1\n2\n", "field layout")
+    return cases
+
+
+def test_bad_input_is_one_line_and_status_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    for name, (path, expect) in bad_inputs(tmp_path).items():
+        status, out, err = run(capsys, "describe", str(path))
+        assert status == 2, name
+        assert out == "", name
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("qsn3d: error:"), (name, err)
+        assert expect.lower() in lines[0].lower(), (name, lines[0])
+
+
+def test_missing_file_and_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    for target in (tmp_path / "nothing.pcd", tmp_path):
+        status, _, err = run(capsys, "describe", str(target))
+        assert status == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_bad_layout_and_bad_parameter(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    layout = tmp_path / "bad.layout.json"
+    layout.write_text(json.dumps({"objects": [{"category": "sofa", "x": 0, "z": 2}]}))
+    status, _, err = run(capsys, "describe", str(layout))
+    assert status == 2 and "unknown category" in err
+    layout.write_text("{not json")
+    status, _, err = run(capsys, "describe", str(layout))
+    assert status == 2 and "invalid JSON" in err
+    status, _, err = run(capsys, "describe", str(LAYOUT), "--set", "nonsense=1")
+    assert status == 2 and "unknown parameter" in err
+
+
+def test_no_traceback_in_a_real_process(tmp_path: Path) -> None:
+    path = tmp_path / "truncated.pcd"
+    write_pcd(path, np.zeros((500, 3)))
+    path.write_bytes(path.read_bytes()[:-100])
+    done = subprocess.run([sys.executable, "-m", "server.cli", "describe", str(path)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 2
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1
+
+
+def test_describe_layout_json(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "describe", str(LAYOUT), "--format", "json")
+    assert status == 0, err
+    result = json.loads(out)
+    assert set(result) == {"objects", "facts", "narratives"}
+    assert set(result["narratives"]) == {"A", "B"}
+    assert len(result["objects"]) >= 3
+    for obj in result["objects"]:
+        assert set(obj) == {"id", "category", "confidence", "centre", "size", "facing"}
+        assert len(obj["centre"]) == 3 and len(obj["size"]) == 3
+        assert obj["facing"] is None or len(obj["facing"]) == 3
+    assert all(fact.endswith(".") for fact in result["facts"])
+    assert any(fact.startswith("location_wrt_observer(") for fact in result["facts"])
+
+
+def test_describe_prolog_and_parameters(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "describe", str(LAYOUT), "--format", "prolog", "--set", "distance_threshold=10")
+    assert status == 0
+    facts = [line for line in out.splitlines() if line.startswith("distance_wrt_observer(")]
+    assert facts and all(line.endswith("foreground).") for line in facts)
+
+
+def test_perceive_file_returns_a_valid_scene() -> None:
+    from kb.scene_format import validate_scene
+    from perception.describe import perceive_file
+
+    scene = perceive_file(LAYOUT, params={"distance_threshold": 3.0})
+    assert validate_scene(scene)["params"] == {"distance_threshold": 3.0}
+    assert scene["id"] == "living-room"
+
+
+def test_depth_image(tmp_path: Path) -> None:
+    """A depth image (16-bit PNG, millimetres) back-projected with Kinect v1 intrinsics is perceived."""
+    from PIL import Image
+
+    from perception import synth
+    from perception.describe import perceive_file
+
+    layout = json.loads(LAYOUT.read_text())
+    points, _ = synth.render_layout(layout, 0)
+    depth = np.nan_to_num(points[:, 2] * 1000.0, nan=0.0).round().astype(np.uint16).reshape(480, 640)
+    path = tmp_path / "frame_depth.png"
+    Image.fromarray(depth).save(path)
+    scene = perceive_file(path)
+    assert len(scene["objects"]) >= 3

@@ -183,6 +183,9 @@ def _parse_pcd_header(lines: list[str]) -> _PcdHeader:
             raise CloudFormatError(f"wrong field layout: no {axis!r} field in FIELDS {' '.join(fields)}")
         if counts[fields.index(axis)] != 1:
             raise CloudFormatError(f"wrong field layout: field {axis!r} has COUNT > 1")
+    for key in ("WIDTH", "HEIGHT", "POINTS"):
+        if key in entries and len(entries[key]) != 1:
+            raise CloudFormatError(f"{key} must be one integer, got {' '.join(entries[key])!r}")
     (width,), (height,) = integers("WIDTH"), integers("HEIGHT")
     points = integers("POINTS")[0] if "POINTS" in entries else width * height
     if width < 0 or height < 0 or points < 0:
@@ -241,7 +244,13 @@ def _pcd_ascii_columns(body: memoryview, header: _PcdHeader) -> dict[str, np.nda
     except ValueError:
         raise CloudFormatError("ASCII data holds something that is not a number") from None
     offsets = _column_offsets(header, "values")
-    return {name: table[:, offsets[name]] for name in _WANTED if name in offsets}
+    columns = {}
+    for name in _WANTED:
+        if name in offsets:
+            index = header.fields.index(name)
+            # Round to the declared type, as PCL does: ASCII "F 4" values are float32.
+            columns[name] = table[:, offsets[name]].astype(_PCD_TYPES[(header.types[index], header.sizes[index])])
+    return columns
 
 
 def _pcd_dtype(header: _PcdHeader) -> np.dtype:
@@ -258,11 +267,11 @@ def _pcd_dtype(header: _PcdHeader) -> np.dtype:
 
 
 def _pcd_binary_columns(body: memoryview, header: _PcdHeader) -> dict[str, np.ndarray]:
-    record = _pcd_dtype(header)
-    needed = header.points * record.itemsize
-    if len(body) < needed:
+    record_size = sum(size * count for size, count in zip(header.sizes, header.counts, strict=True))
+    if len(body) < header.points * record_size:
         raise CloudFormatError(
-            f"truncated PCD: {len(body) // record.itemsize} points of data but POINTS = {header.points}")
+            f"truncated PCD: {len(body) // record_size} points of data but POINTS = {header.points}")
+    record = _pcd_dtype(header)
     table = np.frombuffer(body, dtype=record, count=header.points)
     columns = {}
     for name in _WANTED:
@@ -283,6 +292,10 @@ def _pcd_compressed_columns(body: memoryview, header: _PcdHeader) -> dict[str, n
     if len(body) - 8 < compressed_size:
         raise CloudFormatError(
             f"truncated PCD: {len(body) - 8} bytes of compressed data, header says {compressed_size}")
+    # An LZF token of 3 bytes yields at most 264, so a larger claim is corrupt (and would waste memory).
+    if uncompressed_size > 88 * int(compressed_size) + 32:
+        raise CloudFormatError(
+            f"corrupt binary_compressed data ({compressed_size} bytes cannot unpack to {uncompressed_size})")
     raw = lzf_decompress(bytes(body[8: 8 + int(compressed_size)]), int(uncompressed_size))
     # The unpacked data is stored field by field (all x, then all y, ...), not point by point.
     columns = {}
@@ -435,7 +448,9 @@ def _read_ply(data: bytes, max_points: int) -> Cloud:
             table = np.array(tokens, dtype=np.float64).reshape(vertex.count, len(vertex.properties))
         except ValueError:
             raise CloudFormatError("ASCII PLY data holds something that is not a number") from None
-        columns = {name: table[:, index] for index, (name, _) in enumerate(vertex.properties)}
+        # Round to the declared types ("float" is float32), as binary data would be.
+        columns = {name: table[:, index].astype(kind) for index, (name, kind) in enumerate(vertex.properties)
+                   if kind != "list"}
     else:
         order = "<" if file_format == "binary_little_endian" else ">"
         offset = sum(element.count * np.dtype([(n, order + k) for n, k in element.properties]).itemsize

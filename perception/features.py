@@ -35,6 +35,7 @@ __all__ = [
     "features",
     "grsd",
     "pair_features",
+    "rsd_radii",
     "surface_classes",
     "vfh",
 ]
@@ -475,6 +476,27 @@ _NEIGHBOUR_CELLS = np.array([(i, j, k) for k in (-1, 0, 1) for j in (-1, 0, 1) f
                              if (i, j, k) != (0, 0, 0)], dtype=np.int64)
 
 
+def _voxel_radii(points: np.ndarray, normals: np.ndarray, radius: float,
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+    points, normals = _finite_cloud(points, normals)
+    if len(points) == 0:
+        raise ValueError("GRSD needs at least one point with a finite normal")
+    if not radius > 0:
+        raise ValueError(f"GRSD radius must be positive, got {radius}")
+    centroids, occupied, lower, upper, multipliers = _voxel_grid(points, radius)
+    search_radius = max(radius, np.sqrt(3.0) * radius / 2)
+    r_min, r_max = _principal_radii(centroids, points, normals, search_radius)
+    return centroids, r_min, r_max, (occupied, lower, upper, multipliers)
+
+
+def rsd_radii(points: np.ndarray, normals: np.ndarray, radius: float = 0.05,
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The per-voxel step of GRSD: the centroids (V, 3) of the cloud's voxels of size ``radius`` and PCL's
+    RSD minimum and maximum radii (V,) there (``surface_classes`` turns them into surface classes)."""
+    centroids, r_min, r_max, _ = _voxel_radii(points, normals, radius)
+    return centroids.astype(np.float64), r_min.astype(np.float64), r_max.astype(np.float64)
+
+
 def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05) -> np.ndarray:
     """PCL 1.13's GRSD (``GRSDEstimation`` with ``setRadiusSearch(radius)``) of a cluster, shape (21,).
 
@@ -483,12 +505,7 @@ def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05) -> np.nd
     voxel of one class has a voxel of the other among its 26 neighbours (a pair of the same class counts
     twice, once from each side, as in PCL). Points without a finite normal are left out.
     """
-    points, normals = _finite_cloud(points, normals)
-    if len(points) == 0:
-        raise ValueError("GRSD needs at least one point with a normal")
-    centroids, occupied, lower, upper, multipliers = _voxel_grid(points, radius)
-    search_radius = max(radius, np.sqrt(3.0) * radius / 2)
-    r_min, r_max = _principal_radii(centroids, points, normals, search_radius)
+    centroids, r_min, r_max, (occupied, lower, upper, multipliers) = _voxel_radii(points, normals, radius)
     classes = surface_classes(r_min, r_max)
 
     inverse = _F32(1.0) / _F32(radius)

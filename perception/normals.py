@@ -29,19 +29,24 @@ def within_radius_float32(offsets: tuple[np.ndarray, np.ndarray, np.ndarray], ra
     return squared < np.float32(radius * radius)
 
 
-def neighbour_pairs(points: np.ndarray, radius: float) -> np.ndarray:
-    """All pairs (i, j), i < j, of ``points`` (N, 3) closer than ``radius``, as an (M, 2) int array.
+def neighbour_pairs(points: np.ndarray, radius: float,
+                    ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """All pairs (i, j), i < j, of ``points`` (N, 3) closer than ``radius``: (first (M,), second (M,),
+    offsets [dx, dy, dz] of the second point from the first, each (M,)).
 
-    Distances are judged like PCL (float32 coordinates, strict inequality), so that points right at the
-    radius, common on a voxel-grid-filtered cloud, count as PCL counts them.
+    Distances are judged like PCL: float32 coordinates, squared distance summed in float32, strictly below
+    float32(radius²), so that points right at the radius, common on a voxel-grid-filtered cloud, count as
+    PCL counts them. The offsets are differences of the float32 coordinates (exact in float64).
     """
-    single = np.asarray(points, dtype=np.float32)
-    tree = cKDTree(single.astype(np.float64))
-    pairs = tree.query_pairs(radius * (1 + 1e-6), output_type="ndarray")
+    single = np.asarray(points, dtype=np.float32).astype(np.float64)
+    pairs = cKDTree(single).query_pairs(radius * (1 + 1e-6), output_type="ndarray")
     first, second = pairs[:, 0], pairs[:, 1]
-    inside = within_radius_float32(tuple(single[second, axis] - single[first, axis] for axis in range(3)),
-                                   radius)
-    return pairs[inside]
+    offsets = [single[:, axis].copy()[second] - single[:, axis].copy()[first] for axis in range(3)]
+    inside = within_radius_float32(tuple(offsets), radius)
+    if not inside.all():
+        first, second = first[inside], second[inside]
+        offsets = [offset[inside] for offset in offsets]
+    return first, second, offsets
 
 
 def smallest_eigenpairs(covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -102,11 +107,8 @@ def estimate_normals(points: np.ndarray, radius: float = 0.03,
     cloud = points[finite]
     size = len(cloud)
 
-    pairs = neighbour_pairs(cloud, radius)
-    first, second = pairs[:, 0], pairs[:, 1]
-    coordinates = [np.ascontiguousarray(cloud[:, axis]) for axis in range(3)]
-    # (M,) per axis: the second point seen from the first; the reverse offset is its negative.
-    offsets = [coordinate[second] - coordinate[first] for coordinate in coordinates]
+    # offsets (M,) per axis: the second point seen from the first; the reverse offset is its negative.
+    first, second, offsets = neighbour_pairs(cloud, radius)
     neighbours = 1 + np.bincount(first, minlength=size) + np.bincount(second, minlength=size)
     sums = np.empty((size, 3))
     for axis in range(3):

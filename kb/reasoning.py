@@ -1,0 +1,127 @@
+"""Reasoning about scenes in Prolog: what changed, how to tidy it back, and questions in English.
+
+The work is done by the Prolog modules ``kb/diff.pl`` (qsn3d_diff), ``kb/tidy_grammar.pl``,
+``kb/history.pl`` and ``kb/questions.pl``; this module validates the input, loads those modules on
+first use (whether or not :mod:`kb.prolog` lists them) and goes through :mod:`kb.prolog`.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from typing import Any
+
+from kb import prolog
+from kb.scene_format import SceneError, validate_params, validate_scene
+
+REASONING_MODULES = ["tidy_grammar", "history", "diff", "questions"]
+
+# Options of the diff itself (kb/diff.pl), accepted in ``params`` beside the model's parameters.
+DIFF_OPTIONS = {
+    "move_threshold": "metres: smaller displacements without a qualitative change are not moves (0.15)",
+    "replace_distance": "metres: an object of another category this close is a replacement (0.5)",
+}
+
+_load_lock = threading.Lock()
+_loaded = False
+
+
+def _load() -> None:
+    global _loaded
+    if _loaded:
+        return
+    with _load_lock:
+        if not _loaded:
+            for name in REASONING_MODULES:
+                prolog.query_once("ensure_loaded(File)", File=str(prolog.KB_DIR / f"{name}.pl"))
+            _loaded = True
+
+
+def _split_params(params: dict[str, Any] | None) -> tuple[dict[str, Any], dict[str, float]]:
+    """The model's parameter overrides (validated) and the diff's options."""
+    if params is None:
+        return {}, {}
+    if not isinstance(params, dict):
+        raise SceneError("params must be an object of NAME: VALUE")
+    model = {k: v for k, v in params.items() if k not in DIFF_OPTIONS}
+    options: dict[str, float] = {}
+    for name in DIFF_OPTIONS:
+        if name in params:
+            value = params[name]
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
+                raise SceneError(f"parameter {name} must be a non-negative number")
+            options[name] = float(value)
+    return validate_params(model), options
+
+
+def _query(goal: str, **inputs: Any) -> dict[str, Any]:
+    _load()
+    try:
+        answer = prolog.query_once(goal, **inputs)
+    except prolog.PrologError as error:
+        raise SceneError(f"invalid parameters or scene: {error}") from None
+    if answer is None:
+        raise SceneError("the knowledge base could not reason about this input")
+    return answer
+
+
+def diff(before: dict[str, Any], after: dict[str, Any], params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What changed from ``before`` (the reference) to ``after``, and the plan that tidies it back.
+
+    Returns ``{"changes": [fact, ...], "plan": [fact, ...], "text": str}``: the changes
+    (``moved/4``, ``turned/4``, ``replaced/2``, ``disappeared/1``, ``appeared/1``) and the plan's
+    actions (``remove/1``, ``bring/2``, ``move/2``, ``turn/2``) as Prolog text, and an English
+    sentence summarising the changes followed by one sentence per action.  ``params`` holds the
+    model's parameter overrides and the diff options of :data:`DIFF_OPTIONS`.
+    """
+    checked_before = validate_scene(before)
+    checked_after = validate_scene(after)
+    overrides, options = _split_params(params)
+    answer = _query(
+        "qsn3d_diff:diff_report(Before, After, Params, Options, Changes, Plan, Text)",
+        Before=checked_before,
+        After=checked_after,
+        Params=overrides,
+        Options=options,
+    )
+    return {"changes": list(answer["Changes"]), "plan": list(answer["Plan"]), "text": str(answer["Text"])}
+
+
+def ask(
+    question: str,
+    scene: dict[str, Any] | None,
+    scenes: dict[str, dict[str, Any]] | None = None,
+    params: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The answer to an English ``question`` about ``scene`` and the stored ``scenes``.
+
+    ``scenes`` maps stored scene ids to scene dicts, for "what changed between scenes A and B",
+    "how do I tidy scene B back to scene A" and "in which scenes was ...".  Returns
+    ``{"answer": str, "facts": [fact, ...]}``; raises :class:`SceneError` for a question that
+    does not parse (saying where), an unknown scene id, or bad input.
+    """
+    if not isinstance(question, str) or not question.strip():
+        raise SceneError("the question must be a non-empty string")
+    if len(question) > 500:
+        raise SceneError("the question is longer than 500 characters")
+    checked = validate_scene(scene) if scene is not None else None
+    stored: list[list[Any]] = []
+    for scene_id, stored_scene in (scenes or {}).items():
+        if not isinstance(scene_id, str) or not scene_id:
+            raise SceneError("stored scene ids must be non-empty strings")
+        try:
+            stored.append([scene_id, validate_scene(stored_scene)])
+        except SceneError as error:
+            raise SceneError(f"stored scene {scene_id!r}: {error}") from None
+    overrides, _ = _split_params(params)
+    answer = _query(
+        "qsn3d_questions:ask(Question, Scene, Scenes, Params, _Result), "
+        "( _Result = answer(Answer, Facts) -> Error = '' ; _Result = error(Error), Answer = '', Facts = [] )",
+        Question=question,
+        Scene=checked,
+        Scenes=stored,
+        Params=overrides,
+    )
+    if answer["Error"]:
+        raise SceneError(str(answer["Error"]))
+    return {"answer": str(answer["Answer"]), "facts": list(answer["Facts"])}

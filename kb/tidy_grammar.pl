@@ -1,0 +1,382 @@
+:- module(qsn3d_tidy_grammar,
+          [ category_words/2,        % ?Category, ?Words
+            category_plural_words/2, % ?Category, ?Words
+            category_name_words/2,   % ?Category, ?Words
+            category_kind/2,         % ?Category, ?Kind
+            article_words/3,         % +Article, +Words, -ArticledWords
+            change_clause//2,        % +Lookup, ?Change
+            change_summary//2,       % +Lookup, +Changes
+            action_sentence//2,      % +Lookup, ?Action
+            action_sentences//2,     % +Lookup, ?Actions
+            placement//2,            % +Lookup, ?Placement
+            label_words//1,          % ?Label
+            location_phrase//1,      % ?LocationLabel
+            distance_phrase//1,      % ?DistanceLabel
+            direction_phrase//1,     % ?FacingSector
+            number_words//1,         % +Count
+            object_list//2,          % +Lookup, +Objects
+            words_text/2             % +Tokens, -String
+          ]).
+:- use_module(library(apply)).
+:- use_module(library(lists)).
+:- use_module(library(yall)).
+:- use_module(model, [category_parent/2]).
+
+/** <module> English for scene changes and tidy plans (QSn3D future work, sections 8 and 9)
+
+The paper's grammar (section 5.2) names objects ("the office chair"), deictic locations ("on the
+left", "in the foreground"), facing sectors ("oriented to the front right") and intrinsic
+locations ("on its right").  This module reuses those words for what changed between two scenes
+and for the actions that undo it:
+
+    Move the stool to the right of the armchair.
+    Turn the office chair to face the front.
+    Bring back the stool to the centre of the foreground.
+
+Noun phrases come from the lexicon (module qsn3d_lexicon) when it is loaded and names the
+category; otherwise from a small fallback table, then from the category atom itself
+(`rubbishBin` -> "rubbish bin", `'white-table'` -> "white table").
+
+A *Lookup* is a list of Id-Category pairs, so that the grammar can name the objects that a
+change or an action refers to without knowing which scene they come from.  Tokens are atoms;
+words_text/2 joins them into a sentence with the punctuation attached.
+*/
+
+		 /*******************************
+		 *          NOUN PHRASES        *
+		 *******************************/
+
+%!  category_words(?Category, ?Words) is nondet.
+%
+%   Words is the noun phrase (without article) of Category, as a list of atoms.
+
+category_words(Category, Words) :-
+    atom(Category),
+    !,
+    (   lexicon_words(Category, Words0)
+    ->  Words = Words0
+    ;   fallback_words(Category, Words0)
+    ->  Words = Words0
+    ;   split_category(Category, Words)
+    ).
+category_words(Category, Words) :-
+    fallback_words(Category, Words).
+
+% The paper's vocabulary (section 5.2, <Name>).
+fallback_words(armChair,       [armchair]).
+fallback_words(officeChair,    [office, chair]).
+fallback_words(rubbishBin,     [rubbish, bin]).
+fallback_words(stool,          [stool]).
+fallback_words('white-table',  [white, table]).
+fallback_words('wooden-chair', [wooden, chair]).
+fallback_words('white-chair',  [white, chair]).
+
+%   lexicon_words(+Category, -Words): the lexicon's noun phrase, when the lexicon is loaded.
+%   The lexicon is asked through its export list only: a module that does not exist would
+%   otherwise inherit user's predicates, this module's exports among them.
+lexicon_words(Category, Words) :-
+    lexicon_has(category_noun/2),
+    once(qsn3d_lexicon:category_noun(Category, Words0)),
+    phrase_atoms(Words0, Words).
+
+lexicon_has(Predicate) :-
+    current_module(qsn3d_lexicon),
+    module_property(qsn3d_lexicon, exports(Exports)),
+    memberchk(Predicate, Exports).
+
+%!  category_name_words(?Category, ?Words) is nondet.
+%
+%   Words name Category when reading a question: its noun phrase, and the lexicon's other
+%   spellings ("wooden chair" and "wooden-chair").
+
+category_name_words(Category, Words) :-
+    category_words(Category, Words).
+category_name_words(Category, Words) :-
+    lexicon_has(category_noun/2),
+    qsn3d_lexicon:category_noun(Category, Words0),
+    phrase_atoms(Words0, Words).
+
+phrase_atoms(Words0, Words) :-
+    (   is_list(Words0), Words0 \== []
+    ->  maplist(word_atom, Words0, Words1),
+        append_split(Words1, Words)
+    ;   text_to_string(Words0, String),
+        split_string(String, " ", " ", Parts),
+        exclude(==(""), Parts, Parts1),
+        maplist(word_atom, Parts1, Words)
+    ).
+append_split(Words1, Words) :-
+    foldl([W, A0, A]>>( atomic_list_concat(Ps, ' ', W), exclude(==(''), Ps, Ps1),
+                        append(A0, Ps1, A) ), Words1, [], Words).
+word_atom(W, A) :- text_to_string(W, S), string_lower(S, L), atom_string(A, L).
+
+%   split_category(+Category, -Words): camelCase and hyphens become separate lower-case words.
+split_category(Category, Words) :-
+    atom_codes(Category, Codes),
+    phrase(category_parts(Parts), Codes),
+    maplist([Cs, W]>>( atom_codes(W0, Cs), downcase_atom(W0, W) ), Parts, Words).
+
+category_parts([Part|Parts]) -->
+    part_start(C), part_rest(Cs), { Part = [C|Cs] },
+    !,
+    category_parts(Parts).
+category_parts(Parts) --> [Sep], { memberchk(Sep, `-_ `) }, !, category_parts(Parts).
+category_parts([]) --> [].
+part_start(C) --> [C], { \+ memberchk(C, `-_ `) }.
+part_rest([C|Cs]) --> [C], { \+ memberchk(C, `-_ `), \+ code_type(C, upper) }, !, part_rest(Cs).
+part_rest([]) --> [].
+
+%!  category_plural_words(?Category, ?Words) is nondet.
+%
+%   Words is the plural noun phrase of Category: its head noun in the plural.
+
+category_plural_words(Category, Plural) :-
+    category_words(Category, Words),
+    append(Front, [Head], Words),
+    plural(Head, Heads),
+    append(Front, [Heads], Plural).
+
+plural(Noun, Plural) :-
+    (   irregular_plural(Noun, Plural0) -> Plural = Plural0
+    ;   member(End, [s, x, z, ch, sh]), atom_concat(_, End, Noun)
+    ->  atom_concat(Noun, es, Plural)
+    ;   atom_concat(Stem, y, Noun), atom_length(Stem, L), L > 0,
+        sub_atom(Stem, _, 1, 0, Last), \+ memberchk(Last, [a, e, i, o, u])
+    ->  atom_concat(Stem, ies, Plural)
+    ;   atom_concat(Noun, s, Plural)
+    ).
+irregular_plural(shelf, shelves).
+irregular_plural(person, people).
+
+%!  category_kind(?Category, ?Kind) is nondet.
+%
+%   Category counts as a Kind: itself, its parent in the model's hierarchy (armchairs and
+%   office chairs are chairs), and the head noun of its name (a wooden chair is a chair, a
+%   white table a table, a rubbish bin a bin).
+
+category_kind(Category, Category).
+category_kind(Category, Parent) :-
+    category_parent(Category, Parent).
+category_kind(Category, Kind) :-
+    lexicon_has(category_is_a/2),
+    atom(Category),
+    qsn3d_lexicon:category_is_a(Category, Kind),
+    Kind \== Category.
+category_kind(Category, Head) :-
+    atom(Category),
+    category_words(Category, Words),
+    Words = [_, _|_],
+    last(Words, Head),
+    \+ category_parent(Category, Head),
+    Head \== Category.
+
+%!  article_words(+Article, +Words, -ArticledWords) is det.
+%
+%   Article is `the` or `a`; `a` becomes "an" before a vowel.
+
+article_words(the, Words, [the|Words]).
+article_words(a, [W|Ws], [Article, W|Ws]) :-
+    (   sub_atom(W, 0, 1, _, First), memberchk(First, [a, e, i, o, u]) -> Article = an
+    ;   Article = a
+    ).
+
+lookup_category(Lookup, Id, Category) :-
+    (   memberchk(Id-Category0, Lookup) -> Category = Category0 ; Category = Id ).
+
+the_object(Lookup, Id) -->
+    { lookup_category(Lookup, Id, Category), category_words(Category, Words) },
+    [the], Words.
+
+a_object(Lookup, Id) -->
+    { lookup_category(Lookup, Id, Category), category_words(Category, Words),
+      article_words(a, Words, Phrase) },
+    Phrase.
+
+%!  object_list(+Lookup, +Objects)// is det.
+%
+%   "the stool", "the stool and the bin", "the stool, the bin and the armchair".
+
+object_list(Lookup, [O]) --> !, the_object(Lookup, O).
+object_list(Lookup, [O1, O2]) --> !, the_object(Lookup, O1), [and], the_object(Lookup, O2).
+object_list(Lookup, [O|Os]) --> the_object(Lookup, O), [','], object_list(Lookup, Os).
+
+		 /*******************************
+		 *            LABELS            *
+		 *******************************/
+
+%!  label_words(?Label)// is nondet.
+%
+%   A qualitative label as words: `front_right` is "front right".
+
+label_words(Label) -->
+    { atom(Label), atomic_list_concat(Words, '_', Label) },
+    Words.
+
+%!  location_phrase(?Label)// is nondet.
+%
+%   The paper's <Lo_LAB1>: "in the centre", "on the left", "on the right".
+
+location_phrase(centre) --> [in, the, centre].
+location_phrase(Label) --> { Label \== centre }, [on, the], label_words(Label).
+
+%!  distance_phrase(?Label)// is nondet.
+%
+%   The paper's <D_LAB1> with its preposition: "in the foreground", "in the background".
+
+distance_phrase(Label) --> [in, the], label_words(Label).
+
+%!  direction_phrase(?Sector)// is nondet.
+%
+%   A facing sector: "the front right".
+
+direction_phrase(Sector) --> [the], label_words(Sector).
+
+intrinsic_side(left) --> [its, left].
+intrinsic_side(right) --> [its, right].
+intrinsic_side(centre) --> [its, front].
+intrinsic_side(behind) --> [its, back].
+intrinsic_side(none) --> [nowhere, near, it].
+
+		 /*******************************
+		 *            CHANGES           *
+		 *******************************/
+
+%!  change_clause(+Lookup, ?Change)// is det.
+%
+%   One change as a clause of the summary sentence, e.g. "the stool moved 0.85 m (from the
+%   centre to the right)", "a rubbish bin appeared".
+
+change_clause(Lookup, moved(A, _, Metres, Changes)) -->
+    the_object(Lookup, A), [moved], metres(Metres),
+    qualitative_changes(Lookup, Changes).
+change_clause(Lookup, turned(A, _, From, To)) -->
+    the_object(Lookup, A), turn_words(From, To).
+change_clause(Lookup, appeared(B)) -->
+    a_object(Lookup, B), [appeared].
+change_clause(Lookup, disappeared(A)) -->
+    the_object(Lookup, A), [disappeared].
+change_clause(Lookup, replaced(A, B)) -->
+    the_object(Lookup, A), [was, replaced, by], a_object(Lookup, B).
+
+metres(Metres) --> { format(atom(M), '~2f', [Metres]) }, [M, m].
+
+turn_words(From, none) --> !, [is, no, longer, oriented, '(', it, faced], direction_phrase(From), [')'].
+turn_words(none, To) --> !, [became, oriented, to], direction_phrase(To).
+turn_words(From, To) --> [turned, from], direction_phrase(From), [to], direction_phrase(To).
+
+qualitative_changes(_, []) --> !.
+qualitative_changes(Lookup, Changes) --> ['('], qualitative_list(Lookup, Changes), [')'].
+
+qualitative_list(Lookup, [C]) --> !, qualitative_change(Lookup, C).
+qualitative_list(Lookup, [C|Cs]) --> qualitative_change(Lookup, C), [','], qualitative_list(Lookup, Cs).
+
+qualitative_change(_, location_wrt_observer(From, To)) -->
+    [from, the], label_words(From), [to, the], label_words(To).
+qualitative_change(_, distance_wrt_observer(From, To)) -->
+    [from, the], label_words(From), [to, the], label_words(To).
+qualitative_change(Lookup, location_wrt_close_object(Ref, From, To)) -->
+    [relative, to], the_object(Lookup, Ref), [from], intrinsic_side(From), [to], intrinsic_side(To).
+
+%!  change_summary(+Lookup, +Changes)// is det.
+%
+%   One sentence for all the changes: "The stool moved 0.85 m, and a bin appeared." or
+%   "Nothing changed."
+
+change_summary(_, []) --> !, [nothing, changed, '.'].
+change_summary(Lookup, Changes) --> clauses(Lookup, Changes), ['.'].
+
+clauses(Lookup, [C]) --> !, change_clause(Lookup, C).
+clauses(Lookup, [C1, C2]) --> !, change_clause(Lookup, C1), [and], change_clause(Lookup, C2).
+clauses(Lookup, Changes) --> more_clauses(Lookup, Changes).
+
+% Clauses may hold commas of their own, so that three or more are separated by semicolons.
+more_clauses(Lookup, [C]) --> !, [and], change_clause(Lookup, C).
+more_clauses(Lookup, [C|Cs]) --> change_clause(Lookup, C), [';'], more_clauses(Lookup, Cs).
+
+		 /*******************************
+		 *            ACTIONS           *
+		 *******************************/
+
+%!  action_sentence(+Lookup, ?Action)// is det.
+%
+%   One action of a tidy plan as an imperative sentence.
+
+action_sentence(Lookup, remove(O)) -->
+    [remove], the_object(Lookup, O), ['.'].
+action_sentence(Lookup, bring(Category, Placement)) -->
+    { category_words(Category, Words) },
+    [bring, back, the], Words, placement(Lookup, Placement), ['.'].
+action_sentence(Lookup, move(O, Placement)) -->
+    [move], the_object(Lookup, O), placement(Lookup, Placement), ['.'].
+action_sentence(Lookup, turn(O, Sector)) -->
+    [turn], the_object(Lookup, O), [to, face], direction_phrase(Sector), ['.'].
+
+%!  action_sentences(+Lookup, ?Actions)// is det.
+%
+%   One sentence per action of a plan.
+
+action_sentences(_, []) --> [].
+action_sentences(Lookup, [A|As]) --> action_sentence(Lookup, A), action_sentences(Lookup, As).
+
+%!  placement(+Lookup, ?Placement)// is nondet.
+%
+%   Where an object goes: intrinsic(Ref, Label) in the frame of the oriented object Ref
+%   (section 4.3: centre is in front of it), or deictic(Location, Distance) seen by the observer.
+
+placement(Lookup, intrinsic(Ref, left))   --> [to, the, left, of], the_object(Lookup, Ref).
+placement(Lookup, intrinsic(Ref, right))  --> [to, the, right, of], the_object(Lookup, Ref).
+placement(Lookup, intrinsic(Ref, centre)) --> [in, front, of], the_object(Lookup, Ref).
+placement(Lookup, intrinsic(Ref, behind)) --> [behind], the_object(Lookup, Ref).
+placement(_, deictic(Location, Distance)) -->
+    [to, the], label_words(Location), [of, the], label_words(Distance).
+
+		 /*******************************
+		 *         NUMBERS, TEXT        *
+		 *******************************/
+
+%!  number_words(+Count)// is det.
+%
+%   Small counts in words ("two"), larger ones in digits.
+
+number_words(N) -->
+    (   { nth0(N, [no, one, two, three, four, five, six, seven, eight, nine, ten], W) }
+    ->  [W]
+    ;   { atom_number(A, N) }, [A]
+    ).
+
+%!  words_text(+Tokens, -String) is det.
+%
+%   The tokens as text: the first letter of each sentence capitalised, punctuation attached to
+%   the word before it and "(" to the word after it.
+
+words_text(Tokens, String) :-
+    capitalise_sentences(Tokens, true, Capitalised),
+    join_tokens(Capitalised, Codes, []),
+    string_codes(String, Codes).
+
+capitalise_sentences([], _, []).
+capitalise_sentences([T|Ts], Start, [C|Cs]) :-
+    (   Start == true, \+ punctuation(T) -> capitalise(T, C) ; C = T ),
+    (   memberchk(T, ['.', '?', '!']) -> Next = true
+    ;   punctuation(T) -> Next = Start
+    ;   Next = false
+    ),
+    capitalise_sentences(Ts, Next, Cs).
+
+capitalise(T, C) :-
+    atom_codes(T, [F|Rest]),
+    code_type(U, to_upper(F)),
+    atom_codes(C, [U|Rest]).
+
+punctuation(T) :- memberchk(T, ['.', ',', ';', ':', '?', '!', ')', '(']).
+
+join_tokens([]) --> [].
+join_tokens([T|Ts]) --> atom_codes_dcg(T), join_rest(T, Ts).
+join_rest(_, []) --> !.
+join_rest(Prev, [T|Ts]) -->
+    (   { memberchk(T, ['.', ',', ';', ':', '?', '!', ')']) ; Prev == '(' }
+    ->  []
+    ;   " "
+    ),
+    atom_codes_dcg(T), join_rest(T, Ts).
+atom_codes_dcg(T, Codes, Tail) :- atom_codes(T, Cs), append(Cs, Tail, Codes).

@@ -12,9 +12,13 @@ and feeds their concatenation (:func:`features`, 329 values) to an SVM.
 
 Both follow PCL 1.13's ``VFHEstimation`` (``vfh.hpp``, ``pcl::computePairFeatures`` in ``pfh.cpp``) and
 ``GRSDEstimation`` / ``RSDEstimation`` (``grsd.hpp``, ``rsd.hpp``) with their default options. PCL works in
-float32; the steps where rounding decides a bin (the pair features, the centroid, radius tests) are done in
-float32 here too, in the same order, so that the histograms agree with PCL's bin for bin. Everything is
-whole-array numpy: no Python loop over points.
+float32; the steps where rounding decides a bin (the pair features, centroids, radius tests, the histogram
+sums) are done in float32 here too, in the same order, so that the histograms agree with PCL's bin for bin.
+RSD takes as reference the first neighbour that PCL's unsorted FLANN search returns, so that search order is
+rebuilt too (:class:`_FlannTraversal`). One thing cannot be reproduced: PCL sums a voxel's points in the
+order of an unstable sort, and when a voxel centroid then sits exactly on a tie (a kd-tree split, the search
+radius) the last bit decides; on real crops about one GRSD in five then differs by a few counts (normalised
+L1 ~0.002, at most ~0.02 seen). Everything is whole-array numpy: no Python loop over points.
 """
 
 from __future__ import annotations

@@ -1,0 +1,126 @@
+"""The HTTP service's request and response models: the OpenAPI document is the contract."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Saliency = Literal["size", "proximity", "both"]
+Style = Literal["paper", "extended"]
+
+
+class PerceivedObject(BaseModel):
+    """One perceived object, in the observer's floor frame (metres; x right, y down, z forward)."""
+
+    id: str
+    category: str = Field(examples=["armChair"])
+    centre: list[float] = Field(min_length=3, max_length=3, examples=[[-1.1, 0.55, 3.2]])
+    size: list[float] = Field(min_length=3, max_length=3, description="width (x), height (y), depth (z)")
+    facing: list[float] | None = Field(None, min_length=3, max_length=3,
+                                       description="the object's front as a vector; null if not oriented")
+    confidence: float | None = Field(None, ge=0, le=1)
+
+
+class SceneIn(BaseModel):
+    """A scene JSON to store (the scene format of the README)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    id: str | None = Field(None, description="the client's name for the scene; the store gives its own id")
+    name: str | None = None
+    tags: list[str] = []
+    params: dict[str, Any] = Field({}, description="parameter overrides, names as in kb/params.pl")
+    time: float | str | None = Field(None, description="when it was perceived: seconds since the epoch or ISO 8601; "
+                                                      "default now")
+    objects: list[PerceivedObject]
+
+
+class Narratives(BaseModel):
+    """The two narratives of the paper (section 6): A by saliency, B along the observer's view."""
+
+    A: str | None = Field(None, description="by saliency (size); left out when saliency=proximity")
+    B: str | None = Field(None, description="from the closest object; left out when saliency=size")
+
+
+class SceneCreated(BaseModel):
+    id: str = Field(examples=["s1"])
+    objects: list[PerceivedObject]
+    facts: list[str] = Field(description="the paper's facts (Table 1) as Prolog clauses")
+    narratives: Narratives
+
+
+class SceneSummary(BaseModel):
+    id: str
+    name: str | None
+    tags: list[str]
+    time: str = Field(description="ISO 8601, UTC")
+    objects: int = Field(description="number of perceived objects")
+
+
+class SceneList(BaseModel):
+    count: int = Field(description="scenes matching, before offset and limit")
+    scenes: list[SceneSummary]
+
+
+class StoredSceneOut(BaseModel):
+    id: str
+    name: str | None
+    tags: list[str]
+    time: str
+    params: dict[str, Any]
+    objects: list[PerceivedObject]
+
+
+class Deleted(BaseModel):
+    id: str
+    deleted: bool = True
+
+
+class Description(BaseModel):
+    id: str
+    narratives: Narratives
+
+
+class AskRequest(BaseModel):
+    """Either an English question or a Prolog goal about a stored scene."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    question: str | None = Field(None, max_length=2000, examples=["where is the armchair?"])
+    query: str | None = Field(None, max_length=4000, examples=["location_wrt_observer(O, left)"])
+    scene: str | None = Field(None, max_length=40, description="a stored scene id; default the most recent")
+
+    @model_validator(mode="after")
+    def _one_of(self) -> AskRequest:
+        if (self.question is None) == (self.query is None):
+            raise ValueError("give exactly one of 'question' (English) or 'query' (a Prolog goal)")
+        return self
+
+
+class Answer(BaseModel):
+    answer: str
+    facts: list[Any]
+
+
+class QueryAnswer(BaseModel):
+    bindings: list[dict[str, Any]] = Field(description="one object per answer: variable name to value")
+    truncated: bool = Field(description="true when there were more answers than the cap")
+
+
+class DiffOut(BaseModel):
+    changes: list[Any]
+    plan: list[Any]
+    text: str
+
+
+class Health(BaseModel):
+    status: Literal["ok"] = "ok"
+    scenes: int
+    loaded_in_seconds: float
+    dropped: list[str] = Field(description="what the store could not recover at start-up")
+    available: dict[str, bool] = Field(description="optional parts: narrative, reasoning, perception")
+
+
+class ErrorBody(BaseModel):
+    detail: Any = Field(description="what is wrong")

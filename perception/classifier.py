@@ -237,7 +237,8 @@ class CategoryClassifier:
 
     @staticmethod
     def _checked_training_set(X: np.ndarray, y: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-        features_matrix = np.asarray(X, dtype=np.float64)
+        # Rounded to float32, as the model file stores them, so that a loaded model is the fitted one exactly.
+        features_matrix = np.asarray(X, dtype=np.float32).astype(np.float64)
         labels = np.asarray([str(label) for label in y])
         if features_matrix.ndim != 2 or features_matrix.shape[1] != DESCRIPTOR_LENGTH:
             raise ValueError(f"features must be (n, {DESCRIPTOR_LENGTH}) descriptors, got {features_matrix.shape}")

@@ -1,0 +1,111 @@
+"""CategoryClassifier: grid search, confidence and rejection, and a model file that is not a pickle."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception.classifier import DESCRIPTOR_LENGTH, CategoryClassifier, ModelFormatError, shape_descriptor
+
+ROOT = Path(__file__).resolve().parent.parent
+BUNDLED = ROOT / "models" / "qsn3d-synthetic.npz"
+
+
+@pytest.fixture(scope="module")
+def toy() -> tuple[np.ndarray, np.ndarray]:
+    """Two well separated synthetic 'categories' of descriptors (no rendering: fast)."""
+    rng = np.random.default_rng(0)
+    first = np.abs(rng.normal(1.0, 0.2, size=(20, DESCRIPTOR_LENGTH)))
+    second = np.abs(rng.normal(3.0, 0.2, size=(20, DESCRIPTOR_LENGTH)))
+    return np.vstack([first, second]), np.array(["stool"] * 20 + ["rubbishBin"] * 20)
+
+
+def small(threshold: float = 0.5) -> CategoryClassifier:
+    return CategoryClassifier(C_grid=(1.0, 10.0), gamma_grid=(1e-3, 3e-3), cv=3, threshold=threshold)
+
+
+def test_fit_predict_confidence(toy: tuple[np.ndarray, np.ndarray]) -> None:
+    X, y = toy
+    model = small().fit(X, y)
+    assert model.C_ in (1.0, 10.0) and model.gamma_ in (1e-3, 3e-3)
+    assert model.cv_accuracy_ == 1.0
+    labels, confidences = model.predict_with_confidence(X)
+    assert list(labels) == list(y)
+    assert ((confidences > 0.5) & (confidences <= 1.0)).all()
+
+
+def test_rejection_below_threshold(toy: tuple[np.ndarray, np.ndarray]) -> None:
+    X, y = toy
+    model = small(threshold=0.999).fit(X, y)
+    labels, confidences = model.predict_with_confidence((X[:1] + X[-1:]) / 2)  # half-way: unsure
+    assert labels[0] is None and confidences[0] < 0.999
+    assert model.predict((X[:1] + X[-1:]) / 2)[0] in ("stool", "rubbishBin")
+
+
+def test_save_load_roundtrip_without_pickle(tmp_path: Path, toy: tuple[np.ndarray, np.ndarray]) -> None:
+    X, y = toy
+    model = small(threshold=0.4).fit(X, y)
+    path = tmp_path / "model.npz"
+    model.save(path)
+    with np.load(path, allow_pickle=False) as archive:  # no object arrays anywhere
+        settings = json.loads(str(archive["settings"][()]))
+        assert archive["features"].dtype == np.float32 and archive["features"].shape == X.shape
+    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 1
+    assert settings["C"] == model.C_ and settings["threshold"] == 0.4
+    assert "normal_radius" in settings["feature_settings"]
+    loaded = CategoryClassifier.load(path)
+    assert loaded.threshold == 0.4 and loaded.C_ == model.C_ and loaded.gamma_ == model.gamma_
+    np.testing.assert_allclose(loaded.predict_proba(X), model.predict_proba(X), atol=1e-12)
+    assert CategoryClassifier.load(path, threshold=0.9).threshold == 0.9
+
+
+def test_load_rejects_other_files(tmp_path: Path) -> None:
+    text = tmp_path / "model.npz"
+    text.write_text("not a model")
+    with pytest.raises(ModelFormatError):
+        CategoryClassifier.load(text)
+    with pytest.raises(ModelFormatError):
+        CategoryClassifier.load(tmp_path / "missing.npz")
+    other = tmp_path / "other.npz"
+    np.savez(other, features=np.zeros((2, 3)))
+    with pytest.raises(ModelFormatError):
+        CategoryClassifier.load(other)
+
+
+def test_bad_training_sets() -> None:
+    with pytest.raises(ValueError):
+        small().fit(np.zeros((4, 10)), ["a", "a", "b", "b"])
+    with pytest.raises(ValueError):
+        small().fit(np.zeros((4, DESCRIPTOR_LENGTH)), ["a"] * 4)
+
+
+def test_shape_descriptor_knows_up() -> None:
+    """A tall thin column and a low wide slab differ in height and footprint (floor frame, y down)."""
+    rng = np.random.default_rng(0)
+    column = rng.uniform([-0.05, -1.0, 1.95], [0.05, 0.0, 2.05], size=(2000, 3))
+    slab = rng.uniform([-0.5, -0.1, 1.5], [0.5, 0.0, 2.5], size=(2000, 3))
+    tall, flat = shape_descriptor(column), shape_descriptor(slab)
+    assert tall[0] == pytest.approx(1.0, abs=0.02) and flat[0] == pytest.approx(0.1, abs=0.02)
+    assert flat[1] > 0.9 and tall[1] < 0.12
+    assert tall[3:13].sum() == pytest.approx(1.0, abs=0.01)
+
+
+def test_bundled_model_is_small_and_loads() -> None:
+    assert BUNDLED.stat().st_size < 2_000_000
+    assert zipfile.is_zipfile(BUNDLED)
+    model = CategoryClassifier.load(BUNDLED)
+    assert len(model.classes_) == 7 and model.cv_accuracy_ > 0.8
+
+
+def test_classify_a_rendered_cluster() -> None:
+    from perception import synth
+
+    model = CategoryClassifier.load(BUNDLED)
+    (view,) = synth.render_training_views("rubbishBin", 1, seed=2**31 + 5)  # not a training seed
+    points = view.points @ view.camera.camera_to_floor[:3, :3].T
+    answer = model.classify_cluster(points)
+    assert answer is None or answer[0] in synth.CATEGORIES

@@ -1,0 +1,87 @@
+"""The perception commands: synth, features, render-views + train, bench, evaluate (tiny runs)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from server.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"
+PCL = ROOT.parent / "shared" / "reference" / "pcl"
+
+
+def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_all_commands_registered() -> None:
+    from server.cli import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    assert {"describe", "features", "train", "render-views", "synth", "evaluate", "bench"} <= set(commands)
+
+
+def test_synth_then_describe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from perception.cloud_io import read_cloud
+
+    cloud, truth = tmp_path / "scene.pcd", tmp_path / "truth.json"
+    status, _, err = run(capsys, "synth", str(LAYOUT), "-o", str(cloud), "--truth", str(truth))
+    assert status == 0, err
+    read = read_cloud(cloud)
+    assert (read.width, read.height) == (640, 480)
+    assert len(json.loads(truth.read_text())["objects"]) == 4
+    status, out, _ = run(capsys, "describe", str(cloud), "--format", "json")
+    assert status == 0 and json.loads(out)["objects"]
+
+
+@pytest.mark.skipif(not PCL.is_dir(), reason="no PCL reference clusters")
+def test_features_uses_file_normals(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "features", str(PCL / "chair-pcl-normals.pcd"), "--json")
+    assert status == 0
+    result = json.loads(out)
+    assert len(result["vfh"]) == 308 and len(result["grsd"]) == 21
+    reference = json.loads((PCL / "chair-pcl.json").read_text())
+    assert result["grsd"] == pytest.approx(reference["grsd"])
+    assert result["vfh"] == pytest.approx(reference["vfh"], abs=1e-3)
+    status, out, _ = run(capsys, "features", str(PCL / "chair.pcd"))  # normals estimated
+    assert status == 0 and len(json.loads(out)["vfh"]) == 308
+
+
+def test_render_views_and_train(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    views, model = tmp_path / "views", tmp_path / "model.npz"
+    from perception.training import render_views
+
+    render_views(views, 3, seed=3, categories=["stool", "rubbishBin"], progress=False)
+    assert len(list((views / "stool").glob("view_*.pcd"))) == 3
+    status, out, err = run(capsys, "train", str(views), "-o", str(model), "--cv", "3")
+    assert status == 0, err
+    assert "cross-validated accuracy" in out and "confusion matrix" in out and model.exists()
+    status, _, err = run(capsys, "train", str(tmp_path / "nothing"), "-o", str(model))
+    assert status == 2 and "no such directory" in err
+
+
+def test_render_views_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "render-views", str(tmp_path), "--per-category", "1", "--seed", "9")
+    assert status == 0 and len(list(tmp_path.glob("*/view_000.pcd"))) == 7
+
+
+def test_bench_json(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "bench", str(LAYOUT), "--repeat", "1", "--json")
+    assert status == 0
+    result = json.loads(out)
+    assert result["repeat"] == 1 and result["points"] == 640 * 480
+    assert {"read", "floor", "clusters", "classify", "facts", "narratives"} <= set(result["stages_ms"])
+    assert set(result["total_ms"]) == {"min", "median", "max"}
+
+
+def test_evaluate_tiny(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "evaluate", "--scenes", "2", "--seed", "5", "--json")
+    assert status == 0
+    result = json.loads(out)
+    assert result["scenes"] == 2 and 0.0 <= result["category_accuracy"] <= 1.0

@@ -395,12 +395,13 @@ def draw_top_view(ax: Any, scene: dict[str, Any], values: dict[str, Any], terms:
         end = _ray_end(angle, (x0, x1, z0, z1))
         (line,) = ax.plot([0, end[0]], [0, end[1]], ls=":", lw=1.8, color=BOUND_COLOUR, zorder=2)
         line.set_gid(f"lors-bound-{angle:g}")
+    fixed_texts: list[Text] = []  # labels of the reference system, which object labels must not cover
     for bound in bounds:
         line = ax.axhline(bound, ls="--", lw=1.6, color=BOUND_COLOUR, zorder=2)
         line.set_gid(f"drs-bound-{bound:g}")
-        ax.text(x1 - 0.05, bound + 0.04, f"$d_n$ = {bound:g} m", ha="right", va="bottom", fontsize=8,
-                color=BOUND_COLOUR, zorder=3)
-    region_texts = _region_labels(ax, values, (x0, x1, z0, z1))
+        fixed_texts.append(ax.text(x1 - 0.05, bound + 0.04, f"$d_n$ = {bound:g} m", ha="right", va="bottom",
+                                   fontsize=8, color=BOUND_COLOUR, zorder=3))
+    fixed_texts += _region_labels(ax, values, (x0, x1, z0, z1))
 
     names = _display_names(objects)
     facts = _facts_by_object(terms)
@@ -425,8 +426,9 @@ def draw_top_view(ax: Any, scene: dict[str, Any], values: dict[str, Any], terms:
             avoid.append(arrow.arrow_patch)
         else:
             ax.plot(*centres[obj["id"]], marker="o", ms=3, color=colour, zorder=5)
-    ax.plot([0], [0], marker="^", ms=12, color="black", zorder=5)
-    ax.text(0, -0.12, "observer", ha="center", va="top", fontsize=8, zorder=5)
+    (observer,) = ax.plot([0], [0], marker="^", ms=12, color="black", zorder=5)
+    avoid.append(observer)
+    fixed_texts.append(ax.text(0, -0.12, "observer", ha="center", va="top", fontsize=8, zorder=5))
 
     texts = []
     for obj, name in zip(objects, names, strict=True):
@@ -449,7 +451,7 @@ def draw_top_view(ax: Any, scene: dict[str, Any], values: dict[str, Any], terms:
     handles += [Patch(facecolor=(*c, 0.45), edgecolor=c, label=n) for c, n in zip(colours, names, strict=True)]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False,
               title="legend", title_fontsize=9, alignment="left")
-    return PendingLabels(ax, anchors, texts, [f"object-label-{obj['id']}" for obj in objects], region_texts, avoid)
+    return PendingLabels(ax, anchors, texts, [f"object-label-{obj['id']}" for obj in objects], fixed_texts, avoid)
 
 
 def _top_edge_x(angle_deg: float, z: float) -> float:
@@ -646,6 +648,8 @@ def scene_figure(scene: dict[str, Any], view: str = "both", params: dict[str, An
     if view in ("camera", "both"):
         pending.append(draw_camera_view(camera_ax, checked, cloud))
     # Labels are placed in display coordinates, so the layout must be final first.
+    # Constrained layout settles in two passes with fixed-aspect axes (the first moves the ticks).
+    figure.canvas.draw()
     figure.canvas.draw()
     figure.set_layout_engine("none")
     for labels in pending:

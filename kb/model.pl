@@ -395,13 +395,21 @@ scene_json_facts(Dict, Params0, Facts) :-
     append(Paper, Extras, Facts).
 
 %!  override_params(+Overrides, +Base, -Params) is det.
-override_params(Overrides0, Base, Params) :-
+%
+%   Params are the Base parameters with Overrides taking precedence.  distance_threshold=D
+%   is read as distance_bounds=[D] first, so that either spelling overrides the other.
+override_params(Overrides0, Base0, Params) :-
     (   is_dict(Overrides0)
-    ->  dict_pairs(Overrides0, _, Pairs), maplist(param_from_pair, Pairs, Overrides)
-    ;   Overrides = Overrides0
+    ->  dict_pairs(Overrides0, _, Pairs), maplist(param_from_pair, Pairs, Overrides1)
+    ;   Overrides1 = Overrides0
     ),
+    maplist(canonical_param, Overrides1, Overrides),
+    maplist(canonical_param, Base0, Base),
     findall(N=V, ( member(N=V, Base), \+ memberchk(N=_, Overrides) ), Kept),
     append(Overrides, Kept, Params).
+
+canonical_param(distance_threshold=D, distance_bounds=[D]) :- !.
+canonical_param(Pair, Pair).
 
 %!  scene_json_clauses(+Dict, +Params, -Clauses, -Terms) is det.
 %

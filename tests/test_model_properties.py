@@ -138,3 +138,12 @@ def test_validation_rejects_wrong_vectors(field: str, vector: list[float]) -> No
         assert not valid
     else:
         assert valid
+
+
+def test_a_call_override_of_distance_threshold_beats_the_scenes_distance_bounds() -> None:
+    scene = {"params": {"distance_bounds": [1.0]},
+             "objects": [{"id": "a", "category": "stool", "centre": [0, 0, 2], "size": [1, 1, 1]}]}
+    assert ["distance_wrt_observer", "a", "background"] in api.fact_terms(scene)
+    assert ["distance_wrt_observer", "a", "foreground"] in api.fact_terms(scene, {"distance_threshold": 3})
+    scene["params"] = {"distance_threshold": 3.0}
+    assert ["distance_wrt_observer", "a", "background"] in api.fact_terms(scene, {"distance_bounds": [1.5]})

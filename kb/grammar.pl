@@ -212,7 +212,7 @@ mention(O, Category, M0, [Category-Os|M1]) :-
 
 reference(O, Category, Mentions, ref(Category, Ordinal)) :-
     memberchk(Category-Os, Mentions),
-    (   Os = [_] -> Ordinal = none ; nth1(Ordinal, Os, O) ).
+    (   Os = [_] -> Ordinal = none ; once(nth1(Ordinal, Os, O)) ).
 
 		 /*******************************
 		 *       THE DCG: G(QSn3D)      *

@@ -1,0 +1,75 @@
+"""``qsn3d repl``: an interactive SWI-Prolog toplevel with the knowledge base and the stored scenes.
+
+It runs the real ``swipl`` (the one setup built or found, recorded in .local/swipl-path), so line
+editing and history work in a terminal, and queries can be piped in as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from kb import prolog
+from server.store import SceneStore, default_data_dir
+
+REPL_FILE = prolog.KB_DIR / "repl.pl"
+
+
+def swipl_executable() -> str:
+    recorded = prolog.PROJECT_ROOT / ".local" / "swipl-path"
+    if recorded.is_file():
+        path = recorded.read_text().strip()
+        if path and Path(path).is_file():
+            return path
+    found = shutil.which("swipl")
+    if found is None:
+        raise OSError("no swipl found: run `make setup` (or put swipl on PATH)")
+    return found
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("repl", help="an interactive Prolog toplevel over the stored scenes")
+    parser.add_argument("--data", metavar="DIR", default=None,
+                        help=f"the scene store's directory (default {default_data_dir()})")
+    parser.add_argument("--scene", metavar="ID", default=None, help="the current scene (default the most recent)")
+    parser.set_defaults(func=run)
+
+
+def write_scenes(path: Path, data_dir: Path) -> list[str]:
+    """The stored scenes as a file of qsn3d_repl:stored_scene/2 facts; returns their ids."""
+    store = SceneStore.open(data_dir)
+    try:
+        scenes = [stored.scene for stored in store.all()]
+    finally:
+        store.close()
+    prolog.query_once("ensure_loaded(File)", File=str(REPL_FILE))
+    prolog.query_once("qsn3d_repl:write_scene_file(File, Scenes)", File=str(path), Scenes=scenes)
+    return [scene["id"] for scene in scenes]
+
+
+def run(args: argparse.Namespace) -> int:
+    swipl = swipl_executable()
+    data_dir = Path(args.data) if args.data else default_data_dir()
+    with tempfile.TemporaryDirectory(prefix="qsn3d-repl-") as directory:
+        scenes_file = Path(directory) / "stored_scenes.pl"
+        ids = write_scenes(scenes_file, data_dir)
+        if args.scene is not None and args.scene not in ids:
+            raise ValueError(f"no stored scene {args.scene!r} in {data_dir}")
+        command = [swipl, "-q"]
+        if args.scene is not None:
+            command += ["-g", f"qsn3d_repl:use_scene({_quoted_atom(args.scene)})"]
+        command += ["-g", "qsn3d_repl:banner"]
+        if not sys.stdin.isatty():  # piped queries: print every answer, do not wait for ';'
+            command += ["-g", "qsn3d_repl:batch", "-t", "halt"]
+        # Options before the files: swipl passes whatever follows its first file to the program.
+        command += [str(REPL_FILE), str(scenes_file)]
+        return subprocess.run(command).returncode
+
+
+def _quoted_atom(text: str) -> str:
+    # Stored ids are s<digits> (checked against the store above); quote anyway.
+    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"

@@ -328,6 +328,9 @@ tidy_plan(Before, After, Options, Plan) :-
     changes_plan(Before, After, Options, Changes, Plan).
 
 changes_plan(Before, After, Options, Changes, Plan) :-
+    once(changes_plan_(Before, After, Options, Changes, Plan)).
+
+changes_plan_(Before, After, Options, Changes, Plan) :-
     scene_correspondence(Before, After, Options, Pairs),
     % Objects of Before are named by their counterpart in After, when they have one.
     Names = Pairs,
@@ -442,6 +445,9 @@ diff_lookup(scene(_, ObjectsA, _), scene(_, ObjectsB, _), Lookup) :-
 %   for replaced objects, named from their own scene).
 
 diff_text(Before, After, Changes, Plan, Text) :-
+    once(diff_text_(Before, After, Changes, Plan, Text)).
+
+diff_text_(Before, After, Changes, Plan, Text) :-
     change_lookup(Before, After, LookupChanges),
     diff_lookup(Before, After, LookupPlan),
     phrase(change_summary(LookupChanges, Changes), Summary),

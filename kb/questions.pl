@@ -197,11 +197,7 @@ relation_word(W) :-
 
 %   resolve_kind(+Scenes, +Words, -Kind): a kind for object_of_kind/3 -- id(Id), a category
 %   or a parent kind -- that Words name in one of Scenes; fails when they name nothing there.
-resolve_kind(Scenes, [W], id(Id)) :-
-    member(Scene, Scenes),
-    scene_object(Scene, Id),
-    downcase_atom(Id, W),
-    !.
+%   Categories and kinds come before object ids, which differ from scene to scene.
 resolve_kind(Scenes, Words, Kind) :-
     scenes_categories(Scenes, Categories),
     noun_forms(Words, Forms),
@@ -211,6 +207,8 @@ resolve_kind(Scenes, Words, Kind) :-
     ->  Kind = C
     ;   member([K], Forms), member(C, Categories), category_kind(C, K)
     ->  Kind = K
+    ;   Words = [W], member(Scene, Scenes), scene_object(Scene, Id), downcase_atom(Id, W)
+    ->  Kind = id(Id)
     ).
 
 scenes_categories(Scenes, Categories) :-
@@ -254,7 +252,7 @@ place_synonym(W, W).
 %!  ask(+Text, +SceneDict, +SceneList, +Params, -Result) is det.
 %
 %   Result is answer(String, FactTexts) for the question Text about the scene SceneDict (the
-%   atom 'None' when there is none) and the stored scenes SceneList (a list of [Id, Dict]),
+%   atom 'None' or @(none) when there is none) and the stored scenes SceneList (a list of [Id, Dict]),
 %   under the parameter overrides Params; or error(Message) for a question that does not
 %   parse or names a scene that is not stored.
 
@@ -265,7 +263,7 @@ ask(Text, SceneDict, SceneList, Params, Result) :-
     ->  stopped_message(Tokens, Read, At, Message),
         Result = error(Message)
     ;   Parsed = question(Question),
-        (   SceneDict == 'None' -> Scene = none
+        (   no_scene(SceneDict) -> Scene = none
         ;   scene_from_dict(SceneDict, Scene0), scene_with_params(Scene0, Params, Scene),
             Scene = scene(_, _, P), check_params(P)
         ),
@@ -277,6 +275,11 @@ ask(Text, SceneDict, SceneList, Params, Result) :-
               qsn3d_question(Message),
               Result = error(Message))
     ).
+
+% Python's None arrives as 'None' or @(none), depending on janus' version.
+no_scene('None').
+no_scene(@(none)).
+no_scene(none).
 
 stored_scene(Params, [Id0, Dict], Id-Scene) :-
     text_to_atom(Id0, Id),
@@ -311,6 +314,9 @@ question_error(Format, Args) :-
 %   for a scene id that is not in ScenePairs or a question that needs a missing scene.
 
 answer_question(Question, Scene, ScenePairs, Tokens, Facts) :-
+    once(answer_question_(Question, Scene, ScenePairs, Tokens, Facts)).
+
+answer_question_(Question, Scene, ScenePairs, Tokens, Facts) :-
     (   scene_question(Question)
     ->  (   Scene == none
         ->  question_error("this question is about a scene, and none was given", [])

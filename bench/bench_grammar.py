@@ -6,7 +6,8 @@
 - the same from the scene JSON, facts derived by the model in the same query (for reference);
 - parsing a 5-sentence narrative (scene 1 B of the paper) into facts (target < 2 ms).
 
-Run: ``.venv/bin/python bench/bench_grammar.py [--repeat N]``.
+Each row gives the median wall-clock and CPU milliseconds per call (CPU time is what a busy
+machine leaves alone). Run: ``.venv/bin/python bench/bench_grammar.py [--repeat N]``.
 """
 
 from __future__ import annotations
@@ -55,15 +56,17 @@ def ten_object_scene() -> dict:
     return {"id": "bench-10", "objects": objects}
 
 
-def median_ms(action: Callable[[], object], repeat: int) -> float:
+def median_ms(action: Callable[[], object], repeat: int) -> tuple[float, float]:
+    """(wall, CPU) milliseconds per call, medians: CPU time is what contention leaves alone."""
     for _ in range(min(50, repeat)):  # warm up: janus caches each goal string
         action()
-    times = []
+    wall, cpu = [], []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         action()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1000.0
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return statistics.median(wall) * 1000.0, statistics.median(cpu) * 1000.0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,15 +88,20 @@ def main(argv: list[str] | None = None) -> int:
         )
 
     texts = both_from_stored()["Result"]
-    generate = median_ms(both_from_stored, args.repeat)
-    from_json = median_ms(lambda: narrative.narratives(scene), max(200, args.repeat // 4))
-    parse = median_ms(lambda: narrative.parse(FIVE_SENTENCES), args.repeat)
-
+    rows = [
+        ("generate A and B, stored 10-object scene", median_ms(both_from_stored, args.repeat), "< 1 ms"),
+        ("generate A and B from scene JSON (with model)",
+         median_ms(lambda: narrative.narratives(scene), max(200, args.repeat // 4)), "reference"),
+        ("parse a 5-sentence narrative", median_ms(lambda: narrative.parse(FIVE_SENTENCES), args.repeat),
+         "< 2 ms"),
+        ("empty query (janus round trip)", median_ms(lambda: prolog.query_once("true"), args.repeat),
+         "floor"),
+    ]
     print(f"narrative A: {texts['A']['text']}")
     print(f"narrative B: {texts['B']['text']}")
-    print(f"generate A and B, stored 10-object scene:     {generate:.3f} ms median (target < 1 ms)")
-    print(f"generate A and B from scene JSON (with model): {from_json:.3f} ms median (reference)")
-    print(f"parse a 5-sentence narrative:                  {parse:.3f} ms median (target < 2 ms)")
+    print(f"{'median per call':48} {'wall ms':>8} {'CPU ms':>8}  target")
+    for name, (wall, cpu), target in rows:
+        print(f"{name:48} {wall:8.3f} {cpu:8.3f}  {target}")
     return 0
 
 

@@ -85,12 +85,12 @@ location_order([left, centre, right]).
 
 scene_index(Facts, index(Objects, Records, InBetween, Quantitative, Groups)) :-
     must_be(list, Facts),
-    split_facts(Facts, Subjected, Categorized, InBetween),
+    split_facts(Facts, Subjected, Categorized, InBetween, Firsts),
     pairs_keys(Subjected, Subjects0),
     sort(Subjects0, Subjects),
     hierarchy(Categorized, Subjects, Hierarchy),
-    foldl(candidate_object(Hierarchy), Facts, Candidates, []),
-    list_to_set(Candidates, Objects),
+    list_to_set(Firsts, Candidates),
+    include(object_candidate(Subjects, Hierarchy), Candidates, Objects),
     sort(Objects, ObjectSet),
     include(categorized_object(ObjectSet), Categorized, Categories),
     maplist(categorized_fact, Categories, CategoryFacts),
@@ -108,20 +108,21 @@ scene_index(Facts, index(Objects, Records, InBetween, Quantitative, Groups)) :-
     Index0 = index(Objects, Records, InBetween, Quantitative, []),
     groups(Index0, Groups).
 
-%   split_facts(+Facts, -Subjected, -Categorized, -InBetween): Object-Fact pairs of the facts
-%   about one object, X-Category pairs of is_categorized/2, and the in_between/3 facts.
-split_facts([], [], [], []).
-split_facts([F|Fs], Subjected, Categorized, InBetween) :-
+%   split_facts(+Facts, -Subjected, -Categorized, -InBetween, -Firsts): Object-Fact pairs of
+%   the facts about one object, X-Category pairs of is_categorized/2, the in_between/3 facts,
+%   and the first argument of each of the others, in order.
+split_facts([], [], [], [], []).
+split_facts([F|Fs], Subjected, Categorized, InBetween, Firsts) :-
     (   fact_subject(F, O)
-    ->  Subjected = [O-F|Subjected1],
-        split_facts(Fs, Subjected1, Categorized, InBetween)
+    ->  Subjected = [O-F|Subjected1], Firsts = [O|Firsts1],
+        split_facts(Fs, Subjected1, Categorized, InBetween, Firsts1)
     ;   F = is_categorized(X, C)
-    ->  Categorized = [X-C|Categorized1],
-        split_facts(Fs, Subjected, Categorized1, InBetween)
+    ->  Categorized = [X-C|Categorized1], Firsts = [X|Firsts1],
+        split_facts(Fs, Subjected, Categorized1, InBetween, Firsts1)
     ;   F = in_between(_, _, _)
     ->  InBetween = [F|InBetween1],
-        split_facts(Fs, Subjected, Categorized, InBetween1)
-    ;   split_facts(Fs, Subjected, Categorized, InBetween)
+        split_facts(Fs, Subjected, Categorized, InBetween1, Firsts)
+    ;   split_facts(Fs, Subjected, Categorized, InBetween, Firsts)
     ).
 
 %   fact_subject(+Fact, -Object): the object a fact other than is_categorized/2 is about.
@@ -147,12 +148,10 @@ hierarchy_pair(Subjects, Categories, C-_) :-
     \+ ord_memberchk(C, Subjects),
     (   lexicon_category(C) -> true ; ord_memberchk(C, Categories) ).
 
-candidate_object(Hierarchy, Fact, [O|Os], Os) :-
-    (   fact_subject(Fact, O) -> true
-    ;   Fact = is_categorized(O, _), \+ memberchk(O-_, Hierarchy)
-    ),
-    !.
-candidate_object(_, _, Os, Os).
+object_candidate(Subjects, Hierarchy, X) :-
+    (   ord_memberchk(X, Subjects) -> true
+    ;   \+ memberchk(X-_, Hierarchy)
+    ).
 
 categorized_object(ObjectSet, O-_) :-
     ord_memberchk(O, ObjectSet).

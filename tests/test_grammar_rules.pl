@@ -108,6 +108,51 @@ test(groups_by_the_lexicon_hierarchy) :-
 :- end_tests(grouping).
 
 		 /*******************************
+		 *      ALGORITHM 1'S RULES     *
+		 *******************************/
+
+:- begin_tests(algorithm_1).
+
+% Section 5.1: "If there are two oriented objects, two relations are created. However, the
+% spatial relation corresponding to the biggest oriented object is used."  The office chair
+% comes first, but the stool is described by the (bigger) armchair.
+test(the_biggest_oriented_object_describes) :-
+    scene([ o(o, officeChair, centre, foreground, front), o(s, stool, left, foreground, none),
+            o(a, armChair, left, background, front) ],
+          [ r(o, s, right), r(o, a, behind), r(a, s, centre) ], Facts),
+    say(Facts, [start(o)], Text),
+    assertion(Text == "In the foreground, there is an office chair in the centre (oriented to the \c
+                       front). The office chair has an armchair behind. The armchair has a stool in \c
+                       the front."),
+    assertion(round_trip(Facts, [start(o)])).
+
+% Same distance as the salient object first, then the others; a described object is not
+% described again.
+test(same_distance_first) :-
+    scene([ o(b, rubbishBin, centre, foreground, none), o(x, stool, left, background, none),
+            o(y, stool, right, foreground, none) ], [], Facts),
+    say(Facts, [start(b)], Text),
+    assertion(Text == "In the foreground, there is a rubbish bin in the centre. There is a stool on \c
+                       the right. In the background, there is a stool on the left.").
+
+% Algorithm 1's ObjectList starts with the close objects of the first object.
+test(close_objects_of_the_first_come_first) :-
+    scene([ o(b, rubbishBin, centre, foreground, none), o(x, stool, left, background, none),
+            o(y, 'white-table', right, background, none) ], [c(b, y)], Facts),
+    say(Facts, [start(b)], Text),
+    assertion(Text == "In the foreground, there is a rubbish bin in the centre. In the background, \c
+                       there is a white-table on the right. There is a stool on the left.").
+
+% A new category needs one line in the lexicon: every category there narrates and parses back.
+test(every_lexicon_category_round_trips, [forall(qsn3d_lexicon:lexicon_category(C))]) :-
+    scene([ o(x, C, left, background, front), o(y, C, right, background, none) ], [r(x, y, left)],
+          Facts),
+    assertion(round_trip(Facts, [])),
+    assertion(round_trip(Facts, [saliency(proximity)])).
+
+:- end_tests(algorithm_1).
+
+		 /*******************************
 		 *        EXTENDED STYLE        *
 		 *******************************/
 

@@ -35,6 +35,17 @@ class SceneError(ValueError):
     """A scene or a parameter that is not in the documented format."""
 
 
+def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, or None (booleans, non-numbers, NaN, infinities, huge integers)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
+
+
 def _vector(value: Any, where: str) -> list[float]:
     if not isinstance(value, list) or len(value) != 3:
         raise SceneError(f"{where} must be a list of 3 numbers, got {json.dumps(value)[:60]}")
@@ -42,9 +53,10 @@ def _vector(value: Any, where: str) -> list[float]:
     for item in value:
         if isinstance(item, bool) or not isinstance(item, int | float):
             raise SceneError(f"{where} must hold numbers, got {json.dumps(item)[:40]}")
-        if not math.isfinite(item):
-            raise SceneError(f"{where} must hold finite numbers, got {item}")
-        numbers.append(float(item))
+        number = _finite(item)
+        if number is None:
+            raise SceneError(f"{where} must hold finite numbers, got {str(item)[:40]}")
+        numbers.append(number)
     return numbers
 
 
@@ -83,11 +95,10 @@ def validate_object(obj: Any, index: int) -> dict[str, Any]:
         out["facing"] = [fx / length, 0.0, fz / length]
     if "confidence" in obj and obj["confidence"] is not None:
         confidence = obj["confidence"]
-        if isinstance(confidence, bool) or not isinstance(confidence, int | float) or not (
-            0.0 <= confidence <= 1.0
-        ):
+        number = _finite(confidence)
+        if number is None or not 0.0 <= number <= 1.0:
             raise SceneError(f"{where}.confidence must be a number in [0, 1]")
-        out["confidence"] = float(confidence)
+        out["confidence"] = number
     return out
 
 
@@ -104,16 +115,15 @@ def validate_params(params: Any) -> dict[str, Any]:
             known = ", ".join(sorted(PARAMETERS))
             raise SceneError(f"unknown parameter {name!r} (known: {known})")
         if kind == "number":
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise SceneError(f"parameter {name} must be a number")
-            if value < 0 or (value == 0 and not name.endswith("vagueness")):
+            number = _finite(value)
+            if number is None:
+                raise SceneError(f"parameter {name} must be a finite number")
+            if number < 0 or (number == 0 and not name.endswith("vagueness")):
                 raise SceneError(f"parameter {name} must be positive")
-            out[name] = float(value)
+            out[name] = number
         elif kind == "numbers":
-            if not isinstance(value, list) or not all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in value
-            ):
-                raise SceneError(f"parameter {name} must be a list of numbers")
+            if not isinstance(value, list) or not all(_finite(v) is not None for v in value):
+                raise SceneError(f"parameter {name} must be a list of finite numbers")
             if any(b <= a for a, b in zip(value, value[1:], strict=False)):
                 raise SceneError(f"parameter {name} must be increasing")
             out[name] = [float(v) for v in value]

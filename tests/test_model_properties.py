@@ -147,3 +147,15 @@ def test_a_call_override_of_distance_threshold_beats_the_scenes_distance_bounds(
     assert ["distance_wrt_observer", "a", "foreground"] in api.fact_terms(scene, {"distance_threshold": 3})
     scene["params"] = {"distance_threshold": 3.0}
     assert ["distance_wrt_observer", "a", "background"] in api.fact_terms(scene, {"distance_bounds": [1.5]})
+
+
+@given(st.one_of(st.integers(min_value=10**308 * 2), st.floats(allow_nan=True, allow_infinity=True).filter(
+    lambda v: not math.isfinite(v))))
+def test_validation_refuses_non_finite_and_huge_numbers_without_crashing(value: float) -> None:
+    obj = {"id": "a", "category": "stool", "centre": [0, value, 1], "size": [1, 1, 1]}
+    try:
+        validate_scene({"objects": [obj]})
+    except SceneError as error:
+        assert "finite" in str(error)
+    else:  # pragma: no cover - must not happen
+        raise AssertionError("accepted a non-finite coordinate")

@@ -29,13 +29,15 @@ import numpy as np
 
 from perception.classifier import CategoryClassifier, confusion_matrix, format_confusion
 
-__all__ = ["evaluate", "random_layout", "report"]
+__all__ = ["evaluate", "match", "random_layout", "report"]
 
 TRAINING_SEED_LIMIT = 2**31
 
 
-def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: int = 5) -> dict[str, Any]:
-    """A random room layout: 2-5 objects at least 1 m apart, 1.4-3.9 m ahead, within the field of view."""
+def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: int = 5,
+                  instance_seeds: tuple[int, int] = (TRAINING_SEED_LIMIT, 2**32)) -> dict[str, Any]:
+    """A random room layout: 2-5 objects at least 1 m apart, 1.4-3.9 m ahead, within the field of view;
+    furniture instances drawn with seeds in ``instance_seeds`` (evaluation: at or above 2**31)."""
     from perception import synth
 
     count = int(rng.integers(min_objects, max_objects + 1))
@@ -49,7 +51,7 @@ def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: i
             continue
         objects.append({"category": str(rng.choice(synth.CATEGORIES)), "x": round(float(x), 3),
                         "z": round(float(z), 3), "yaw_deg": round(float(rng.uniform(-180.0, 180.0)), 1),
-                        "seed": int(rng.integers(TRAINING_SEED_LIMIT, 2**32))})
+                        "seed": int(rng.integers(*instance_seeds))})
     camera = {"height": round(float(rng.uniform(0.8, 1.3)), 3), "pitch_deg": round(float(rng.uniform(8.0, 25.0)), 1),
               "roll_deg": round(float(rng.uniform(-3.0, 3.0)), 1)}
     return {"camera": camera, "walls": True, "objects": objects}
@@ -73,7 +75,7 @@ def _facts_by_object(scene: dict[str, Any]) -> dict[str, dict[str, str]]:
     return out
 
 
-def _match(truth: Sequence[dict[str, Any]], perceived: Sequence[dict[str, Any]], limit: float) -> list[tuple[int, int]]:
+def match(truth: Sequence[dict[str, Any]], perceived: Sequence[dict[str, Any]], limit: float) -> list[tuple[int, int]]:
     from scipy.optimize import linear_sum_assignment
 
     if not truth or not perceived:
@@ -115,7 +117,7 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
             perceived = None
         objects = perceived.scene["objects"] if perceived else []
         counts["rejected"] += len(perceived.rejected) if perceived else 0
-        pairs = _match(truth, objects, match_distance)
+        pairs = match(truth, objects, match_distance)
         truth_facts = _facts_by_object(truth_scene)
         seen_facts = _facts_by_object({"id": f"scene{index}", "objects": objects})
         matched_truth = {t for t, _ in pairs}

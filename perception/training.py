@@ -193,6 +193,44 @@ def _views(category: str, count: int, seed: int, step: Callable[[], None]) -> It
         yield view.points @ view.camera.camera_to_floor[:3, :3].T
 
 
+def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int = DEFAULT_TRAINING_SEED,
+                       progress: bool = True) -> dict[str, int]:
+    """Labelled clusters as live mode sees them (Fig. 4 recorded in scenes): render random rooms of 2-5
+    objects, segment them with :func:`perception.pipeline.segment`, match each cluster to the ground truth
+    and write its floor-frame points to ``directory/<category>/scene_XXXX_K.pcd``. Training on these as well
+    as on single-object views teaches the classifier what segmentation does (floor cut, occlusion by
+    neighbours, fragments). Instances use seeds below 2**31, poses a generator of their own: evaluation
+    never sees them."""
+    from perception import synth
+    from perception.evaluate import TRAINING_SEED_LIMIT, match, random_layout
+    from perception.floor import NoFloorError
+    from perception.pipeline import segment
+
+    if scenes < 1:
+        raise ValueError("--scenes must be at least 1")
+    rng = np.random.default_rng([seed, 0x7EA1])
+    directory = Path(directory)
+    bar = ProgressBar(scenes, "scenes", enabled=progress)
+    written: dict[str, int] = {}
+    for index in range(scenes):
+        layout = random_layout(rng, instance_seeds=(0, TRAINING_SEED_LIMIT))
+        points, truth = synth.render_layout(layout, int(rng.integers(TRAINING_SEED_LIMIT)))
+        try:
+            segmentation = segment(points, seed=index)
+        except NoFloorError:
+            bar.step()
+            continue
+        clusters = [{"centre": list(c.geometry.centre)} for c in segmentation.clusters]
+        for t, c in match(truth, clusters, 0.4):
+            category = truth[t]["category"]
+            target = directory / category
+            target.mkdir(parents=True, exist_ok=True)
+            write_pcd(target / f"scene_{index:04d}_{c}.pcd", segmentation.clusters[c].points)
+            written[category] = written.get(category, 0) + 1
+        bar.step()
+    return written
+
+
 def synthetic_training_set(per_category: int = DEFAULT_VIEWS_PER_CATEGORY, seed: int = DEFAULT_TRAINING_SEED,
                            model: CategoryClassifier | None = None, progress: bool = False,
                            categories: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -30,6 +30,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     describe.add_argument("--depth-scale", type=float, metavar="UNITS_PER_M",
                           help="depth images: depth units per metre (default: from the intrinsics, else 1000)")
     describe.add_argument("--seed", type=int, default=0, help="layouts: the rendering seed (default 0)")
+    describe.add_argument("--facing", choices=["plane", "paper"], default="plane",
+                          help="an object with only a back plane faces along its normal away from the observer "
+                          "(plane, default) or straight to the background (paper, section 4.3)")
     add_parameter_option(describe)
     describe.set_defaults(func=run_describe)
 
@@ -56,6 +59,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     views.add_argument("--per-category", type=int, default=40, metavar="N")
     views.add_argument("--seed", type=int, default=None, metavar="S",
                        help="default: the seed of the bundled model's views")
+    views.add_argument("--scenes", type=int, default=0, metavar="M",
+                       help="also render M random rooms and write their segmented, labelled clusters "
+                       "(scene_XXXX_K.pcd): views as live mode sees them")
     views.set_defaults(func=run_render_views)
 
     synth = subparsers.add_parser("synth", help="render a layout JSON to an organised binary PCD")
@@ -92,6 +98,8 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     for name in ("intrinsics", "depth_scale", "seed"):
         if getattr(args, name, None) is not None:
             options[name] = getattr(args, name)
+    if getattr(args, "facing", None) is not None:
+        options["background_facing"] = args.facing
     return options
 
 
@@ -201,6 +209,12 @@ def run_render_views(args: argparse.Namespace) -> int:
     written = render_views(args.directory, args.per_category, seed, progress=True)
     for category, count in written.items():
         print(f"{count} views of {category} in {Path(args.directory) / category}")
+    if args.scenes:
+        from perception.training import render_scene_views
+
+        clusters = render_scene_views(args.directory, args.scenes, seed, progress=True)
+        for category, count in sorted(clusters.items()):
+            print(f"{count} scene clusters of {category} in {Path(args.directory) / category}")
     return 0
 
 

@@ -85,3 +85,13 @@ def test_evaluate_tiny(capsys: pytest.CaptureFixture[str]) -> None:
     assert status == 0
     result = json.loads(out)
     assert result["scenes"] == 2 and 0.0 <= result["category_accuracy"] <= 1.0
+
+
+def test_render_scene_views(tmp_path: Path) -> None:
+    from perception.cloud_io import read_cloud
+    from perception.training import render_scene_views
+
+    written = render_scene_views(tmp_path, 2, seed=4, progress=False)
+    assert sum(written.values()) >= 2
+    cluster = next(tmp_path.glob("*/scene_*.pcd"))
+    assert len(read_cloud(cluster)) >= 100

@@ -148,3 +148,13 @@ def test_depth_image(tmp_path: Path) -> None:
     Image.fromarray(depth).save(path)
     scene = perceive_file(path)
     assert len(scene["objects"]) >= 3
+
+
+def test_bundled_cloud_is_described_right() -> None:
+    """scenes/living-room.pcd (the layout above rendered with seed 0, 1.5 cm voxel grid): the four objects."""
+    from perception.describe import describe
+
+    result = describe(ROOT / "scenes" / "living-room.pcd")
+    categories = sorted(obj["category"] for obj in result["objects"])
+    assert categories == ["armChair", "officeChair", "rubbishBin", "stool"]
+    assert result["narratives"]["A"] and result["narratives"]["B"]

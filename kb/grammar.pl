@@ -17,6 +17,7 @@
 :- use_module(library(option)).
 :- use_module(library(pairs)).
 :- use_module(library(error)).
+:- use_module(library(solution_sequences)).
 :- use_module(lexicon).
 :- use_module(saliency).
 
@@ -357,9 +358,26 @@ count_word(N, Word) :-
     ).
 
 ordinal_word(N, Word) :-
-    nth1(N, [first, second, third, fourth, fifth, sixth, seventh, eighth, ninth, tenth,
+    Words = [first, second, third, fourth, fifth, sixth, seventh, eighth, ninth, tenth,
              eleventh, twelfth, thirteenth, fourteenth, fifteenth, sixteenth, seventeenth,
-             eighteenth, nineteenth, twentieth], Word).
+             eighteenth, nineteenth, twentieth],
+    (   integer(N), N > 20
+    ->  ordinal_suffix(N, Suffix),
+        format(atom(Word), '~d~w', [N, Suffix])
+    ;   atom(Word), \+ memberchk(Word, Words)
+    ->  member(Suffix, [st, nd, rd, th]),
+        atom_concat(Digits, Suffix, Word),
+        atom_number(Digits, N), integer(N), N > 20,
+        ordinal_suffix(N, Suffix)
+    ;   nth1(N, Words, Word)
+    ).
+
+ordinal_suffix(N, Suffix) :-
+    Teens is N mod 100,
+    Last is N mod 10,
+    (   between(11, 13, Teens) -> Suffix = th
+    ;   nth0(Last, [th, st, nd, rd, th, th, th, th, th, th], Suffix)
+    ).
 
 %   grammar_word(?Word): the vocabulary of the grammar, for "expected ..." in errors.
 grammar_word(Word) :-
@@ -705,43 +723,84 @@ clause_text(Fact, Text) :-
 %   scene with facts Facts: there is a one-to-one map from the stated objects onto the
 %   scene's objects under which every stated fact holds.  A category holds of an object of
 %   that category or of a sub-category; location_between_wrt_observer(O, L1, L2) holds when
-%   O's location is L1 or L2; in_between/3 as holds_in_between/4 says.
+%   O's location is L1 or L2; in_between/3 as holds_in_between/4 says.  The map is searched
+%   depth first, each fact checked as soon as its objects are mapped: quick when the facts
+%   agree, but a narrative that disagrees with a scene of many indistinguishable objects
+%   (same category and labels) can take time exponential in their number.
 
 agrees_with_facts(Stated, Facts) :-
-    narrative_agreement(Stated, Facts, Unsupported),
-    Unsupported == [].
+    agreement_problem(Stated, Facts, Index, Objects, Stated1, SceneObjects),
+    checks_by_object(Objects, Stated1, Checks),
+    once(consistent_map(Checks, Index, SceneObjects, [])).
 
 %!  narrative_agreement(+Stated, +Facts, -Unsupported) is semidet.
 %
-%   Unsupported are the facts of Stated that do not hold of Facts under the map from stated
-%   objects onto the scene's objects that leaves the fewest of them (ids as stated).  Fails
-%   when no one-to-one map respects the categories (different objects).
+%   Unsupported are the facts of Stated that do not hold of Facts, under the map from stated
+%   objects onto the scene's objects that leaves the fewest of them (ids as stated): [] when
+%   agrees_with_facts/2 holds.  Otherwise the maps that respect the stated objects' own
+%   facts (category, location, distance, orientation) are compared, or, if there are none,
+%   those that respect their categories (at most 10,000 of them).  Fails when the narrative
+%   does not mention as many objects as the scene has, or no map respects the categories.
 
 narrative_agreement(Stated, Facts, Unsupported) :-
+    agreement_problem(Stated, Facts, Index, Objects, Stated1, SceneObjects),
+    checks_by_object(Objects, Stated1, Checks),
+    (   once(consistent_map(Checks, Index, SceneObjects, []))
+    ->  Unsupported = []
+    ;   (   agreement_candidates(own_facts, Objects, Stated1, Index, SceneObjects, Candidates),
+            Candidates \== []
+        ->  true
+        ;   agreement_candidates(category, Objects, Stated1, Index, SceneObjects, Candidates)
+        ),
+        keysort(Candidates, [_-Unsupported|_])
+    ).
+
+agreement_problem(Stated, Facts, Index, Objects, Stated1, SceneObjects) :-
     scene_index(Facts, Index),
     exclude(hierarchy_fact, Stated, Stated1),
     findall(O, member(is_categorized(O, _), Stated1), Objects0),
     list_to_set(Objects0, Objects),
     index_objects(Index, SceneObjects),
     length(Objects, N),
-    length(SceneObjects, N),
-    (   agreement_candidates(own_facts, Objects, Stated1, Index, SceneObjects, Candidates),
-        Candidates \== []
-    ->  true
-    ;   agreement_candidates(category, Objects, Stated1, Index, SceneObjects, Candidates)
-    ),
-    keysort(Candidates, [_-Unsupported|_]).
+    length(SceneObjects, N).
 
 %   A hierarchy fact (is_categorized(armChair, chair)) is the lexicon's, not the scene's.
 hierarchy_fact(is_categorized(Category, _)) :-
     lexicon_category(Category).
 
+%   checks_by_object(+Objects, +Stated, -Checks): Object-Facts, each stated fact with the
+%   last of its objects in the order of Objects, so that it is checked as soon as all its
+%   objects are mapped.
+checks_by_object(Objects, Stated, Checks) :-
+    findall(Last-F,
+            ( member(F, Stated),
+              F =.. [_|Args],
+              findall(I, ( member(A, Args), atom(A), nth0(I, Objects, A) ), Is),
+              max_list(Is, Max),
+              nth0(Max, Objects, Last)
+            ),
+            Pairs),
+    maplist(object_checks(Pairs), Objects, Checks).
+
+object_checks(Pairs, O, O-Facts) :-
+    findall(F, member(O-F, Pairs), Facts).
+
+%   consistent_map(+Checks, +Index, +SceneObjects, +Map0): each stated object maps to a
+%   different scene object, and each stated fact holds once its objects are mapped.
+consistent_map([], _, _, _).
+consistent_map([O-Facts|Checks], Index, SceneObjects, Map0) :-
+    select(X, SceneObjects, Rest),
+    Map = [O-X|Map0],
+    maplist(holds_under(Index, Map), Facts),
+    consistent_map(Checks, Index, Rest, Map).
+
 agreement_candidates(Constraint, Objects, Stated, Index, SceneObjects, Candidates) :-
     findall(Count-Missing,
-            ( object_map(Objects, Constraint, Stated, Index, SceneObjects, Map),
-              exclude(holds_under(Index, Map), Stated, Missing),
-              length(Missing, Count)
-            ),
+            limit(10000,
+                  ( object_map(Objects, Constraint, Stated, Index, SceneObjects, Map),
+                    exclude(holds_under(Index, Map), Stated, Missing),
+                    length(Missing, Count)
+                  )),
             Candidates).
 
 %   object_map(+Objects, +Constraint, +Stated, +Index, +SceneObjects, -Map): Map pairs each

@@ -335,6 +335,17 @@ test(counts_in_words_and_digits) :-
     once(phrase(sentence(there_are(in(background), 3, stool)), T3)),
     assertion(T3 == [in, the, background, there, are, three, stools, '.']).
 
+test(ordinals_beyond_twenty) :-
+    numlist(1, 22, Ns),
+    findall(o(S, stool, left, foreground, none), ( member(N, Ns), atom_concat(s, N, S) ), Stools),
+    scene([o(a, armChair, centre, foreground, front)|Stools],
+          [r(a, s22, left)], Facts0),
+    append(Facts0, [in_between(s22, a, s1)], Facts),
+    once(phrase(sentence(has(ref(stool, 21), [item(stool, left)])), Tokens)),
+    assertion(Tokens == [the, '21st', stool, has, a, stool, on, the, left, '.']),
+    assertion(phrase(sentence(has(ref(stool, 21), [item(stool, left)])), Tokens)),
+    assertion(round_trip(Facts, [start(a)])).
+
 test(empty_scene_empty_narrative) :-
     narrative([], [], Text),
     assertion(Text == "").

@@ -4,7 +4,8 @@ The paper trains LIBSVM on the VFH + GRSD vectors of labelled single-object view
 :class:`~sklearn.svm.SVC` *is* LIBSVM. :class:`CategoryClassifier` standardises the features, picks C and
 gamma by a grid search with stratified cross-validation and fits an RBF SVC with Platt-scaled
 probabilities, whose largest value is the confidence. "If the SVM is not able to classify a cluster, it is
-not further processed": a cluster whose confidence is below ``threshold`` is rejected (category ``None``).
+not further processed": a cluster whose confidence is below ``threshold`` is rejected (category ``None``),
+and so is one classified as :data:`CLUTTER`, the background class, when the model was trained with one.
 
 The feature vector
 ------------------
@@ -48,7 +49,7 @@ import numpy as np
 
 from perception.features import FEATURE_LENGTH, FeatureSettings, features
 
-__all__ = ["DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "SHAPE_LENGTH", "CategoryClassifier",
+__all__ = ["CLUTTER", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "SHAPE_LENGTH", "CategoryClassifier",
            "ModelFormatError", "descriptor", "shape_descriptor"]
 
 FORMAT = "qsn3d-category-model"
@@ -141,6 +142,11 @@ def _hellinger(matrix: np.ndarray) -> np.ndarray:
     out = np.array(matrix, dtype=np.float64)
     out[:, :FEATURE_LENGTH] = np.sqrt(np.clip(out[:, :FEATURE_LENGTH], 0.0, None))
     return out
+
+
+# The background class: clusters that are no piece of furniture (wall remnants, fragments, clutter). A model
+# trained with views labelled so rejects such clusters like unsure ones.
+CLUTTER = "clutter"
 
 
 class ModelFormatError(ValueError):
@@ -270,7 +276,7 @@ class CategoryClassifier:
         confidences = probabilities[np.arange(len(best)), best]
         labels = self.classes_[best].astype(object)
         if reject:
-            labels[confidences < self.threshold] = None
+            labels[(confidences < self.threshold) | (labels == CLUTTER)] = None
         return labels, confidences
 
     def predict(self, X: np.ndarray) -> np.ndarray:

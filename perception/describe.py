@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from perception.classifier import CategoryClassifier
+from perception.classifier import CLUTTER, CategoryClassifier
 from perception.cloud_io import (
     DEFAULT_MAX_POINTS,
     CameraIntrinsics,
@@ -237,7 +237,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
             else:
                 labels, confidences = classifier.predict_with_confidence(vector[None, :], reject=False)
                 best, confidence = str(labels[0]), float(confidences[0])
-            if best is not None and confidence >= threshold:
+            if best is not None and best != CLUTTER and confidence >= threshold:
                 perceived = perceived_object(cluster, len(objects), best, confidence)
                 if options["orientation_by_category"] and best in NON_ORIENTED_CATEGORIES:
                     perceived["facing"] = None
@@ -320,7 +320,7 @@ def describe(path: str | os.PathLike[str], model: CategoryClassifier | str | os.
     if note:
         notes.append(note)
     if perceived.rejected:
-        notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (confidence below the threshold) "
+        notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (unsure, or clutter) "
                      f"were not further processed")
     answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts}
     if details:

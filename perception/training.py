@@ -25,7 +25,7 @@ from typing import TextIO
 
 import numpy as np
 
-from perception.classifier import CategoryClassifier, format_confusion
+from perception.classifier import CLUTTER, CategoryClassifier, format_confusion
 from perception.cloud_io import read_cloud, write_pcd
 
 __all__ = [
@@ -194,12 +194,14 @@ def _views(category: str, count: int, seed: int, step: Callable[[], None]) -> It
 
 
 def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int = DEFAULT_TRAINING_SEED,
-                       progress: bool = True) -> dict[str, int]:
+                       clutter: bool = True, progress: bool = True) -> dict[str, int]:
     """Labelled clusters as live mode sees them (Fig. 4 recorded in scenes): render random rooms of 2-5
     objects, segment them with :func:`perception.pipeline.segment`, match each cluster to the ground truth
-    and write its floor-frame points to ``directory/<category>/scene_XXXX_K.pcd``. Training on these as well
+    and write its floor-frame points to ``directory/<category>/scene_SEED_XXXX_K.pcd``. Training on these as well
     as on single-object views teaches the classifier what segmentation does (floor cut, occlusion by
-    neighbours, fragments). Instances use seeds below 2**31, poses a generator of their own: evaluation
+    neighbours, fragments). With ``clutter``, clusters that match no object are written to
+    ``directory/clutter/``: the classifier learns a background class whose clusters describe rejects like
+    unsure ones. Instances use seeds below 2**31, poses a generator of their own: evaluation
     never sees them."""
     from perception import synth
     from perception.evaluate import TRAINING_SEED_LIMIT, match, random_layout
@@ -221,11 +223,17 @@ def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int
             bar.step()
             continue
         clusters = [{"centre": list(c.geometry.centre)} for c in segmentation.clusters]
-        for t, c in match(truth, clusters, 0.4):
-            category = truth[t]["category"]
+        pairs = match(truth, clusters, 0.4)
+        matched = {c for _, c in pairs}
+        categories = {c: truth[t]["category"] for t, c in pairs}
+        for c, cluster in enumerate(segmentation.clusters):
+            # A cluster that is no object (a wall remnant, a fragment far from any centre) is clutter.
+            category = categories.get(c, CLUTTER if clutter and c not in matched else None)
+            if category is None:
+                continue
             target = directory / category
             target.mkdir(parents=True, exist_ok=True)
-            write_pcd(target / f"scene_{index:04d}_{c}.pcd", segmentation.clusters[c].points)
+            write_pcd(target / f"scene_{seed}_{index:04d}_{c}.pcd", cluster.points)
             written[category] = written.get(category, 0) + 1
         bar.step()
     return written

@@ -61,7 +61,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                        help="default: the seed of the bundled model's views")
     views.add_argument("--scenes", type=int, default=0, metavar="M",
                        help="also render M random rooms and write their segmented, labelled clusters "
-                       "(scene_XXXX_K.pcd): views as live mode sees them")
+                       "(scene_SEED_XXXX_K.pcd): views as live mode sees them")
     views.set_defaults(func=run_render_views)
 
     synth = subparsers.add_parser("synth", help="render a layout JSON to an organised binary PCD")

@@ -109,3 +109,12 @@ def test_classify_a_rendered_cluster() -> None:
     points = view.points @ view.camera.camera_to_floor[:3, :3].T
     answer = model.classify_cluster(points)
     assert answer is None or answer[0] in synth.CATEGORIES
+
+
+def test_clutter_class_is_rejected(toy: tuple[np.ndarray, np.ndarray]) -> None:
+    X, y = toy
+    labels = np.where(y == "rubbishBin", "clutter", y)
+    model = small(threshold=0.0).fit(X, labels)
+    predicted, _ = model.predict_with_confidence(X)
+    assert all(p is None for p in predicted[20:]) and list(predicted[:20]) == ["stool"] * 20
+    assert model.predict(X[20:21])[0] == "clutter"

@@ -158,3 +158,12 @@ def test_bundled_cloud_is_described_right() -> None:
     categories = sorted(obj["category"] for obj in result["objects"])
     assert categories == ["armChair", "officeChair", "rubbishBin", "stool"]
     assert result["narratives"]["A"] and result["narratives"]["B"]
+
+
+def test_ply_input(tmp_path: Path) -> None:
+    from perception.cloud_io import read_cloud, write_ply
+    from perception.describe import perceive_file
+
+    path = tmp_path / "scene.ply"
+    write_ply(path, read_cloud(ROOT / "scenes" / "living-room.pcd").points)
+    assert len(perceive_file(path)["objects"]) == 4

@@ -98,7 +98,10 @@ def test_bundled_model_is_small_and_loads() -> None:
     assert BUNDLED.stat().st_size < 2_000_000
     assert zipfile.is_zipfile(BUNDLED)
     model = CategoryClassifier.load(BUNDLED)
-    assert len(model.classes_) == 7 and model.cv_accuracy_ > 0.8
+    from perception.synth import CATEGORIES
+
+    assert set(CATEGORIES) <= set(model.classes_) <= set(CATEGORIES) | {"clutter"}
+    assert model.cv_accuracy_ > 0.8
 
 
 def test_classify_a_rendered_cluster() -> None:

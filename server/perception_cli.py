@@ -140,8 +140,9 @@ def _describe_text(result: dict[str, Any]) -> str:
         lines.append(f"  {obj['id']}: {obj['category']} (confidence {obj['confidence']:.2f}) "
                      f"centre {_vector(obj['centre'])} size {_vector(obj['size'])} facing {_vector(obj['facing'])}")
     if not result["objects"]:
-        lines.append("  none recognised" + (f" ({len(result['rejected'])} cluster(s) could not be classified "
-                                            "with enough confidence)" if result["rejected"] else ""))
+        lines.append("  none recognised" + (f" ({len(result['rejected'])} cluster(s) found, but the classifier "
+                                            "cannot tell what they are: unsure, or clutter)"
+                                            if result["rejected"] else ""))
     elif result["rejected"]:
         lines.append(f"  ({len(result['rejected'])} more cluster(s) not recognised, not further processed)")
     lines.append("facts:")

@@ -50,8 +50,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--threshold", type=float, default=0.5,
                        help="reject clusters whose confidence is below this (default 0.5)")
     train.add_argument("--cv", type=int, default=5, help="cross-validation folds (default 5)")
+    train.add_argument("--shape-weight", type=float, default=3.0, metavar="W",
+                       help="weight of the standardised shape descriptor columns (default 3)")
     train.add_argument("--paper-features", action="store_true",
-                       help="VFH + GRSD only, without the shape descriptor (see perception/classifier.py)")
+                       help="VFH + GRSD only, without the shape descriptor (--shape-weight 0; see "
+                       "perception/classifier.py)")
     train.set_defaults(func=run_train)
 
     views = subparsers.add_parser("render-views", help="render labelled single-object training views")
@@ -195,7 +198,7 @@ def run_train(args: argparse.Namespace) -> int:
     if output.is_dir():
         raise ValueError(f"{output}: is a directory; -o takes a model file name")
     model = CategoryClassifier(threshold=args.threshold, cv=args.cv,
-                               shape_weight=0.0 if args.paper_features else 3.0)
+                               shape_weight=0.0 if args.paper_features else args.shape_weight)
     start = time.perf_counter()
     model = train_directory(args.directory, output, model, progress=True)
     print(training_report(model))

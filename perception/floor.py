@@ -1,0 +1,419 @@
+"""Floor extraction by RANSAC (paper, Section 4.1, step 1), wall removal, and the observer floor frame.
+
+Observer floor frame
+--------------------
+Origin at the camera's optical centre; y is the floor normal pointing *down*, so the floor is the plane
+``y = camera_height``; z is the camera's optical axis projected onto the floor (forward); ``x = y × z``
+points right.  Camera pitch and roll therefore never change what is left, right, near or far.  Because
+the origin stays at the camera, ranges from the camera (and the viewpoint of VFH) are the same in the
+camera frame and in the floor frame.
+
+Planes are ``(a, b, c, d)`` with unit normal ``(a, b, c)`` and signed distance ``n·p + d``, oriented so
+that the camera (the origin) is on the positive side: ``d`` is the camera's distance to the plane and,
+for the floor, ``n`` points up and ``d`` is the camera height.
+
+RANSAC here is seeded numpy: hypotheses from minimal samples are scored on a random subset of at most
+a few thousand points and the best is refined by least squares, so a 640×480 frame takes milliseconds
+and every run gives the same answer.  Inlier thresholds grow with the Kinect's depth noise: a point at
+range r on a plane at distance D from the camera errs along the plane normal by about ``k·r·D`` (axial
+noise k·z² projected onto the normal, whose cosine with the viewing ray is D/r).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+# Standard deviation of Kinect v1 depth per squared metre of range: Gaussian noise (1.425e-3,
+# Khoshelham and Elberink 2012) combined with 1/8 px disparity quantisation (uniform, ≈0.83e-3).
+DEPTH_NOISE_PER_M2 = 1.65e-3
+
+PlaneConstraint = Literal["free", "cone", "across", "perpendicular", "parallel"]
+
+
+class EmptyCloudError(ValueError):
+    """The cloud has no finite points."""
+
+
+class NoFloorError(ValueError):
+    """No plane in the cloud can be the floor."""
+
+
+@dataclass(frozen=True)
+class PlaneFit:
+    plane: np.ndarray  # (4,) a, b, c, d: unit normal, camera (origin) on the positive side
+    inliers: np.ndarray  # (N,) bool over the points given to ransac_plane
+
+    @property
+    def count(self) -> int:
+        return int(self.inliers.sum())
+
+
+def finite_rows(points: np.ndarray) -> np.ndarray:
+    """(N,) bool: rows of an (N,3) array whose three coordinates are finite."""
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"expected an (N, 3) array of points, got shape {points.shape}")
+    return np.isfinite(points[:, 0] + points[:, 1] + points[:, 2])
+
+
+def ranges_of(points: np.ndarray) -> np.ndarray:
+    """(N,) distance of each point from the camera (the origin)."""
+    return np.sqrt(np.einsum("ij,ij->i", points, points))
+
+
+def noise_thresholds(
+    ranges: np.ndarray, distance: float | np.ndarray, threshold: float, noise_sigmas: float
+) -> np.ndarray:
+    """Inlier thresholds of points at ``ranges`` for planes at ``distance`` from the camera:
+    the larger of ``threshold`` and ``noise_sigmas`` standard deviations of the depth noise along the
+    plane normal.  (N,) for a scalar distance, (H, N) for H distances."""
+    if noise_sigmas <= 0:
+        return np.full(np.shape(distance) + ranges.shape, threshold)
+    noise = (noise_sigmas * DEPTH_NOISE_PER_M2) * np.multiply.outer(np.abs(distance), ranges)
+    return np.maximum(threshold, noise)
+
+
+def _oriented(normals: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flip planes so that the origin (the camera) is on the positive side (d ≥ 0)."""
+    sign = np.where(offsets < 0, -1.0, 1.0)
+    return normals * sign[:, None], offsets * sign
+
+
+def _hypotheses(
+    points: np.ndarray,
+    rng: np.random.Generator,
+    n_hypotheses: int,
+    constraint: PlaneConstraint,
+    axis: np.ndarray | None,
+    max_angle_deg: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate planes (normals (H,3), offsets (H,)) from minimal samples of ``points``."""
+    m = len(points)
+    if constraint == "parallel":  # normal = axis: one point fixes the plane
+        anchors = points[rng.integers(0, m, n_hypotheses)]
+        normals = np.broadcast_to(axis, anchors.shape).copy()
+    else:
+        n_draw = n_hypotheses if constraint in ("free", "perpendicular") else 4 * n_hypotheses  # most miss
+        picks = points[rng.integers(0, m, (n_draw, 2 if constraint == "perpendicular" else 3))]
+        anchors = picks[:, 0]
+        if constraint == "perpendicular":  # normal ⊥ axis: two points fix the plane
+            normals = np.cross(picks[:, 1] - anchors, axis)
+        else:
+            normals = np.cross(picks[:, 1] - anchors, picks[:, 2] - anchors)
+        lengths = np.linalg.norm(normals, axis=1)
+        good = lengths > 1e-9
+        normals, anchors = normals[good] / lengths[good, None], anchors[good]
+    normals, offsets = _oriented(normals, -np.einsum("ij,ij->i", normals, anchors))
+    if constraint in ("cone", "across"):
+        if constraint == "cone":
+            within = normals @ axis >= np.cos(np.radians(max_angle_deg))
+        else:
+            within = np.abs(normals @ axis) <= np.sin(np.radians(max_angle_deg))
+        keep = np.flatnonzero(within)[:n_hypotheses]
+        normals, offsets = normals[keep], offsets[keep]
+    return normals, offsets
+
+
+def _basis_across(axis: np.ndarray) -> np.ndarray:
+    """(2,3) orthonormal rows spanning the plane perpendicular to the unit vector ``axis``."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    first = np.cross(axis, helper)
+    first /= np.linalg.norm(first)
+    return np.stack([first, np.cross(axis, first)])
+
+
+def refit_plane(
+    points: np.ndarray, plane: np.ndarray, constraint: PlaneConstraint = "free", axis: np.ndarray | None = None
+) -> np.ndarray:
+    """Least-squares plane through ``points`` honouring ``constraint``; ``plane`` if degenerate."""
+    if len(points) < 3:
+        return plane
+    centroid = points.mean(axis=0)
+    centred = points - centroid
+    if constraint == "parallel":
+        normal = plane[:3]
+    elif constraint == "perpendicular":
+        # The normal is the direction across the axis in which the points spread least.
+        basis = _basis_across(axis)  # (2,3)
+        flat = centred @ basis.T
+        _, vectors = np.linalg.eigh(flat.T @ flat)
+        normal = vectors[:, 0] @ basis
+    else:
+        _, vectors = np.linalg.eigh(centred.T @ centred)
+        normal = vectors[:, 0]
+    normals, offsets = _oriented(normal[None], np.array([-normal @ centroid]))
+    if normals[0] @ plane[:3] < np.cos(np.radians(30.0)):  # inliers not one plane: keep the hypothesis
+        return plane
+    return np.append(normals[0], offsets[0])
+
+
+def ransac_plane(
+    points: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    threshold: float = 0.02,
+    noise_sigmas: float = 0.0,
+    constraint: PlaneConstraint = "free",
+    axis: np.ndarray | None = None,
+    max_angle_deg: float = 90.0,
+    n_hypotheses: int = 200,
+    score_size: int = 1024,
+    refine_iterations: int = 2,
+) -> PlaneFit | None:
+    """Best plane through ``points`` (N,3) by seeded RANSAC, or None if none can be formed.
+
+    ``constraint`` restricts the normal: ``"cone"`` within ``max_angle_deg`` of ``axis`` (the normal
+    oriented towards the camera side), ``"across"`` within ``max_angle_deg`` of perpendicular to
+    ``axis`` (a near-vertical plane when ``axis`` is up), ``"perpendicular"`` exactly perpendicular to
+    ``axis`` (a vertical plane), ``"parallel"`` to ``axis`` (a horizontal plane).  A point is an inlier within
+    ``threshold``, or within ``noise_sigmas`` standard deviations of the depth noise if larger.
+    Hypotheses are scored on at most ``score_size`` points, then refined on all of ``points``.
+    """
+    if len(points) < 3:
+        return None
+    if constraint != "free":
+        if axis is None:
+            raise ValueError(f"plane constraint {constraint!r} needs an axis")
+        axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    normals, offsets = _hypotheses(points, rng, n_hypotheses, constraint, axis, max_angle_deg)
+    if len(normals) == 0:
+        return None
+    scored = points if len(points) <= score_size else points[rng.integers(0, len(points), score_size)]
+    residuals = np.abs(normals @ scored.T + offsets[:, None])  # (H, M)
+    scores = np.count_nonzero(
+        residuals < noise_thresholds(ranges_of(scored), offsets, threshold, noise_sigmas), axis=1
+    )
+    best = int(np.argmax(scores))
+    plane = np.append(normals[best], offsets[best])
+    ranges = ranges_of(points)
+
+    def inliers_of(plane: np.ndarray) -> np.ndarray:
+        return np.abs(points @ plane[:3] + plane[3]) < noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
+
+    inliers = inliers_of(plane)
+    for _ in range(refine_iterations):
+        plane = refit_plane(points[inliers], plane, constraint, axis)
+        inliers = inliers_of(plane)
+    return PlaneFit(plane=plane, inliers=inliers)
+
+
+def floor_frame_transform(plane: np.ndarray) -> np.ndarray:
+    """4×4 transform camera → observer floor frame for a floor ``plane`` (normal up, camera side +)."""
+    down = -np.asarray(plane[:3], dtype=float)
+    forward = np.array([0.0, 0.0, 1.0]) - down[2] * down  # the optical axis projected onto the floor
+    if np.linalg.norm(forward) < 1e-6:  # looking straight down: the image's up direction is forward
+        forward = np.array([0.0, -1.0, 0.0]) - down[1] * down
+    forward /= np.linalg.norm(forward)
+    transform = np.eye(4)
+    transform[:3, :3] = np.stack([np.cross(down, forward), down, forward])
+    return transform
+
+
+def to_frame(transform: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Apply a 4×4 rigid transform to (N,3) points."""
+    # A contiguous copy of the transposed rotation: numpy's matmul is ~10x slower on the transposed view.
+    return points @ np.ascontiguousarray(transform[:3, :3].T) + transform[:3, 3]
+
+
+def _sample(points: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
+    return points if len(points) <= size else points[rng.integers(0, len(points), size)]
+
+
+def _principal_extents(points: np.ndarray, normal: np.ndarray) -> tuple[float, float]:
+    """Extents (2nd–98th percentile) of ``points`` along the two principal directions of the plane."""
+    if len(points) < 3:
+        return 0.0, 0.0
+    centred = points - points.mean(axis=0)
+    flat = centred - np.outer(centred @ normal, normal)
+    _, vectors = np.linalg.eigh(flat.T @ flat)
+    coords = flat @ vectors[:, 1:]
+    low, high = np.percentile(coords, [2, 98], axis=0)
+    return float(high[0] - low[0]), float(high[1] - low[1])
+
+
+@dataclass(frozen=True)
+class Floor:
+    plane: np.ndarray  # (4,) camera coordinates, normal up, d = camera height
+    camera_to_floor: np.ndarray  # (4,4) camera → observer floor frame
+    mask: np.ndarray  # (N,) bool: floor points and everything below the floor
+
+    @property
+    def camera_height(self) -> float:
+        return float(self.plane[3])
+
+    def heights(self, points_camera: np.ndarray) -> np.ndarray:
+        """Height above the floor of camera-frame points."""
+        return points_camera @ self.plane[:3] + self.plane[3]
+
+
+def find_floor(
+    points: np.ndarray,
+    *,
+    threshold: float = 0.02,
+    noise_sigmas: float = 2.5,
+    up_prior: tuple[float, float, float] = (0.0, -1.0, 0.0),
+    max_tilt_deg: float = 60.0,
+    max_candidates: int = 4,
+    min_fraction: float = 0.05,
+    min_extent: float = 0.8,
+    max_below_fraction: float = 0.03,
+    camera_height_range: tuple[float, float] = (0.1, 3.0),
+    seed: int = 0,
+    sample_size: int = 4096,
+) -> Floor:
+    """The floor of a camera-frame cloud (N,3); NaN rows are allowed and never floor.
+
+    Roughly horizontal planes — normal, oriented towards the camera, within ``max_tilt_deg`` of
+    ``up_prior`` (camera −y: pitch up to ~45° with roll up to ~20°, while walls and ceilings stay
+    outside the cone) — are found one after another on a random sample.  The floor is the lowest of
+    those with at least ``min_fraction`` of the points, a footprint of ``min_extent`` metres both ways
+    and almost nothing below it (a seat or table top has legs and floor beneath it).  The mask marks
+    the floor band (``threshold``, widened for depth noise) and everything below it.
+
+    Raises EmptyCloudError when no point is finite, NoFloorError when no plane qualifies.
+    """
+    points = np.asarray(points, dtype=float)
+    finite = finite_rows(points)
+    all_finite = bool(finite.all())
+    valid = points if all_finite else points[finite]
+    if len(valid) == 0:
+        raise EmptyCloudError("the point cloud has no finite points (it is empty or all NaN)")
+    rng = np.random.default_rng(seed)
+    up = np.asarray(up_prior, dtype=float) / np.linalg.norm(up_prior)
+    sample = _sample(valid, sample_size, rng)
+    sample_ranges = ranges_of(sample)
+    min_count = max(30, int(min_fraction * len(sample)))
+    remaining = np.ones(len(sample), dtype=bool)
+    candidates: list[tuple[np.ndarray, np.ndarray, float]] = []
+    for _ in range(max_candidates):
+        if remaining.sum() < min_count:
+            break
+        fit = ransac_plane(
+            sample[remaining],
+            rng,
+            threshold=threshold,
+            noise_sigmas=noise_sigmas,
+            constraint="cone",
+            axis=up,
+            max_angle_deg=max_tilt_deg,
+        )
+        if fit is None or fit.count < min_count or (candidates and fit.count < 0.3 * candidates[0][1].sum()):
+            break
+        plane = fit.plane
+        distances = sample @ plane[:3] + plane[3]
+        band = noise_thresholds(sample_ranges, plane[3], threshold, noise_sigmas)
+        on_plane = np.abs(distances) < band
+        candidates.append((plane, on_plane, float(np.mean(distances < -2 * band))))
+        remaining &= ~on_plane
+    usable = [
+        (plane, on_plane)
+        for plane, on_plane, below in candidates
+        if on_plane.sum() >= min_count
+        and below <= max_below_fraction
+        and camera_height_range[0] <= plane[3] <= camera_height_range[1]
+        and min(_principal_extents(sample[on_plane], plane[:3])) >= min_extent
+    ]
+    if not usable:
+        described = "; ".join(
+            f"{plane[3]:.2f} m from the camera, {on.sum()}/{len(sample)} sampled points, {below:.0%} below it"
+            for plane, on, below in candidates
+        )
+        raise NoFloorError(
+            "no floor found: no large, roughly horizontal plane with nothing below it "
+            + (f"(candidate planes: {described})" if described else "(no roughly horizontal plane at all)")
+        )
+    plane, on_plane = max(usable, key=lambda candidate: candidate[0][3])
+    for _ in range(2):
+        plane = refit_plane(sample[on_plane], plane)
+        on_plane = np.abs(sample @ plane[:3] + plane[3]) < noise_thresholds(
+            sample_ranges, plane[3], threshold, noise_sigmas
+        )
+    floor_band = (valid @ plane[:3] + plane[3]) < noise_thresholds(
+        ranges_of(valid), plane[3], threshold, noise_sigmas
+    )
+    if all_finite:
+        mask = floor_band
+    else:
+        mask = np.zeros(len(points), dtype=bool)
+        mask[finite] = floor_band
+    return Floor(plane=plane, camera_to_floor=floor_frame_transform(plane), mask=mask)
+
+
+@dataclass(frozen=True)
+class Walls:
+    planes: list[np.ndarray]  # (4,) each, in the observer floor frame
+    mask: np.ndarray  # (N,) bool: wall points and everything behind a wall
+
+
+def find_walls(
+    points_floor: np.ndarray,
+    camera_height: float,
+    *,
+    threshold: float = 0.03,
+    noise_sigmas: float = 2.5,
+    max_walls: int = 4,
+    min_length: float = 1.2,
+    min_coverage: float = 0.75,
+    min_fraction: float = 0.04,
+    min_points: int = 300,
+    min_top: float = 0.5,
+    tall_top: float = 1.3,
+    seed: int = 0,
+    sample_size: int = 4096,
+) -> Walls:
+    """Walls among observer-floor-frame points (N,3) that are not floor: large vertical planes.
+
+    A wall has at least ``min_points`` points and ``min_fraction`` of the cloud, spans ``min_length``
+    metres along the floor with ``min_coverage`` of that span occupied in 10 cm bins (a row of chair
+    backs has gaps) — or, narrower, rises above ``tall_top`` metres, taller than the furniture — and
+    reaches ``min_top`` metres above the floor or the top of what was seen.
+    Its points and anything behind it (which only noise can produce) are masked.
+    """
+    points_floor = np.asarray(points_floor, dtype=float)
+    rng = np.random.default_rng(seed)
+    planes: list[np.ndarray] = []
+    n = len(points_floor)
+    mask = np.zeros(n, dtype=bool)
+    if n < min_points:
+        return Walls(planes, mask)
+    up = np.array([0.0, -1.0, 0.0])
+    sample = _sample(points_floor, sample_size, rng)
+    sample_ranges = ranges_of(sample)
+    sample_heights = camera_height - sample[:, 1]
+    top_seen = float(np.percentile(sample_heights, 99))
+    min_count = max(20, int(min_fraction * len(sample)), int(min_points * len(sample) / n))
+    remaining = np.ones(len(sample), dtype=bool)
+    for _ in range(max_walls + 3):
+        if remaining.sum() < min_count or len(planes) == max_walls:
+            break
+        fit = ransac_plane(
+            sample[remaining],
+            rng,
+            threshold=threshold,
+            noise_sigmas=noise_sigmas,
+            constraint="perpendicular",
+            axis=up,
+        )
+        if fit is None or fit.count < min_count:
+            break
+        plane = fit.plane
+        members = np.flatnonzero(remaining)[fit.inliers]
+        remaining[members] = False
+        along = sample[members] @ np.cross(plane[:3], up)
+        low, high = np.percentile(along, [1, 99])
+        n_bins = max(1, int(np.ceil((high - low) / 0.1)))
+        occupied = np.unique(np.clip(((along - low) / 0.1).astype(int), 0, n_bins - 1))
+        top = float(np.percentile(sample_heights[members], 95))
+        long_wall = high - low >= min_length and len(occupied) / n_bins >= min_coverage
+        tall_wall = top >= tall_top and high - low >= 0.3
+        if (long_wall or tall_wall) and (top >= min_top or top >= top_seen - 0.1):
+            planes.append(plane)
+            behind = sample @ plane[:3] + plane[3] < noise_thresholds(sample_ranges, plane[3], threshold, noise_sigmas)
+            remaining &= ~behind
+    for plane in planes:
+        mask |= points_floor @ plane[:3] + plane[3] < noise_thresholds(
+            ranges_of(points_floor), plane[3], threshold, noise_sigmas
+        )
+    return Walls(planes, mask)

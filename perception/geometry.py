@@ -1,0 +1,391 @@
+"""Centre, size and orientation of one cluster in the observer floor frame (paper, Sections 4.1–4.3).
+
+Frame: the observer floor frame of :mod:`perception.floor` — origin at the camera, x right, y down
+along the floor normal (the floor is ``y = camera_height``), z forward along the floor.
+
+* ``centre``: the 3D centroid of the cluster's points (what PCL's ``compute3DCentroid`` gives).
+* ``size``: ``[width, height, depth]``.  Height is from the floor to the top of the cluster.  Width and
+  depth are the extents of the footprint (the points projected onto the floor): across and along the
+  facing direction for an oriented object, otherwise along the sides of the footprint's minimum-area
+  rectangle, width being the side closer to the x axis.
+* ``facing``: Section 4.3 searches each cluster for a horizontal plane (the seat) and a vertical plane
+  (the back).  Both found: the object is oriented and faces along the back's normal, pointing to the
+  side where the seat is.  Only the back: the object is "oriented towards the background" and faces
+  ``[0, 0, 1]`` (or, with ``background_facing="plane"``, along the back's normal pointing away from
+  the observer).  Otherwise it is not oriented and ``facing`` is None.
+
+The seat is the strongest peak of the histogram of point heights (a Hough transform for horizontal
+planes) whose points spread over a seat-sized footprint.  The back is found by seeded RANSAC among the
+points above the seat, for planes within 25° of vertical (chair backs recline); it must rise to the
+top of the object (armrests and the front of a solid base do not), be wide and tall enough, and be
+flat (a bin's wall fits a plane in a narrow strip only and bends away from it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from perception.clusters import cell_keys
+from perception.floor import DEPTH_NOISE_PER_M2, ranges_of, ransac_plane
+
+UP = np.array([0.0, -1.0, 0.0])  # in the observer floor frame (y down)
+BACKGROUND = np.array([0.0, 0.0, 1.0])
+
+Orientation = Literal["oriented", "towards_background", "not_oriented"]
+
+
+@dataclass(frozen=True)
+class Seat:
+    height: float  # above the floor, metres
+    inliers: np.ndarray  # (M,) bool over the cluster's points
+    centre: np.ndarray  # (3,) centroid of the inliers
+
+
+@dataclass(frozen=True)
+class Back:
+    plane: np.ndarray  # (4,) floor frame, normal horizontal-projected not guaranteed (may recline)
+    inliers: np.ndarray  # (M,) bool over the cluster's points
+    centre: np.ndarray  # (3,) centroid of the inliers
+
+
+@dataclass(frozen=True)
+class ObjectGeometry:
+    centre: np.ndarray  # (3,) floor frame
+    size: np.ndarray  # (3,) width, height, depth
+    facing: np.ndarray | None  # (3,) unit, horizontal, or None
+    orientation: Orientation
+    seat: Seat | None
+    back: Back | None
+
+
+def footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-area rectangle of a footprint (M,2): (axes (2,2) unit rows, extents (2,), centre (2,)).
+
+    The orientation comes from the convex hull (rotating calipers over the hull's edge directions);
+    the extents are the 1st–99th percentiles of all points along those axes, so that a few noisy
+    points do not inflate them.  The first axis is the one closer to the x axis.
+    """
+    if len(xz) < 3:
+        centre = xz.mean(axis=0) if len(xz) else np.zeros(2)
+        return np.eye(2), np.zeros(2), centre
+    try:
+        hull = xz[ConvexHull(xz).vertices]
+        edges = np.roll(hull, -1, axis=0) - hull
+        angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    except QhullError:  # collinear points
+        angles = np.array([0.0])
+        hull = xz
+    directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (K,2)
+    u = hull @ directions.T  # (H,K)
+    v = hull @ np.stack([-directions[:, 1], directions[:, 0]], axis=1).T
+    areas = (u.max(axis=0) - u.min(axis=0)) * (v.max(axis=0) - v.min(axis=0))
+    first = directions[int(np.argmin(areas))]
+    axes = np.stack([first, [-first[1], first[0]]])
+    if abs(axes[1, 0]) > abs(axes[0, 0]):
+        axes = axes[::-1]
+    coords = xz @ axes.T
+    low, high = np.percentile(coords, [1, 99], axis=0)
+    return axes, high - low, ((low + high) / 2) @ axes
+
+
+def _extents_along(xz: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
+    """Extents (1st–99th percentile) of a footprint across and along a horizontal ``direction``."""
+    along = np.array([direction[0], direction[2]])
+    along /= np.linalg.norm(along)
+    across = np.array([-along[1], along[0]])
+    low, high = np.percentile(xz @ np.stack([across, along]).T, [1, 99], axis=0)
+    return float(high[0] - low[0]), float(high[1] - low[1])
+
+
+def _spread(xz: np.ndarray) -> tuple[float, float]:
+    """Extents (5th–95th percentile) of 2D points along their principal axes, largest first."""
+    if len(xz) < 3:
+        return 0.0, 0.0
+    centred = xz - xz.mean(axis=0)
+    _, vectors = np.linalg.eigh(centred.T @ centred)
+    low, high = np.percentile(centred @ vectors[:, ::-1], [5, 95], axis=0)
+    return float(high[0] - low[0]), float(high[1] - low[1])
+
+
+def find_seats(
+    points: np.ndarray,
+    heights: np.ndarray,
+    camera_height: float,
+    *,
+    min_height: float = 0.33,
+    max_height: float = 0.9,
+    threshold: float = 0.015,
+    noise_sigmas: float = 2.5,
+    min_extent: float = 0.15,
+    min_points: int = 25,
+    cell: float = 0.03,
+    clearance: float = 0.08,
+    bin_size: float = 0.005,
+    max_peaks: int = 8,
+) -> list[Seat]:
+    """Seat candidates, lowest first: horizontal planes between ``min_height`` and ``max_height`` above
+    the floor (sitting height and up: the rungs of a stool are lower) whose points span at least
+    ``min_extent`` metres both ways on the floor.
+
+    Candidate heights are peaks of the height histogram (a Hough transform for horizontal planes).
+    Points at a candidate height lie on a horizontal surface only where their ``cell``-sized column of
+    the floor grid holds few points just above or below it (within ``clearance``); a vertical surface
+    crossing that height continues up and down, so the slice of a back or of a bin's wall is not a seat.
+    Like a RANSAC plane, the plane may be in pieces: the tops of two armrests, when the cushion between
+    them is hidden, are a horizontal plane in front of the back too.
+    """
+    band = (heights >= min_height - threshold) & (heights <= max_height + threshold)
+    if band.sum() < min_points:
+        return []
+    edges = np.arange(min_height - threshold, max_height + threshold + bin_size, bin_size)
+    counts = np.histogram(heights[band], bins=edges)[0].astype(float)
+    width = max(1, int(round(2 * threshold / bin_size)))
+    smoothed = np.convolve(counts, np.ones(width), mode="same")
+    is_peak = (smoothed >= np.roll(smoothed, 1)) & (smoothed > np.roll(smoothed, -1)) & (smoothed >= min_points)
+    peaks = np.flatnonzero(is_peak)
+    peaks = peaks[np.argsort(-smoothed[peaks], kind="stable")][:max_peaks]
+    noise = noise_sigmas * DEPTH_NOISE_PER_M2 * ranges_of(points)  # × distance of the plane from the camera
+    keys, _ = cell_keys(points * np.array([1.0, 0.0, 1.0]), cell)
+    columns = np.unique(keys, return_inverse=True)[1].ravel()
+    n_columns = int(columns.max()) + 1
+    seats: list[Seat] = []
+    for peak in peaks:
+        height = float((edges[peak] + edges[peak + 1]) / 2)
+        if not min_height <= height <= max_height:
+            continue
+        nearby = np.flatnonzero(np.abs(heights - height) < threshold + clearance + noise.max() * camera_height)
+        offsets = np.abs(heights[nearby] - height)
+        tolerance = np.maximum(threshold, noise[nearby] * (camera_height - height))
+        inliers = offsets < tolerance
+        near = ~inliers & (offsets < tolerance + clearance)
+        inside = np.bincount(columns[nearby[inliers]], minlength=n_columns)
+        around = np.bincount(columns[nearby[near]], minlength=n_columns)
+        horizontal = (inside > 0) & (around <= 0.5 * inside)
+        members = nearby[inliers & horizontal[columns[nearby]]]
+        if len(members) < min_points:
+            continue
+        if min(_spread(points[members][:, [0, 2]])) < min_extent:
+            continue
+        surface = np.zeros(len(points), dtype=bool)
+        surface[members] = True
+        seat_height = float(np.median(heights[members]))
+        if all(abs(seat_height - other.height) > threshold for other in seats):
+            seats.append(Seat(height=seat_height, inliers=surface, centre=points[members].mean(axis=0)))
+    return sorted(seats, key=lambda seat: seat.height)
+
+
+def _across_plane(points: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    """Coordinate of points along the horizontal direction of a near-vertical plane, centred."""
+    across = np.cross(plane[:3], UP)
+    norm = np.linalg.norm(across)
+    s = points @ (across / norm) if norm > 1e-6 else points[:, 0]
+    return s - s.mean()
+
+
+def _is_flat(points: np.ndarray, plane: np.ndarray, limit: float) -> bool:
+    """False when the points bend away from the plane like a cylinder: the sagitta of a parabola
+    fitted to their distance from the plane across its width exceeds ``limit``."""
+    if len(points) < 10:
+        return True
+    s = _across_plane(points, plane)
+    e = points @ plane[:3] + plane[3]
+    design = np.stack([np.ones_like(s), s, s * s], axis=1)
+    coefficients = np.linalg.lstsq(design, e, rcond=None)[0]
+    half = (np.percentile(s, 95) - np.percentile(s, 5)) / 2
+    return abs(coefficients[2]) * half * half <= limit
+
+
+def _lateral_coverage(points: np.ndarray, plane: np.ndarray, cell: float) -> tuple[float, float]:
+    """(width, covered fraction): the extent (2nd–98th percentile) of the points across the plane, and
+    the fraction of ``cell``-wide strips of it that hold points.  A back (solid, slatted or spindled
+    between rails) covers its width; two legs of a stool in one plane leave a gap."""
+    s = _across_plane(points, plane)
+    low, high = np.percentile(s, [2, 98])
+    n_cells = max(1, int(np.ceil((high - low) / cell)))
+    inside = s[(s >= low) & (s <= high)]
+    occupied = np.unique(np.minimum(((inside - low) / cell).astype(int), n_cells - 1))
+    return float(high - low), len(occupied) / n_cells
+
+
+def _surface_coverage(points: np.ndarray, heights: np.ndarray, plane: np.ndarray, cell: float) -> float:
+    """Fraction of the (across × height) rectangle of a near-vertical plane's points (2nd–98th
+    percentiles) that ``cell``-sized squares holding points cover."""
+    s = _across_plane(points, plane)
+    (low, bottom), (high, top) = np.percentile(np.stack([s, heights], axis=1), [2, 98], axis=0)
+    keep = (s >= low) & (s <= high) & (heights >= bottom) & (heights <= top)
+    n_across = max(1, int(np.ceil((high - low) / cell)))
+    n_up = max(1, int(np.ceil((top - bottom) / cell)))
+    column = np.minimum(((s[keep] - low) / cell).astype(int), n_across - 1)
+    row = np.minimum(((heights[keep] - bottom) / cell).astype(int), n_up - 1)
+    return len(np.unique(column * n_up + row)) / (n_across * n_up)
+
+
+def find_back(
+    points: np.ndarray,
+    heights: np.ndarray,
+    seat: Seat | None,
+    rng: np.random.Generator,
+    *,
+    min_bottom: float = 0.3,
+    max_tilt_deg: float = 25.0,
+    threshold: float = 0.015,
+    noise_sigmas: float = 2.5,
+    min_width: float = 0.25,
+    min_coverage: float = 0.7,
+    coverage_cell: float = 0.03,
+    min_solid: float = 0.75,
+    solid_cell: float = 0.04,
+    min_tall: float = 0.15,
+    min_rise: float = 0.15,
+    top_margin: float = 0.12,
+    flatness: float = 0.012,
+    min_points: int = 25,
+    max_planes: int = 3,
+) -> Back | None:
+    """The back: a near-vertical plane above the seat (above ``min_bottom`` when there is no seat).
+
+    It must rise ``min_rise`` above the seat and reach within ``top_margin`` of the object's top; be at
+    least ``min_width`` wide with ``min_coverage`` of its width covered in ``coverage_cell`` strips (two
+    legs of a stool in one plane leave a gap), ``min_tall`` tall, and flat (a bin's wall is not).  When
+    the "seat" is the tops of armrests, the back is looked for in the top 0.3 m of the object.  Without
+    a seat, the back must be a surface (``min_solid`` of its extent covered in ``solid_cell`` squares),
+    not the frame of a stool's legs under the edge of its seat.
+    """
+    top = float(np.percentile(heights, 99.5)) if len(heights) else 0.0
+    if seat is not None and top < seat.height + min_rise:
+        return None  # nothing rises above the seat: a stool, a table
+    bottom = min(seat.height + 0.05, top - 0.3) if seat is not None else min_bottom
+    candidates = np.flatnonzero(heights > bottom)
+    for _ in range(max_planes):
+        if len(candidates) < min_points:
+            return None
+        fit = ransac_plane(
+            points[candidates],
+            rng,
+            threshold=threshold,
+            noise_sigmas=noise_sigmas,
+            constraint="across",
+            axis=UP,
+            max_angle_deg=max_tilt_deg,
+            n_hypotheses=150,
+        )
+        if fit is None or fit.count < min_points:
+            return None
+        members = candidates[fit.inliers]
+        candidates = candidates[~fit.inliers]
+        plane_points = points[members]
+        low, high = np.percentile(heights[members], [5, 95])
+        width, coverage = _lateral_coverage(plane_points, fit.plane, coverage_cell)
+        if (
+            width >= min_width
+            and coverage >= min_coverage
+            and high - low >= min_tall
+            and high >= top - top_margin
+            and _is_flat(plane_points, fit.plane, flatness)
+        ):
+            if seat is not None and high < seat.height + min_rise:
+                continue
+            if seat is None and _surface_coverage(plane_points, heights[members], fit.plane, solid_cell) < min_solid:
+                continue
+            inliers = np.zeros(len(points), dtype=bool)
+            inliers[members] = True
+            return Back(plane=fit.plane, inliers=inliers, centre=plane_points.mean(axis=0))
+    return None
+
+
+def back_seen_edge_on(
+    points: np.ndarray,
+    heights: np.ndarray,
+    seat: Seat,
+    *,
+    upper_fraction: float = 0.4,
+    min_rise: float = 0.15,
+    min_points: int = 20,
+    min_offset: float = 0.08,
+) -> Back | None:
+    """A back seen nearly edge-on, from the side: its face is too oblique to return points, so no plane
+    fits, yet something rises above one end of the seat.  The back is the vertical plane through that
+    upper part (the top ``upper_fraction`` of what rises above the seat: above any armrests), square
+    to the side of the seat's minimum-area rectangle that faces it."""
+    top = float(np.percentile(heights, 99.5))
+    if top < seat.height + min_rise:
+        return None
+    upper = heights > top - upper_fraction * (top - seat.height)
+    if upper.sum() < min_points:
+        return None
+    centre = points[upper].mean(axis=0)
+    towards_seat = (seat.centre - centre)[[0, 2]]
+    if np.linalg.norm(towards_seat) < min_offset:
+        return None  # the upper part stands over the seat's middle: not a back
+    axes, _, _ = footprint_rectangle(points[seat.inliers][:, [0, 2]])
+    axis = axes[int(np.argmax(np.abs(axes @ towards_seat)))]
+    normal = np.array([axis[0], 0.0, axis[1]])
+    return Back(plane=np.append(normal, -normal @ centre), inliers=upper, centre=centre)
+
+
+def _horizontal(direction: np.ndarray) -> np.ndarray | None:
+    flat = np.array([direction[0], 0.0, direction[2]])
+    norm = np.linalg.norm(flat)
+    return None if norm < 1e-6 else flat / norm
+
+
+def object_geometry(
+    points: np.ndarray,
+    camera_height: float,
+    *,
+    seed: int = 0,
+    background_facing: Literal["paper", "plane"] = "paper",
+) -> ObjectGeometry:
+    """Centre, size and orientation of a cluster (M,3) in the observer floor frame."""
+    points = np.asarray(points, dtype=float)
+    if len(points) == 0:
+        raise ValueError("cannot describe an empty cluster")
+    rng = np.random.default_rng(seed)
+    centre = points.mean(axis=0)
+    heights = camera_height - points[:, 1]
+    height = max(0.0, float(np.percentile(heights, 99.5)))
+    # A back above the lowest seat candidate that has one (a cushion below two armrests' tops); with
+    # no horizontal plane, a back alone.
+    seats = find_seats(points, heights, camera_height)
+    seat: Seat | None = None
+    back: Back | None = None
+    for candidate in seats:
+        back = find_back(points, heights, candidate, rng)
+        if back is not None:
+            seat = candidate
+            break
+    if not seats:
+        back = find_back(points, heights, None, rng)
+    elif seat is None:
+        seat = max(seats, key=lambda candidate: int(candidate.inliers.sum()))
+        back = back_seen_edge_on(points, heights, seat)
+    facing: np.ndarray | None = None
+    orientation: Orientation = "not_oriented"
+    if back is not None:
+        normal = _horizontal(back.plane[:3])
+        if normal is not None and seat is not None:
+            offset = seat.centre - back.centre
+            facing = normal if offset @ normal >= 0 else -normal
+            orientation = "oriented"
+        elif normal is not None:
+            orientation = "towards_background"
+            away = normal if normal @ back.centre >= 0 else -normal  # the observer is at the origin
+            facing = away if background_facing == "plane" else BACKGROUND.copy()
+    xz = points[:, [0, 2]]
+    if facing is not None and orientation == "oriented":
+        width, depth = _extents_along(xz, facing)
+    else:
+        _, extents, _ = footprint_rectangle(xz)
+        width, depth = float(extents[0]), float(extents[1])
+    return ObjectGeometry(
+        centre=centre,
+        size=np.array([width, height, depth]),
+        facing=facing,
+        orientation=orientation,
+        seat=seat,
+        back=back,
+    )

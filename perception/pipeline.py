@@ -1,0 +1,347 @@
+"""Live mode (paper, Section 4.1, Fig. 5): a point cloud in, perceived objects out.
+
+Stages, each its own function and each timed (milliseconds, in ``Segmentation.timings``):
+
+1. ``finite``   — drop NaN/inf rows (an organised Kinect frame has one per missing return);
+2. ``voxel``    — voxel-grid downsampling (mean of each occupied cube, like PCL's VoxelGrid);
+3. ``floor``    — RANSAC floor plane and the camera → observer floor frame transform;
+4. ``walls``    — large vertical planes removed;
+5. ``clusters`` — Euclidean cluster extraction (and re-joining of fragments stacked above each other);
+6. ``geometry`` — centre, size and orientation of each cluster;
+7. ``classify`` — only in :func:`perceive`: normals and the category of each cluster.
+
+Frames: input points are in the camera frame (x right, y down, z forward).  Clusters and perceived
+objects are in the observer floor frame: origin at the camera, y along the floor normal pointing down
+(the floor is ``y = camera_height``), z the optical axis projected onto the floor, x = y × z (right).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from perception.clusters import cell_keys, euclidean_clusters
+from perception.floor import EmptyCloudError, Floor, NoFloorError, Walls, find_floor, find_walls, finite_rows, to_frame
+from perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
+
+__all__ = [
+    "Classifier",
+    "Cluster",
+    "EmptyCloudError",
+    "NoFloorError",
+    "Segmentation",
+    "drop_invalid",
+    "merge_stacked_fragments",
+    "perceive",
+    "segment",
+    "voxel_downsample",
+]
+
+# (cluster_points, cluster_normals), camera frame, → (category, confidence) or None (not recognised).
+Classifier = Callable[[np.ndarray, np.ndarray], "tuple[str, float] | None"]
+
+
+@dataclass(frozen=True)
+class Cluster:
+    points: np.ndarray  # (M,3) observer floor frame
+    points_camera: np.ndarray  # (M,3) camera frame (what the classifier and VFH's viewpoint expect)
+    geometry: ObjectGeometry
+
+
+@dataclass
+class Segmentation:
+    clusters: list[Cluster]
+    floor: Floor
+    walls: Walls
+    points_camera: np.ndarray  # (K,3) the downsampled cloud the stages worked on
+    labels: np.ndarray  # (K,) cluster index, -1 floor, -2 wall, -3 unclustered
+    timings: dict[str, float] = field(default_factory=dict)  # stage → milliseconds
+
+    @property
+    def camera_to_floor(self) -> np.ndarray:
+        return self.floor.camera_to_floor
+
+    @property
+    def camera_height(self) -> float:
+        return self.floor.camera_height
+
+
+@contextmanager
+def _timed(timings: dict[str, float], stage: str) -> Iterator[None]:
+    start = time.perf_counter()
+    yield
+    timings[stage] = timings.get(stage, 0.0) + 1000.0 * (time.perf_counter() - start)
+
+
+def drop_invalid(points: np.ndarray) -> np.ndarray:
+    """The finite rows of an (N,3) cloud; raises EmptyCloudError if there are none."""
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"expected an (N, 3) array of points, got shape {points.shape}")
+    finite = finite_rows(points)
+    valid = points if finite.all() else points[finite]
+    if len(valid) == 0:
+        raise EmptyCloudError(
+            "the point cloud is empty" if len(points) == 0 else f"all {len(points)} points are NaN or infinite"
+        )
+    return valid
+
+
+def voxel_downsample(
+    points: np.ndarray, voxel: float, return_inverse: bool = False
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """Mean of the (finite) points in each occupied cube of side ``voxel`` metres, ordered by cube.
+
+    With ``return_inverse``, also the index of each input point's cube (N,).  Sorting int64 cube keys
+    once and summing with ``bincount`` keeps a 300k-point frame near 15 ms.
+    """
+    n = len(points)
+    if n == 0:
+        empty = np.zeros((0, 3))
+        return (empty, np.zeros(0, dtype=np.int64)) if return_inverse else empty
+    if voxel <= 0:
+        raise ValueError(f"voxel size must be positive, got {voxel}")
+    keys, _ = cell_keys(points, voxel)
+    order = np.argsort(keys)
+    sorted_keys = keys[order]
+    new_cell = np.empty(n, dtype=bool)
+    new_cell[0] = True
+    np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new_cell[1:])
+    inverse = np.empty(n, dtype=np.int64)
+    inverse[order] = np.cumsum(new_cell) - 1
+    m = int(new_cell.sum())
+    counts = np.bincount(inverse, minlength=m)
+    means = np.empty((m, 3))
+    for axis in range(3):
+        means[:, axis] = np.bincount(inverse, weights=np.ascontiguousarray(points[:, axis]), minlength=m) / counts
+    return (means, inverse) if return_inverse else means
+
+
+def merge_stacked_fragments(
+    points_floor: np.ndarray,
+    clusters: list[np.ndarray],
+    camera_height: float,
+    *,
+    inside_fraction: float = 0.6,
+    margin: float = 0.03,
+    fragment_margin: float = 0.08,
+    fragment_ratio: float = 0.2,
+    floating_height: float = 0.12,
+    floating_points: int = 5,
+    floating_reach: float = 0.6,
+) -> list[np.ndarray]:
+    """Re-join the pieces of one object that occlusion cut apart.  Furniture stands on the floor and
+    pieces of furniture do not stand inside each other's footprint, so two clusters are joined when
+
+    * most (``inside_fraction``) of one's footprint (points projected on the floor) lies inside the
+      minimum-area rectangle of the other's, widened by ``margin`` (``fragment_margin`` for a cluster at
+      most ``fragment_ratio`` of the other's size): the base of an office chair whose joint with the seat
+      is hidden under the seat, a chair leg whose top the seat occludes, the inside of a bin seen through
+      its opening; or
+    * one floats (fewer than ``floating_points`` of its points are within ``floating_height`` of the
+      floor) and the other is the cluster whose footprint centre is nearest to its own, within
+      ``floating_reach``: a table top whose leg joins it out of sight, the top of a far armrest.
+
+    A stool pushed under a table is joined to the table: a known limit of the rule.
+    """
+    if len(clusters) < 2:
+        return clusters
+    footprints = [points_floor[members][:, [0, 2]] for members in clusters]
+    rectangles = [footprint_rectangle(xz) for xz in footprints]
+    parent = list(range(len(clusters)))
+
+    def root(index: int) -> int:
+        while parent[index] != index:
+            index = parent[index]
+        return index
+
+    def join(first: int, second: int) -> None:
+        parent[max(root(first), root(second))] = min(root(first), root(second))
+
+    for first in range(len(clusters)):
+        for second in range(first + 1, len(clusters)):
+            if root(first) == root(second):
+                continue
+            for inner, outer in ((first, second), (second, first)):
+                axes, extents, centre = rectangles[outer]
+                small = len(clusters[inner]) <= fragment_ratio * len(clusters[outer])
+                widen = fragment_margin if small else margin
+                offsets = np.abs((footprints[inner] - centre) @ axes.T)
+                if (offsets <= extents / 2 + widen).all(axis=1).mean() >= inside_fraction:
+                    join(first, second)
+                    break
+    centres = np.array([xz.mean(axis=0) for xz in footprints])
+    for index, members in enumerate(clusters):
+        if np.count_nonzero(points_floor[members, 1] > camera_height - floating_height) >= floating_points:
+            continue  # it stands on the floor
+        gaps = np.linalg.norm(centres - centres[index], axis=1)
+        gaps[index] = np.inf
+        nearest = int(np.argmin(gaps))
+        if gaps[nearest] <= floating_reach:
+            join(index, nearest)
+    groups: dict[int, list[np.ndarray]] = {}
+    for index, members in enumerate(clusters):
+        groups.setdefault(root(index), []).append(members)
+    merged = [np.sort(np.concatenate(parts)) for parts in groups.values()]
+    merged.sort(key=lambda members: (-len(members), int(members[0])))
+    return merged
+
+
+def segment(
+    cloud_points: np.ndarray,
+    voxel: float | None = 0.01,
+    *,
+    cluster_tolerance: float = 0.03,
+    min_cluster_size: int = 100,
+    max_cluster_size: int | None = None,
+    cluster_method: Literal["grid", "kdtree"] = "grid",
+    remove_walls: bool = True,
+    merge_fragments: bool = True,
+    background_facing: Literal["paper", "plane"] = "paper",
+    seed: int = 0,
+    floor_options: dict[str, Any] | None = None,
+    wall_options: dict[str, Any] | None = None,
+) -> Segmentation:
+    """Clusters with their geometry, in the observer floor frame, from a camera-frame cloud (N,3).
+
+    Raises EmptyCloudError (no finite point) or NoFloorError (no floor), both ValueErrors.
+    """
+    # Every matrix product here is tiny ((N,3) by (3,3)); BLAS threads only contend for the cores.
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _segment(
+            cloud_points,
+            voxel,
+            cluster_tolerance=cluster_tolerance,
+            min_cluster_size=min_cluster_size,
+            max_cluster_size=max_cluster_size,
+            cluster_method=cluster_method,
+            remove_walls=remove_walls,
+            merge_fragments=merge_fragments,
+            background_facing=background_facing,
+            seed=seed,
+            floor_options=floor_options,
+            wall_options=wall_options,
+        )
+
+
+def _segment(
+    cloud_points: np.ndarray,
+    voxel: float | None,
+    *,
+    cluster_tolerance: float,
+    min_cluster_size: int,
+    max_cluster_size: int | None,
+    cluster_method: Literal["grid", "kdtree"],
+    remove_walls: bool,
+    merge_fragments: bool,
+    background_facing: Literal["paper", "plane"],
+    seed: int,
+    floor_options: dict[str, Any] | None,
+    wall_options: dict[str, Any] | None,
+) -> Segmentation:
+    timings: dict[str, float] = {}
+    with _timed(timings, "finite"):
+        points = drop_invalid(cloud_points)
+    with _timed(timings, "voxel"):
+        if voxel:
+            points = voxel_downsample(points, voxel)
+    with _timed(timings, "floor"):
+        floor = find_floor(points, seed=seed, **(floor_options or {}))
+        above = np.flatnonzero(~floor.mask)
+        points_floor = to_frame(floor.camera_to_floor, points[above])
+    with _timed(timings, "walls"):
+        if remove_walls:
+            walls = find_walls(points_floor, floor.camera_height, seed=seed, **(wall_options or {}))
+        else:
+            walls = Walls([], np.zeros(len(points_floor), dtype=bool))
+        objects = np.flatnonzero(~walls.mask)
+    with _timed(timings, "clusters"):
+        found = euclidean_clusters(
+            points_floor[objects],
+            cluster_tolerance,
+            min_cluster_size,
+            max_cluster_size,
+            method=cluster_method,
+        )
+        if merge_fragments:
+            found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height)
+    with _timed(timings, "geometry"):
+        clusters = []
+        labels = np.full(len(points), -3, dtype=np.int64)
+        labels[floor.mask] = -1
+        labels[above[walls.mask]] = -2
+        for index, members in enumerate(found):
+            rows = objects[members]
+            labels[above[rows]] = index
+            cluster_points = points_floor[rows]
+            geometry = object_geometry(
+                cluster_points, floor.camera_height, seed=seed + index, background_facing=background_facing
+            )
+            clusters.append(Cluster(cluster_points, points[above[rows]], geometry))
+    timings["total"] = sum(timings.values())
+    return Segmentation(clusters, floor, walls, points, labels, timings)
+
+
+def _rounded(values: np.ndarray, digits: int = 4) -> list[float]:
+    return [round(float(value), digits) + 0.0 for value in values]  # + 0.0 turns -0.0 into 0.0
+
+
+def perceived_object(cluster: Cluster, index: int, category: str, confidence: float) -> dict[str, Any]:
+    """One cluster in the scene format."""
+    geometry = cluster.geometry
+    return {
+        "id": f"object_{index}",
+        "category": category,
+        "confidence": round(float(confidence), 4),
+        "centre": _rounded(geometry.centre),
+        "size": _rounded(geometry.size),
+        "facing": None if geometry.facing is None else _rounded(geometry.facing, 6),
+    }
+
+
+@dataclass
+class Perception:
+    objects: list[dict[str, Any]]  # scene format, observer floor frame
+    segmentation: Segmentation
+    timings: dict[str, float]  # stage → milliseconds, classification included
+
+
+def perceive(
+    points: np.ndarray,
+    classifier: Classifier | None = None,
+    *,
+    normal_radius: float = 0.03,
+    keep_unrecognised: bool = False,
+    **segment_options: Any,
+) -> Perception:
+    """Perceived objects of a camera-frame cloud (N,3).
+
+    Without a classifier every cluster is ``"unknown"`` with confidence 0.  With one, it is called as
+    ``classifier(points, normals)`` on each cluster's camera-frame points and normals (estimated with
+    ``normal_radius``, oriented towards the camera); a None answer means the cluster was not recognised
+    and, as in the paper, it is not processed further (kept as ``"unknown"`` if ``keep_unrecognised``).
+    Objects are numbered ``object_0, object_1, ...`` in cluster order (largest first).
+    """
+    segmentation = segment(points, **segment_options)
+    timings = dict(segmentation.timings)
+    objects = []
+    with _timed(timings, "classify"):
+        for cluster in segmentation.clusters:
+            answer: tuple[str, float] | None = ("unknown", 0.0)
+            if classifier is not None:
+                from perception.normals import estimate_normals
+
+                normals, _ = estimate_normals(cluster.points_camera, normal_radius)
+                answer = classifier(cluster.points_camera, normals)
+                if answer is None and keep_unrecognised:
+                    answer = ("unknown", 0.0)
+            if answer is not None:
+                objects.append(perceived_object(cluster, len(objects), answer[0], answer[1]))
+    timings["total"] = sum(value for stage, value in timings.items() if stage != "total")
+    return Perception(objects, segmentation, timings)

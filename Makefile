@@ -3,13 +3,13 @@
 
 VENV := .venv
 QSN3D := $(VENV)/bin/qsn3d
-DEMO_SCENE := scenes/living-room.json
+DEMO_SCENE := scenes/living-room.pcd
 
 setup:
 	@bash scripts/setup.sh
 
 demo: setup
-	@$(QSN3D) facts $(DEMO_SCENE)
+	@$(QSN3D) describe $(DEMO_SCENE)
 
 test: setup
 	@bash scripts/run_tests.sh

@@ -20,7 +20,7 @@ log() { printf 'setup: %s\n' "$*" >&2; }
 DEB_PACKAGES=(cmake ninja-build gcc g++ make pkg-config curl ca-certificates
               libgmp-dev zlib1g-dev libreadline-dev libedit-dev libpcre2-dev
               libyaml-dev libssl-dev libarchive-dev uuid-dev libncurses-dev
-              libusb-1.0-0 libgl1 libgomp1 libegl1)
+              libusb-1.0-0 libgl1 libgomp1 libegl1 chromium fonts-dejavu-core)
 
 missing_debs() {
     local p missing=()

@@ -8,6 +8,7 @@ request's options), and stored scenes never change, so they are cached per scene
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import importlib
 import importlib.util
 import json
@@ -20,12 +21,13 @@ from collections import OrderedDict
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 from fastapi import FastAPI, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, PlainTextResponse, Response
+from fastapi.responses import FileResponse, JSONResponse, PlainTextResponse, Response
+from fastapi.staticfiles import StaticFiles
 
 from kb import api, query
 from kb.scene_format import SceneError, validate_scene
@@ -52,6 +54,12 @@ from server.store import SceneStore, StoredScene, StoreError
 
 DEFAULT_MAX_BODY = 64 * 1024 * 1024
 MAX_OBJECTS = 500
+STATIC = Path(__file__).resolve().parent / "static"   # the web page (index.html, app.js, style.css)
+
+View = Literal["top", "camera", "both"]
+PictureFormat = Literal["png", "svg"]
+MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml"}
+PICTURE_CACHE_SIZE = 256  # pictures are 50-300 kB each: far fewer than the facts and narratives
 
 
 class NotFound(LookupError):
@@ -183,6 +191,9 @@ class SceneService:
         self._facts = _LRU(cache_size)
         self._narratives = _LRU(cache_size)
         self._diffs = _LRU(cache_size)
+        self._pictures = _LRU(min(cache_size, PICTURE_CACHE_SIZE))
+        # matplotlib's rc settings, which render_scene sets while it saves, are process-global.
+        self._render_lock = threading.Lock()
         self._narrate = _optional("kb.narrative", "narratives")
         self._diff = _optional("kb.reasoning", "diff")
         self._ask = _optional("kb.reasoning", "ask")
@@ -226,7 +237,8 @@ class SceneService:
         self._narratives.put((stored.id, "both", "paper"), narratives)
         return SceneCreated(id=stored.id, objects=stored.objects, facts=facts, narratives=narratives)
 
-    def add_cloud(self, data: bytes, suffix: str) -> SceneCreated:
+    def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None) -> SceneCreated:
+        """Store the scene perceived in a point cloud, named after its file when it came as one."""
         if self._perceive is None:
             raise Unavailable("perception is unavailable in this installation (no perception.describe."
                               "perceive_file); POST a scene JSON instead")
@@ -237,12 +249,15 @@ class SceneService:
                 scene = self._perceive(str(path))
             except (ValueError, OSError) as error:
                 raise SceneError(f"the point cloud could not be perceived: {error}") from None
+        name = Path(file_name).stem[:200] if file_name else ""
+        if name and isinstance(scene, dict) and "name" not in scene:
+            scene["name"] = name
         return self.add_json(scene)
 
     def delete(self, identifier: str) -> None:
         if not self.store.delete(identifier):
             raise NotFound(f"no stored scene {identifier[:40]!r}")
-        for cache in (self._facts, self._narratives):
+        for cache in (self._facts, self._narratives, self._pictures):
             cache.drop(lambda key: key == identifier or (isinstance(key, tuple) and key[0] == identifier))
         self._diffs.drop(lambda key: identifier in key)
 
@@ -287,6 +302,24 @@ class SceneService:
             return Narratives(A="" if saliency != "proximity" else None, B="" if saliency != "size" else None)
         texts = self._narrate(scene, saliency=saliency, style=style)
         return Narratives(A=texts.get("A"), B=texts.get("B"))
+
+    def cached_picture(self, identifier: str, view: str, picture_format: str) -> bytes | None:
+        return self._pictures.get((identifier, view, picture_format))
+
+    def picture(self, identifier: str, view: str, picture_format: str) -> bytes:
+        """The picture of a stored scene (server/render.py). No point cloud is stored, so the camera
+        view draws each object's box projected into the image."""
+        key = (identifier, view, picture_format)
+        cached = self._pictures.get(key)
+        if cached is None:
+            stored = self.scene(identifier)
+            from server.render import render_scene  # matplotlib: only when a picture is asked for
+
+            with self._render_lock, tempfile.TemporaryDirectory(prefix="qsn3d-picture-") as directory:
+                path = render_scene(stored.scene, Path(directory) / f"picture.{picture_format}", view=view)
+                cached = path.read_bytes()
+            self._pictures.put(key, cached)
+        return cached
 
     # -- questions, goals, diffs -------------------------------------------------------------
 
@@ -460,9 +493,11 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
             if not uploads:
                 raise SceneError("the multipart body has no file part")
             body = await uploads[0].read()
+            file_name = uploads[0].filename
             await form.close()
         else:
             body = await request.body()
+            file_name = None
         if not body.strip():
             raise SceneError("the body is empty: send a scene JSON or a PCD/PLY point cloud")
         if content_type.endswith("json") or body.lstrip()[:1] in (b"{", b"["):
@@ -471,7 +506,7 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
         suffix = cloud_suffix(body)
         if suffix is None:
             raise SceneError("the body is neither a scene JSON nor a PCD/PLY point cloud")
-        return await run_in_threadpool(service.add_cloud, body, suffix)
+        return await run_in_threadpool(service.add_cloud, body, suffix, file_name)
 
     @app.get("/scenes", response_model=SceneList, tags=["scenes"])
     def list_scenes(tag: str | None = Query(None, max_length=200), offset: int = Query(0, ge=0),
@@ -501,6 +536,21 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
     def facts(scene_id: str) -> Response:
         return PlainTextResponse(service.facts_text(scene_id))
 
+    @app.get("/scenes/{scene_id}/render", response_class=Response, responses=_ERRORS | {
+        200: {"content": {"image/png": {}, "image/svg+xml": {}}, "description": "the picture"}}, tags=["scenes"])
+    async def render(request: Request, scene_id: str, view: View = "both",
+                     picture_format: Annotated[PictureFormat, Query(alias="format")] = "png") -> Response:
+        """The top view (LoRS and DRS regions, Figs. 6 and 7) and/or the camera view of a stored scene."""
+        picture = service.cached_picture(scene_id, view, picture_format)
+        if picture is None:
+            picture = await run_in_threadpool(service.picture, scene_id, view, picture_format)
+        # A stored scene never changes, but an id can name another scene in another store.
+        tag = '"' + hashlib.sha256(picture).hexdigest()[:32] + '"'
+        headers = {"etag": tag, "cache-control": "no-cache"}
+        if request.headers.get("if-none-match") == tag:
+            return Response(status_code=304, headers=headers)
+        return Response(picture, media_type=MEDIA_TYPES[picture_format], headers=headers)
+
     @app.post("/ask", response_model=Answer | QueryAnswer, responses=_ERRORS | {
         501: {"model": ErrorBody, "description": "questions unavailable"}}, tags=["reasoning"])
     def ask(request: AskRequest) -> Answer | QueryAnswer:
@@ -512,6 +562,13 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
     def diff(before: str = Query(..., max_length=40), after: str = Query(..., max_length=40)) -> DiffOut:
         """What changed from scene ``before`` to scene ``after``, and a plan to put it back."""
         return service.diff(before, after)
+
+    @app.get("/", include_in_schema=False)
+    def page() -> FileResponse:
+        """The single-page web UI (plain HTML and JavaScript in server/static)."""
+        return FileResponse(STATIC / "index.html")
+
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     # SceneIn documents the JSON body of POST /scenes, which the route reads itself (it also takes clouds).
     components = app.openapi()["components"]["schemas"]

@@ -73,8 +73,8 @@ diff_option(Options, Name, Value) :-
     ;   existence_error(qsn3d_diff_option, Name)
     ).
 
-default_diff_option(move_threshold, 0.15).
-default_diff_option(replace_distance, 0.5).
+default_diff_option(move_threshold, V) :- qsn3d_params:default_param(move_threshold, V).
+default_diff_option(replace_distance, V) :- qsn3d_params:default_param(replace_distance, V).
 default_diff_option(max_exact, 8).
 
 option_pairs(Options, Pairs) :-

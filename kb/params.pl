@@ -24,6 +24,8 @@ travels with the scene term (see qsn3d_model).
 | intrinsic_front_angle | 45                         | half-angle (degrees) of an oriented object's front ("centre") sector |
 | intrinsic_back_angle  | 135                        | beyond this angle from its front, an object is behind |
 | in_between_ratio      | 0.35                       | in_between: largest offset from the line A-B, as a share of |AB| |
+| move_threshold        | 0.15                       | scene diff: a smaller displacement with no qualitative change is no move |
+| replace_distance      | 0.5                        | scene diff: another category this close (metres) is a replacement |
 */
 
 %!  default_param(?Name, ?Value) is nondet.
@@ -40,6 +42,8 @@ default_param(distance_vagueness,    0.5).
 default_param(intrinsic_front_angle, 45).
 default_param(intrinsic_back_angle,  135).
 default_param(in_between_ratio,      0.35).
+default_param(move_threshold,        0.15).
+default_param(replace_distance,      0.5).
 
 %!  param_name(?Name) is nondet.
 %

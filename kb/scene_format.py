@@ -27,6 +27,8 @@ PARAMETERS = {
     "intrinsic_front_angle": "number",
     "intrinsic_back_angle": "number",
     "in_between_ratio": "number",
+    "move_threshold": "number",
+    "replace_distance": "number",
 }
 _LABEL = re.compile(r"^[a-z][A-Za-z0-9_]*$")
 

@@ -1,4 +1,5 @@
-"""GET /scenes/{id}/render and the web page's files, in process (FastAPI's TestClient; no browser).
+"""GET /scenes/{id}/render and the web page's files, in process (FastAPI's TestClient; no browser);
+and ``qsn3d render`` on what the service stores: a stored id and a point cloud.
 
 Every published-scene reconstruction (scenes/published/*.json) is stored and drawn: a PNG of the
 size of its view, and an SVG whose texts name every object's category.
@@ -6,8 +7,11 @@ size of its view, and an SVG whose texts name every object's category.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import struct
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from pathlib import Path
@@ -17,6 +21,7 @@ from fastapi.testclient import TestClient
 
 from server.app import create_app
 from server.render import DPI, FIGURE_SIZES
+from server.store import SceneStore
 
 ROOT = Path(__file__).resolve().parent.parent
 PUBLISHED = sorted((ROOT / "scenes" / "published").glob("*.json"))
@@ -101,7 +106,8 @@ def test_a_scene_perceived_from_a_cloud_is_drawn_with_boxes(client: TestClient) 
     svg = client.get(f"/scenes/{identifier}/render", params={"view": "camera", "format": "svg"})
     assert svg.status_code == 200
     groups = {g.get("id") for g in ET.fromstring(svg.content).iter(f"{SVG}g")}
-    assert "box-object_0" in groups and "cloud" not in groups
+    assert "box-object_0" in groups and not any(i.get("id") == "cloud" for i in ET.fromstring(svg.content).iter(
+        f"{SVG}image"))
     assert "stool 0.83" in svg_texts(svg.content)
 
 
@@ -134,3 +140,44 @@ def test_the_page_and_its_files_are_served(client: TestClient) -> None:
     assert client.get("/static/nothing.js").status_code == 404
     assert "/" not in client.get("/openapi.json").json()["paths"]
     assert "/scenes/{scene_id}/render" in client.get("/openapi.json").json()["paths"]
+
+
+# --------------------------------------------------------------------------------------------
+# qsn3d render SCENE: a stored id, a point cloud
+# --------------------------------------------------------------------------------------------
+
+
+def qsn3d(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, cwd=ROOT,
+                          timeout=300)
+
+
+def test_cli_renders_a_stored_scene(tmp_path: Path) -> None:
+    store = SceneStore.open(tmp_path / "data")
+    identifier = store.add(LIVING_ROOM).id
+    store.close()
+    out = tmp_path / "stored.svg"
+    result = qsn3d("render", identifier, "--data", str(tmp_path / "data"), "-o", str(out), "--view", "top")
+    assert result.returncode == 0, result.stderr
+    assert f"Top view of {identifier}" in svg_texts(out.read_bytes())
+    for missing, message in ((["s999", "--data", str(tmp_path / "data")], "no stored scene"),
+                             (["s1", "--data", str(tmp_path / "none")], "no scene store"),
+                             (["nothing"], "not a scene .json, a point cloud")):
+        result = qsn3d("render", *missing, "-o", str(tmp_path / "x.png"))
+        assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+        assert message in result.stderr
+    assert not (tmp_path / "x.png").exists() and not (tmp_path / "none").exists()
+
+
+@pytest.mark.skipif(importlib.util.find_spec("perception.describe") is None, reason="perception is not installed")
+def test_cli_renders_a_point_cloud_coloured_by_cluster(tmp_path: Path) -> None:
+    out = tmp_path / "cloud.svg"
+    result = qsn3d("render", str(ROOT / "scenes" / "living-room.pcd"), "-o", str(out), "--view", "camera")
+    assert result.returncode == 0, result.stderr
+    root = ET.fromstring(out.read_bytes())
+    assert any(image.get("id") == "cloud" for image in root.iter(f"{SVG}image"))   # the cloud, not boxes
+    assert not any((g.get("id") or "").startswith("box-") for g in root.iter(f"{SVG}g"))
+    texts = svg_texts(out.read_bytes())
+    assert "point cloud by cluster" in texts and "floor" in texts
+    for category in ("armChair", "officeChair", "stool", "rubbishBin"):
+        assert category in texts    # each perceived object labelled with its category and confidence

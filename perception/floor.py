@@ -88,6 +88,7 @@ def _hypotheses(
     constraint: PlaneConstraint,
     axis: np.ndarray | None,
     max_angle_deg: float,
+    neighbourhood: int = 48,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidate planes (normals (H,3), offsets (H,)) from minimal samples of ``points``."""
     m = len(points)
@@ -96,7 +97,19 @@ def _hypotheses(
         normals = np.broadcast_to(axis, anchors.shape).copy()
     else:
         n_draw = n_hypotheses if constraint in ("free", "perpendicular") else 4 * n_hypotheses  # most miss
-        picks = points[rng.integers(0, m, (n_draw, 2 if constraint == "perpendicular" else 3))]
+        indices = rng.integers(0, m, (n_draw, 2 if constraint == "perpendicular" else 3))
+        if m > neighbourhood:
+            # Every other sample is local, so that a plane holding a few per cent of the points (a far
+            # floor, a wall at the edge of the view) is still drawn often: its other points are near the
+            # anchor in the order of 30 cm cells (points of one cell are consecutive in that order).
+            order = np.argsort(np.floor(points / 0.6).astype(np.int64) @ np.array([1 << 40, 1 << 20, 1]))
+            rank = np.empty(m, dtype=np.int64)
+            rank[order] = np.arange(m)
+            local = indices[1::2]
+            offsets = rng.integers(-neighbourhood, neighbourhood + 1, local[:, 1:].shape)
+            local[:, 1:] = order[np.clip(rank[local[:, :1]] + offsets, 0, m - 1)]
+            indices[1::2] = local
+        picks = points[indices]
         anchors = picks[:, 0]
         if constraint == "perpendicular":  # normal ⊥ axis: two points fix the plane
             normals = np.cross(picks[:, 1] - anchors, axis)
@@ -124,10 +137,24 @@ def _basis_across(axis: np.ndarray) -> np.ndarray:
     return np.stack([first, np.cross(axis, first)])
 
 
+def _within(normal: np.ndarray, constraint: PlaneConstraint, axis: np.ndarray | None, max_angle_deg: float) -> bool:
+    if constraint == "cone":
+        return bool(normal @ axis >= np.cos(np.radians(max_angle_deg)))
+    if constraint == "across":
+        return bool(abs(normal @ axis) <= np.sin(np.radians(max_angle_deg)))
+    return True
+
+
 def refit_plane(
-    points: np.ndarray, plane: np.ndarray, constraint: PlaneConstraint = "free", axis: np.ndarray | None = None
+    points: np.ndarray,
+    plane: np.ndarray,
+    constraint: PlaneConstraint = "free",
+    axis: np.ndarray | None = None,
+    max_angle_deg: float = 90.0,
 ) -> np.ndarray:
-    """Least-squares plane through ``points`` honouring ``constraint``; ``plane`` if degenerate."""
+    """Least-squares plane through ``points`` honouring ``constraint``; ``plane`` if degenerate, if it
+    turns more than 30° or if it leaves the constraint's cone (a cone hypothesis cutting a wall would
+    otherwise be refitted into the wall)."""
     if len(points) < 3:
         return plane
     centroid = points.mean(axis=0)
@@ -144,8 +171,8 @@ def refit_plane(
         _, vectors = np.linalg.eigh(centred.T @ centred)
         normal = vectors[:, 0]
     normals, offsets = _oriented(normal[None], np.array([-normal @ centroid]))
-    if normals[0] @ plane[:3] < np.cos(np.radians(30.0)):  # inliers not one plane: keep the hypothesis
-        return plane
+    if normals[0] @ plane[:3] < np.cos(np.radians(30.0)) or not _within(normals[0], constraint, axis, max_angle_deg):
+        return plane  # the inliers are not one plane, or not one the constraint allows
     return np.append(normals[0], offsets[0])
 
 
@@ -158,8 +185,10 @@ def ransac_plane(
     constraint: PlaneConstraint = "free",
     axis: np.ndarray | None = None,
     max_angle_deg: float = 90.0,
+    offset_range: tuple[float, float] | None = None,
     n_hypotheses: int = 200,
     score_size: int = 1024,
+    draw_size: int = 4096,
     refine_iterations: int = 2,
 ) -> PlaneFit | None:
     """Best plane through ``points`` (N,3) by seeded RANSAC, or None if none can be formed.
@@ -169,7 +198,8 @@ def ransac_plane(
     ``axis`` (a near-vertical plane when ``axis`` is up), ``"perpendicular"`` exactly perpendicular to
     ``axis`` (a vertical plane), ``"parallel"`` to ``axis`` (a horizontal plane).  A point is an inlier within
     ``threshold``, or within ``noise_sigmas`` standard deviations of the depth noise if larger.
-    Hypotheses are scored on at most ``score_size`` points, then refined on all of ``points``.
+    ``offset_range`` bounds the camera's distance to the plane (``d``).  Hypotheses are drawn from at most
+    ``draw_size`` points, scored on at most ``score_size``, and the best is refined on all of ``points``.
     """
     if len(points) < 3:
         return None
@@ -177,7 +207,11 @@ def ransac_plane(
         if axis is None:
             raise ValueError(f"plane constraint {constraint!r} needs an axis")
         axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    normals, offsets = _hypotheses(points, rng, n_hypotheses, constraint, axis, max_angle_deg)
+    drawn = points if len(points) <= draw_size else points[rng.integers(0, len(points), draw_size)]
+    normals, offsets = _hypotheses(drawn, rng, n_hypotheses, constraint, axis, max_angle_deg)
+    if offset_range is not None:
+        keep = (offsets >= offset_range[0]) & (offsets <= offset_range[1])
+        normals, offsets = normals[keep], offsets[keep]
     if len(normals) == 0:
         return None
     scored = points if len(points) <= score_size else points[rng.integers(0, len(points), score_size)]
@@ -194,7 +228,7 @@ def ransac_plane(
 
     inliers = inliers_of(plane)
     for _ in range(refine_iterations):
-        plane = refit_plane(points[inliers], plane, constraint, axis)
+        plane = refit_plane(points[inliers], plane, constraint, axis, max_angle_deg)
         inliers = inliers_of(plane)
     return PlaneFit(plane=plane, inliers=inliers)
 
@@ -255,10 +289,10 @@ def find_floor(
     noise_sigmas: float = 2.5,
     up_prior: tuple[float, float, float] = (0.0, -1.0, 0.0),
     max_tilt_deg: float = 60.0,
-    max_candidates: int = 4,
-    min_fraction: float = 0.05,
+    max_candidates: int = 5,
+    min_fraction: float = 0.02,
     min_extent: float = 0.8,
-    max_below_fraction: float = 0.03,
+    max_below_fraction: float = 0.1,
     camera_height_range: tuple[float, float] = (0.1, 3.0),
     seed: int = 0,
     sample_size: int = 4096,
@@ -269,8 +303,10 @@ def find_floor(
     ``up_prior`` (camera −y: pitch up to ~45° with roll up to ~20°, while walls and ceilings stay
     outside the cone) — are found one after another on a random sample.  The floor is the lowest of
     those with at least ``min_fraction`` of the points, a footprint of ``min_extent`` metres both ways
-    and almost nothing below it (a seat or table top has legs and floor beneath it).  The mask marks
-    the floor band (``threshold``, widened for depth noise) and everything below it.
+    and almost nothing below it (a seat or table top has legs and floor beneath it).  The search uses the
+    plain ``threshold`` (bands widened for far planes would favour slanted planes through far clutter);
+    the mask marks the floor band, widened by ``noise_sigmas`` standard deviations of depth noise, and
+    everything below it.
 
     Raises EmptyCloudError when no point is finite, NoFloorError when no plane qualifies.
     """
@@ -294,16 +330,16 @@ def find_floor(
             sample[remaining],
             rng,
             threshold=threshold,
-            noise_sigmas=noise_sigmas,
             constraint="cone",
             axis=up,
             max_angle_deg=max_tilt_deg,
+            offset_range=camera_height_range,
         )
         if fit is None or fit.count < min_count or (candidates and fit.count < 0.3 * candidates[0][1].sum()):
             break
         plane = fit.plane
         distances = sample @ plane[:3] + plane[3]
-        band = noise_thresholds(sample_ranges, plane[3], threshold, noise_sigmas)
+        band = threshold
         on_plane = np.abs(distances) < band
         candidates.append((plane, on_plane, float(np.mean(distances < -2 * band))))
         remaining &= ~on_plane
@@ -326,7 +362,7 @@ def find_floor(
         )
     plane, on_plane = max(usable, key=lambda candidate: candidate[0][3])
     for _ in range(2):
-        plane = refit_plane(sample[on_plane], plane)
+        plane = refit_plane(sample[on_plane], plane, "cone", up, max_tilt_deg)
         on_plane = np.abs(sample @ plane[:3] + plane[3]) < noise_thresholds(
             sample_ranges, plane[3], threshold, noise_sigmas
         )
@@ -354,47 +390,73 @@ def find_walls(
     threshold: float = 0.03,
     noise_sigmas: float = 2.5,
     max_walls: int = 4,
+    max_attempts: int = 8,
     min_length: float = 1.2,
-    min_coverage: float = 0.75,
-    min_fraction: float = 0.04,
+    min_coverage: float = 0.9,
+    min_fraction: float = 0.02,
     min_points: int = 300,
     min_top: float = 0.5,
     tall_top: float = 1.3,
+    max_behind: float = 0.05,
+    end_margin: float = 0.25,
+    camera_to_floor: np.ndarray | None = None,
+    view_margin_deg: float = 1.5,
     seed: int = 0,
     sample_size: int = 4096,
 ) -> Walls:
     """Walls among observer-floor-frame points (N,3) that are not floor: large vertical planes.
 
-    A wall has at least ``min_points`` points and ``min_fraction`` of the cloud, spans ``min_length``
+    A wall has at least ``min_points`` points and ``min_fraction`` of the cloud.  It spans ``min_length``
     metres along the floor with ``min_coverage`` of that span occupied in 10 cm bins (a row of chair
-    backs has gaps) — or, narrower, rises above ``tall_top`` metres, taller than the furniture — and
-    reaches ``min_top`` metres above the floor or the top of what was seen.
-    Its points and anything behind it (which only noise can produce) are masked.
+    backs has gaps; furniture in front of a wall hides its foot, not the wall above it) or, narrower,
+    rises above ``tall_top`` metres, taller than the furniture, or from the floor out of the top of the
+    view (within ``view_margin_deg`` of the highest elevation seen, when ``camera_to_floor`` is given;
+    otherwise to within 10 cm of the highest point seen).  It reaches ``min_top`` metres above the
+    floor or the top of what was seen, and has almost nothing behind it (at most ``max_behind`` of its
+    own points' worth, within its extent): the back of a chair or a person has the rest of the room
+    behind it.  Its points and what is behind it within its extent, lengthened by ``end_margin`` at each
+    end, are masked (behind a wall there can only be noise).
     """
     points_floor = np.asarray(points_floor, dtype=float)
     rng = np.random.default_rng(seed)
-    planes: list[np.ndarray] = []
+    walls: list[tuple[np.ndarray, float, float]] = []  # plane and its extent along the floor
     n = len(points_floor)
     mask = np.zeros(n, dtype=bool)
     if n < min_points:
-        return Walls(planes, mask)
+        return Walls([], mask)
     up = np.array([0.0, -1.0, 0.0])
     sample = _sample(points_floor, sample_size, rng)
     sample_ranges = ranges_of(sample)
     sample_heights = camera_height - sample[:, 1]
     top_seen = float(np.percentile(sample_heights, 99))
+    if camera_to_floor is not None:  # elevation above the optical axis: the top of the view is the largest
+        camera_points = sample @ camera_to_floor[:3, :3]  # floor → camera (the inverse rotation)
+        elevation = np.degrees(np.arctan2(-camera_points[:, 1], camera_points[:, 2]))
+        top_of_view = float(np.percentile(elevation, 99.9))
     min_count = max(20, int(min_fraction * len(sample)), int(min_points * len(sample) / n))
     remaining = np.ones(len(sample), dtype=bool)
-    for _ in range(max_walls + 3):
-        if remaining.sum() < min_count or len(planes) == max_walls:
+
+    def behind_wall(
+        points: np.ndarray, ranges: np.ndarray, plane: np.ndarray, low: float, high: float, beyond: bool = False
+    ) -> np.ndarray:
+        """Points on the wall (within its noise band) or behind it, within its extent along the floor;
+        with ``beyond``, only those behind its noise band."""
+        along = points @ np.cross(plane[:3], up)
+        within = (along >= low - threshold) & (along <= high + threshold)
+        band = noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
+        return within & (points @ plane[:3] + plane[3] < (-band if beyond else band))
+
+    for _ in range(max_attempts):
+        if remaining.sum() < min_count or len(walls) == max_walls:
             break
-        fit = ransac_plane(
+        fit = ransac_plane(  # plain threshold: bands widened for far planes would favour planes through clutter
             sample[remaining],
             rng,
             threshold=threshold,
-            noise_sigmas=noise_sigmas,
             constraint="perpendicular",
             axis=up,
+            n_hypotheses=150,
+            score_size=768,
         )
         if fit is None or fit.count < min_count:
             break
@@ -405,15 +467,21 @@ def find_walls(
         low, high = np.percentile(along, [1, 99])
         n_bins = max(1, int(np.ceil((high - low) / 0.1)))
         occupied = np.unique(np.clip(((along - low) / 0.1).astype(int), 0, n_bins - 1))
-        top = float(np.percentile(sample_heights[members], 95))
+        foot, top = np.percentile(sample_heights[members], [5, 95])
         long_wall = high - low >= min_length and len(occupied) / n_bins >= min_coverage
-        tall_wall = top >= tall_top and high - low >= 0.3
-        if (long_wall or tall_wall) and (top >= min_top or top >= top_seen - 0.1):
-            planes.append(plane)
-            behind = sample @ plane[:3] + plane[3] < noise_thresholds(sample_ranges, plane[3], threshold, noise_sigmas)
-            remaining &= ~behind
-    for plane in planes:
-        mask |= points_floor @ plane[:3] + plane[3] < noise_thresholds(
-            ranges_of(points_floor), plane[3], threshold, noise_sigmas
-        )
-    return Walls(planes, mask)
+        # Narrower: taller than furniture, or from the floor up out of the view.
+        if camera_to_floor is not None:
+            out_of_view = float(np.percentile(elevation[members], 99)) >= top_of_view - view_margin_deg
+        else:
+            out_of_view = top >= top_seen - 0.1
+        tall_wall = high - low >= 0.3 and (top >= tall_top or (foot <= 0.1 and out_of_view))
+        if not ((long_wall or tall_wall) and (top >= min_top or top >= top_seen - 0.1)):
+            continue
+        if behind_wall(sample, sample_ranges, plane, low, high, beyond=True).sum() > max_behind * len(members):
+            continue
+        walls.append((plane, float(low) - end_margin, float(high) + end_margin))
+        remaining &= ~behind_wall(sample, sample_ranges, plane, low, high)
+    ranges = ranges_of(points_floor)
+    for plane, low, high in walls:
+        mask |= behind_wall(points_floor, ranges, plane, low, high)
+    return Walls([plane for plane, _, _ in walls], mask)

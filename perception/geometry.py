@@ -3,11 +3,14 @@
 Frame: the observer floor frame of :mod:`perception.floor` — origin at the camera, x right, y down
 along the floor normal (the floor is ``y = camera_height``), z forward along the floor.
 
-* ``centre``: the 3D centroid of the cluster's points (what PCL's ``compute3DCentroid`` gives).
 * ``size``: ``[width, height, depth]``.  Height is from the floor to the top of the cluster.  Width and
   depth are the extents of the footprint (the points projected onto the floor): across and along the
   facing direction for an oriented object, otherwise along the sides of the footprint's minimum-area
   rectangle, width being the side closer to the x axis.
+* ``centre``: the centre of that box — of the footprint rectangle on the floor, half the height above
+  the floor: the paper's "3D centre point" of the object.  The centroid of the points (PCL's
+  ``compute3DCentroid``, kept as ``centroid``) lies on the visible side, up to a quarter of the
+  object's depth towards the camera (26 cm for an armchair, against 4 cm for the box centre).
 * ``facing``: Section 4.3 searches each cluster for a horizontal plane (the seat) and a vertical plane
   (the back).  Both found: the object is oriented and faces along the back's normal, pointing to the
   side where the seat is.  Only the back: the object is "oriented towards the background" and faces
@@ -54,7 +57,8 @@ class Back:
 
 @dataclass(frozen=True)
 class ObjectGeometry:
-    centre: np.ndarray  # (3,) floor frame
+    centre: np.ndarray  # (3,) floor frame: centre of the perceived box
+    centroid: np.ndarray  # (3,) floor frame: mean of the points
     size: np.ndarray  # (3,) width, height, depth
     facing: np.ndarray | None  # (3,) unit, horizontal, or None
     orientation: Orientation
@@ -92,13 +96,14 @@ def footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     return axes, high - low, ((low + high) / 2) @ axes
 
 
-def _extents_along(xz: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
-    """Extents (1st–99th percentile) of a footprint across and along a horizontal ``direction``."""
+def _box_along(xz: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Extents (across, along; 1st–99th percentile) of a footprint (M,2) in the frame of a horizontal
+    ``direction``, and the centre (2,) of that rectangle."""
     along = np.array([direction[0], direction[2]])
     along /= np.linalg.norm(along)
-    across = np.array([-along[1], along[0]])
-    low, high = np.percentile(xz @ np.stack([across, along]).T, [1, 99], axis=0)
-    return float(high[0] - low[0]), float(high[1] - low[1])
+    axes = np.stack([np.array([-along[1], along[0]]), along])
+    low, high = np.percentile(xz @ axes.T, [1, 99], axis=0)
+    return high - low, ((low + high) / 2) @ axes
 
 
 def _spread(xz: np.ndarray) -> tuple[float, float]:
@@ -238,6 +243,7 @@ def find_back(
     min_coverage: float = 0.7,
     coverage_cell: float = 0.03,
     min_solid: float = 0.75,
+    min_top_span: float = 0.6,
     solid_cell: float = 0.04,
     min_tall: float = 0.15,
     min_rise: float = 0.15,
@@ -250,7 +256,9 @@ def find_back(
 
     It must rise ``min_rise`` above the seat and reach within ``top_margin`` of the object's top; be at
     least ``min_width`` wide with ``min_coverage`` of its width covered in ``coverage_cell`` strips (two
-    legs of a stool in one plane leave a gap), ``min_tall`` tall, and flat (a bin's wall is not).  When
+    legs of a stool in one plane leave a gap), ``min_tall`` tall, as wide at its top (the top quarter
+    spans ``min_top_span`` of its width: a back's top rail or edge does, the side of a back flush with
+    the side of an armrest does not), and flat (a bin's wall is not).  Of several, the highest.  When
     the "seat" is the tops of armrests, the back is looked for in the top 0.3 m of the object.  Without
     a seat, the back must be a surface (``min_solid`` of its extent covered in ``solid_cell`` squares),
     not the frame of a stool's legs under the edge of its seat.
@@ -260,9 +268,10 @@ def find_back(
         return None  # nothing rises above the seat: a stool, a table
     bottom = min(seat.height + 0.05, top - 0.3) if seat is not None else min_bottom
     candidates = np.flatnonzero(heights > bottom)
+    backs: list[tuple[float, int, Back]] = []  # (top, size, back): the back is the one reaching highest
     for _ in range(max_planes):
         if len(candidates) < min_points:
-            return None
+            break
         fit = ransac_plane(
             points[candidates],
             rng,
@@ -274,27 +283,36 @@ def find_back(
             n_hypotheses=150,
         )
         if fit is None or fit.count < min_points:
-            return None
+            break
         members = candidates[fit.inliers]
         candidates = candidates[~fit.inliers]
         plane_points = points[members]
         low, high = np.percentile(heights[members], [5, 95])
         width, coverage = _lateral_coverage(plane_points, fit.plane, coverage_cell)
-        if (
+        if not (
             width >= min_width
             and coverage >= min_coverage
             and high - low >= min_tall
             and high >= top - top_margin
             and _is_flat(plane_points, fit.plane, flatness)
         ):
-            if seat is not None and high < seat.height + min_rise:
-                continue
-            if seat is None and _surface_coverage(plane_points, heights[members], fit.plane, solid_cell) < min_solid:
-                continue
-            inliers = np.zeros(len(points), dtype=bool)
-            inliers[members] = True
-            return Back(plane=fit.plane, inliers=inliers, centre=plane_points.mean(axis=0))
-    return None
+            continue
+        if seat is not None and high < seat.height + min_rise:
+            continue
+        upper = heights[members] >= high - 0.25 * (high - low)
+        top_width = _lateral_coverage(plane_points[upper], fit.plane, coverage_cell)[0] if upper.sum() >= 5 else 0.0
+        if top_width < min_top_span * width:
+            continue  # its top is narrow: the side of a back flush with the side of an armrest
+        if seat is None and _surface_coverage(plane_points, heights[members], fit.plane, solid_cell) < min_solid:
+            continue
+        inliers = np.zeros(len(points), dtype=bool)
+        inliers[members] = True
+        backs.append((round(float(high), 2), len(members), Back(fit.plane, inliers, plane_points.mean(axis=0))))
+        if high >= top - 0.03:
+            break  # it reaches the top: no other plane can be higher
+    if not backs:
+        return None
+    return max(backs, key=lambda candidate: candidate[:2])[2]  # an armrest's side is lower than the back
 
 
 def back_seen_edge_on(
@@ -345,7 +363,7 @@ def object_geometry(
     if len(points) == 0:
         raise ValueError("cannot describe an empty cluster")
     rng = np.random.default_rng(seed)
-    centre = points.mean(axis=0)
+    centroid = points.mean(axis=0)
     heights = camera_height - points[:, 1]
     height = max(0.0, float(np.percentile(heights, 99.5)))
     # A back above the lowest seat candidate that has one (a cushion below two armrests' tops); with
@@ -377,13 +395,13 @@ def object_geometry(
             facing = away if background_facing == "plane" else BACKGROUND.copy()
     xz = points[:, [0, 2]]
     if facing is not None and orientation == "oriented":
-        width, depth = _extents_along(xz, facing)
+        extents, middle = _box_along(xz, facing)
     else:
-        _, extents, _ = footprint_rectangle(xz)
-        width, depth = float(extents[0]), float(extents[1])
+        _, extents, middle = footprint_rectangle(xz)
     return ObjectGeometry(
-        centre=centre,
-        size=np.array([width, height, depth]),
+        centre=np.array([middle[0], camera_height - height / 2, middle[1]]),
+        centroid=centroid,
+        size=np.array([extents[0], height, extents[1]]),
         facing=facing,
         orientation=orientation,
         seat=seat,

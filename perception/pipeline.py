@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
 
 from perception.clusters import cell_keys, euclidean_clusters
@@ -132,6 +133,10 @@ def merge_stacked_fragments(
     margin: float = 0.03,
     fragment_margin: float = 0.08,
     fragment_ratio: float = 0.2,
+    max_overlap: float = 0.3,
+    thin_extent: float = 0.12,
+    thin_ratio: float = 0.5,
+    thin_reach: float = 0.35,
     floating_height: float = 0.12,
     floating_points: int = 5,
     floating_reach: float = 0.6,
@@ -140,13 +145,19 @@ def merge_stacked_fragments(
     pieces of furniture do not stand inside each other's footprint, so two clusters are joined when
 
     * most (``inside_fraction``) of one's footprint (points projected on the floor) lies inside the
-      minimum-area rectangle of the other's, widened by ``margin`` (``fragment_margin`` for a cluster at
-      most ``fragment_ratio`` of the other's size): the base of an office chair whose joint with the seat
-      is hidden under the seat, a chair leg whose top the seat occludes, the inside of a bin seen through
-      its opening; or
+      minimum-area rectangle of the other's, widened by ``margin``, and they are stacked (their height
+      ranges, 5th to 95th percentile, overlap by at most ``max_overlap`` of the shorter): the base of an
+      office chair whose joint with the seat is hidden under the seat; or
+    * the same with a cluster at most ``fragment_ratio`` of the other's size, at any height, within
+      ``fragment_margin``: a chair leg whose top the seat occludes, the inside of a bin seen through its
+      opening; or
+    * one is thin (its footprint within ``thin_extent`` one way: a leg, or two legs and a rung), at most
+      ``thin_ratio`` of the other's size, no taller, and within ``thin_reach`` of it on the floor: the
+      far legs of a stool or a chair whose tops the seat hides; or
     * one floats (fewer than ``floating_points`` of its points are within ``floating_height`` of the
-      floor) and the other is the cluster whose footprint centre is nearest to its own, within
-      ``floating_reach``: a table top whose leg joins it out of sight, the top of a far armrest.
+      floor) and the other is the cluster nearest to it on the floor, within ``floating_reach``, and not
+      in front of it: a table top whose leg joins it out of sight.  (A cluster floating behind a nearer
+      one is an object whose legs that one hides.)
 
     A stool pushed under a table is joined to the table: a known limit of the rule.
     """
@@ -154,6 +165,7 @@ def merge_stacked_fragments(
         return clusters
     footprints = [points_floor[members][:, [0, 2]] for members in clusters]
     rectangles = [footprint_rectangle(xz) for xz in footprints]
+    spans = [camera_height - np.percentile(points_floor[members, 1], [95, 5]) for members in clusters]  # heights
     parent = list(range(len(clusters)))
 
     def root(index: int) -> int:
@@ -168,20 +180,46 @@ def merge_stacked_fragments(
         for second in range(first + 1, len(clusters)):
             if root(first) == root(second):
                 continue
+            (low_first, high_first), (low_second, high_second) = spans[first], spans[second]
+            overlap = min(high_first, high_second) - max(low_first, low_second)
+            stacked = overlap <= max_overlap * min(high_first - low_first, high_second - low_second)
             for inner, outer in ((first, second), (second, first)):
-                axes, extents, centre = rectangles[outer]
                 small = len(clusters[inner]) <= fragment_ratio * len(clusters[outer])
+                if not (small or stacked):
+                    continue
+                axes, extents, centre = rectangles[outer]
                 widen = fragment_margin if small else margin
                 offsets = np.abs((footprints[inner] - centre) @ axes.T)
                 if (offsets <= extents / 2 + widen).all(axis=1).mean() >= inside_fraction:
                     join(first, second)
                     break
-    centres = np.array([xz.mean(axis=0) for xz in footprints])
+    sparse = [xz[:: max(1, len(xz) // 300)] for xz in footprints]  # a few hundred points are enough
+    ranges = [float(np.median(np.linalg.norm(points_floor[members[:: max(1, len(members) // 300)]], axis=1)))
+              for members in clusters]
+    trees = [cKDTree(xz) for xz in sparse]
+    for index, members in enumerate(clusters):  # thin pieces: legs whose joint is hidden
+        if min(rectangles[index][1]) > thin_extent:
+            continue
+        for other in range(len(clusters)):
+            if (
+                other != index
+                and len(members) <= thin_ratio * len(clusters[other])
+                and spans[index][1] <= spans[other][1] + margin
+                and trees[other].query(sparse[index], distance_upper_bound=thin_reach)[0].min() <= thin_reach
+            ):
+                join(index, other)
+                break
     for index, members in enumerate(clusters):
         if np.count_nonzero(points_floor[members, 1] > camera_height - floating_height) >= floating_points:
             continue  # it stands on the floor
-        gaps = np.linalg.norm(centres - centres[index], axis=1)
-        gaps[index] = np.inf
+        gaps = np.array(
+            [
+                trees[index].query(sparse[other], distance_upper_bound=floating_reach)[0].min()
+                if other != index and ranges[other] >= ranges[index] - 0.1
+                else np.inf
+                for other in range(len(clusters))
+            ]
+        )
         nearest = int(np.argmin(gaps))
         if gaps[nearest] <= floating_reach:
             join(index, nearest)
@@ -257,7 +295,13 @@ def _segment(
         points_floor = to_frame(floor.camera_to_floor, points[above])
     with _timed(timings, "walls"):
         if remove_walls:
-            walls = find_walls(points_floor, floor.camera_height, seed=seed, **(wall_options or {}))
+            walls = find_walls(
+                points_floor,
+                floor.camera_height,
+                camera_to_floor=floor.camera_to_floor,
+                seed=seed,
+                **(wall_options or {}),
+            )
         else:
             walls = Walls([], np.zeros(len(points_floor), dtype=bool))
         objects = np.flatnonzero(~walls.mask)

@@ -636,6 +636,52 @@ class TrainingView:
     azimuth_deg: float  # bearing of the object from the optical axis, positive to the right
 
 
+def random_view(
+    category: str,
+    rng: np.random.Generator,
+    *,
+    height: tuple[float, float] = (0.6, 1.6),
+    pitch_deg: tuple[float, float] = (0.0, 40.0),
+    roll_deg: tuple[float, float] = (-10.0, 10.0),
+    distance: tuple[float, float] = (1.0, 4.0),
+    azimuth_deg: tuple[float, float] = (-22.0, 22.0),
+) -> tuple[dict[str, Any], float, float]:
+    """``(layout, distance, azimuth)``: one object of ``category`` at a random horizontal distance and
+    bearing (degrees, positive to the right) from a random camera, with a random yaw and instance."""
+    camera = {
+        "height": float(rng.uniform(*height)),
+        "pitch_deg": float(rng.uniform(*pitch_deg)),
+        "roll_deg": float(rng.uniform(*roll_deg)),
+    }
+    along = float(rng.uniform(*distance))
+    bearing = float(rng.uniform(*azimuth_deg))
+    item = {
+        "category": category,
+        "x": along * math.sin(math.radians(bearing)),
+        "z": along * math.cos(math.radians(bearing)),
+        "yaw_deg": float(rng.uniform(-180.0, 180.0)),
+        "seed": int(rng.integers(2**31)),
+    }
+    return {"camera": camera, "objects": [item]}, along, bearing
+
+
+def layout_truth(layout: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The ground truth of a layout without rendering it."""
+    camera = Camera.from_layout(layout.get("camera"))
+    return [
+        ground_truth(
+            item["category"],
+            furniture_mesh(item["category"], int(item.get("seed", index))),
+            float(item["x"]),
+            float(item["z"]),
+            float(item.get("yaw_deg", 0.0)),
+            camera.height,
+            index,
+        )
+        for index, item in enumerate(layout.get("objects", []))
+    ]
+
+
 def render_training_views(
     category: str,
     n: int,
@@ -660,24 +706,8 @@ def render_training_views(
         attempts += 1
         if attempts > 20 * n + 20:
             raise RuntimeError(f"could not render {n} visible views of {category}")
-        camera = Camera(
-            height=rng.uniform(0.6, 1.6), pitch_deg=rng.uniform(0.0, 40.0), roll_deg=rng.uniform(-10.0, 10.0)
-        )
-        distance = rng.uniform(1.0, 4.0)
-        azimuth = rng.uniform(-22.0, 22.0)
-        yaw = rng.uniform(-180.0, 180.0)
-        layout = {
-            "camera": {"height": camera.height, "pitch_deg": camera.pitch_deg, "roll_deg": camera.roll_deg},
-            "objects": [
-                {
-                    "category": category,
-                    "x": distance * math.sin(math.radians(azimuth)),
-                    "z": distance * math.cos(math.radians(azimuth)),
-                    "yaw_deg": yaw,
-                    "seed": int(rng.integers(2**31)),
-                }
-            ],
-        }
+        layout, distance, azimuth = random_view(category, rng)
+        camera = Camera.from_layout(layout["camera"])
         rendered = render_scene(layout, int(rng.integers(2**31)))
         points = rendered.points[rendered.labels == 0]
         heights = camera.height - points @ camera.camera_to_floor[1, :3]

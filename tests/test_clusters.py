@@ -1,0 +1,142 @@
+"""Euclidean cluster extraction (perception/clusters.py)."""
+
+from __future__ import annotations
+
+import time
+import tracemalloc
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from perception import synth
+from perception.clusters import cell_keys, euclidean_clusters, range_compressed
+from perception.pipeline import drop_invalid, voxel_downsample
+
+
+def _blob(rng: np.random.Generator, centre: tuple[float, float, float], n: int, side: float = 0.1) -> np.ndarray:
+    """``n`` points filling a cube: about 1.4 cm apart for 400 points in 10 cm."""
+    return rng.uniform(-side / 2, side / 2, (n, 3)) + centre
+
+
+def _as_sets(clusters: list[np.ndarray]) -> set[frozenset[int]]:
+    return {frozenset(members.tolist()) for members in clusters}
+
+
+@pytest.mark.parametrize("method", ["grid", "kdtree"])
+def test_separated_blobs_are_separate_clusters(method: str) -> None:
+    rng = np.random.default_rng(0)
+    points = np.vstack([_blob(rng, (0, 0, 2), 400), _blob(rng, (1, 0, 2), 300), _blob(rng, (0, 0, 3), 200)])
+    clusters = euclidean_clusters(points, 0.03, min_size=10, method=method, range_knee=None)
+    assert [len(members) for members in clusters] == [400, 300, 200]  # largest first
+    assert _as_sets(clusters) == {
+        frozenset(range(400)),
+        frozenset(range(400, 700)),
+        frozenset(range(700, 900)),
+    }
+
+
+@pytest.mark.parametrize("method", ["grid", "kdtree"])
+def test_chain_links_shorter_than_the_tolerance_join(method: str) -> None:
+    chain = np.column_stack([np.arange(0, 1, 0.015), np.zeros(67), np.full(67, 2.0)])  # 1.5 cm steps
+    assert len(euclidean_clusters(chain, 0.02, min_size=1, method=method, range_knee=None)) == 1
+    gapped = np.vstack([chain, chain + [1.2, 0, 0]])  # 20 cm apart
+    assert len(euclidean_clusters(gapped, 0.02, min_size=1, method=method, range_knee=None)) == 2
+
+
+def test_size_limits_drop_clusters() -> None:
+    rng = np.random.default_rng(1)
+    points = np.vstack([_blob(rng, (0, 0, 2), 500), _blob(rng, (2, 0, 2), 50), rng.uniform(5, 6, (3, 3))])
+    clusters = euclidean_clusters(points, 0.03, min_size=40, max_size=400, range_knee=None)
+    assert [len(members) for members in clusters] == [50]
+
+
+def test_empty_input_and_bad_arguments() -> None:
+    assert euclidean_clusters(np.zeros((0, 3))) == []
+    with pytest.raises(ValueError, match="tolerance"):
+        euclidean_clusters(np.zeros((5, 3)), tolerance=0)
+    with pytest.raises(ValueError, match="method"):
+        euclidean_clusters(np.zeros((5, 3)), method="dbscan")  # type: ignore[arg-type]
+
+
+coordinates = arrays(np.float64, st.tuples(st.integers(2, 300), st.just(3)), elements=st.floats(-0.5, 0.5))
+
+
+@settings(max_examples=40, deadline=None)
+@given(points=coordinates, tolerance=st.floats(0.02, 0.2))
+def test_grid_never_splits_what_the_exact_method_joins(points: np.ndarray, tolerance: float) -> None:
+    exact = euclidean_clusters(points, tolerance, min_size=1, method="kdtree", range_knee=None)
+    grid = euclidean_clusters(points, tolerance, min_size=1, method="grid", range_knee=None)
+    grid_label = np.empty(len(points), dtype=int)
+    for label, members in enumerate(grid):
+        grid_label[members] = label
+    for members in exact:
+        assert len(set(grid_label[members].tolist())) == 1
+
+
+@settings(max_examples=30, deadline=None)
+@given(points=coordinates, tolerance=st.floats(0.02, 0.2), slab=st.integers(1, 50))
+def test_slabs_give_the_same_clusters(points: np.ndarray, tolerance: float, slab: int) -> None:
+    whole = euclidean_clusters(points, tolerance, min_size=1, method="kdtree", range_knee=None)
+    slabbed = euclidean_clusters(points, tolerance, min_size=1, method="kdtree", range_knee=None, slab_points=slab)
+    assert _as_sets(whole) == _as_sets(slabbed)
+
+
+def test_exact_method_matches_brute_force() -> None:
+    rng = np.random.default_rng(2)
+    points = rng.uniform(0, 1, (250, 3))
+    tolerance = 0.12
+    distances = np.linalg.norm(points[:, None] - points[None], axis=2)
+    labels = np.arange(len(points))
+    for _ in range(len(points)):  # propagate the smallest label along links
+        labels = np.where(distances < tolerance, labels[None, :], len(points)).min(axis=1)
+    expected = {frozenset(np.flatnonzero(labels == label).tolist()) for label in np.unique(labels)}
+    assert _as_sets(euclidean_clusters(points, tolerance, min_size=1, method="kdtree", range_knee=None)) == expected
+
+
+def test_range_compression_keeps_directions_and_near_points() -> None:
+    rng = np.random.default_rng(3)
+    points = rng.uniform(-4, 4, (1000, 3))
+    compressed = range_compressed(points, knee=1.3)
+    ranges, new_ranges = np.linalg.norm(points, axis=1), np.linalg.norm(compressed, axis=1)
+    near = ranges <= 1.3
+    assert np.allclose(compressed[near], points[near])
+    assert np.allclose(compressed / new_ranges[:, None], points / ranges[:, None])
+    order = np.argsort(ranges)
+    assert np.all(np.diff(new_ranges[order]) >= -1e-12)  # monotone: order along a ray is kept
+    assert new_ranges[~near].max() < ranges[~near].max()
+
+
+def test_range_compression_keeps_a_far_kinect_surface_whole() -> None:
+    # A wall 4 m away: the Kinect's disparity steps there are ~5 cm apart along the rays.
+    layout = {"camera": {"height": 1.0, "pitch_deg": 0}, "walls": [{"side": "back", "distance": 4.0}]}
+    rendered = synth.render_scene(layout, 0)
+    wall = voxel_downsample(rendered.points[rendered.labels == synth.LABEL_WALL], 0.01)
+    plain = euclidean_clusters(wall, 0.02, min_size=50, range_knee=None, method="kdtree")
+    compressed = euclidean_clusters(wall, 0.02, min_size=50, method="kdtree")
+    assert len(plain) > 3  # shattered into terraces
+    assert len(compressed) == 1 and len(compressed[0]) > 0.98 * len(wall)
+
+
+def test_cell_keys_address_neighbours() -> None:
+    points = np.array([[0.01, 0.01, 0.01], [0.11, 0.01, 0.01], [0.01, 0.11, 0.01], [0.01, 0.01, 0.11]])
+    keys, strides = cell_keys(points, 0.1, margin=1)
+    assert keys[1] - keys[0] == strides[0] and keys[2] - keys[0] == strides[1] and keys[3] - keys[0] == strides[2]
+
+
+def test_a_full_frame_is_fast_and_small() -> None:
+    layout = {
+        "camera": {"height": 1.0, "pitch_deg": 15},
+        "objects": [{"category": category, "x": x, "z": 2.5} for category, x in (("armChair", -1), ("stool", 0.5))],
+    }
+    points = drop_invalid(synth.render_layout(layout, 0)[0])  # ~300k points, floor included
+    tracemalloc.start()
+    start = time.perf_counter()
+    clusters = euclidean_clusters(points, 0.03, min_size=100)
+    elapsed = time.perf_counter() - start
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert clusters and elapsed < 2.0
+    assert peak < 200e6  # bytes: bounded by the points, no distance matrix

@@ -1,0 +1,197 @@
+"""Synthetic Kinect scenes (perception/synth.py): frames, ground truth, sensor model, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from perception import synth
+from perception.floor import to_frame
+
+LAYOUT = {
+    "camera": {"height": 1.0, "pitch_deg": 15, "roll_deg": 0},
+    "walls": True,
+    "objects": [
+        {"category": "armChair", "x": -0.9, "z": 2.6, "yaw_deg": 30, "seed": 1},
+        {"category": "stool", "x": 0.3, "z": 1.7, "yaw_deg": 0, "seed": 3},
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def rendered() -> synth.RenderedScene:
+    return synth.render_scene(LAYOUT, seed=0)
+
+
+@pytest.fixture(scope="module")
+def noiseless() -> synth.RenderedScene:
+    return synth.render_scene(LAYOUT, seed=0, noise=False)
+
+
+def test_frame_is_an_organised_kinect_cloud(rendered: synth.RenderedScene) -> None:
+    points = rendered.points
+    assert points.shape == (synth.HEIGHT * synth.WIDTH, 3)
+    finite = np.isfinite(points).all(axis=1)
+    assert 0.5 < finite.mean() < 1.0  # missing returns are NaN rows, as in an organised PCD
+    assert np.isnan(points[~finite]).all()
+    depth = points[finite, 2]
+    assert depth.min() >= synth.MIN_RANGE and depth.max() <= synth.MAX_RANGE * 1.01
+    # Organised: row-major pixels, so a point projects back onto its own pixel.
+    v, u = np.divmod(np.flatnonzero(finite), synth.WIDTH)
+    u_back = synth.FX * points[finite, 0] / depth + synth.CX
+    v_back = synth.FY * points[finite, 1] / depth + synth.CY
+    assert np.abs(u_back - u).max() < 1e-6 and np.abs(v_back - v).max() < 1e-6
+
+
+def test_render_is_deterministic_per_seed() -> None:
+    first, truth_first = synth.render_layout(LAYOUT, seed=5)
+    second, truth_second = synth.render_layout(LAYOUT, seed=5)
+    other, _ = synth.render_layout(LAYOUT, seed=6)
+    assert np.array_equal(first, second, equal_nan=True)
+    assert truth_first == truth_second
+    assert not np.array_equal(first, other, equal_nan=True)
+
+
+def test_floor_is_at_camera_height_in_the_floor_frame(noiseless: synth.RenderedScene) -> None:
+    floor_points = noiseless.points[noiseless.labels == synth.LABEL_FLOOR]
+    in_floor_frame = to_frame(noiseless.camera_to_floor, floor_points)
+    assert np.allclose(in_floor_frame[:, 1], LAYOUT["camera"]["height"], atol=1e-4)
+
+
+def test_camera_pose_convention() -> None:
+    rotation = synth.camera_to_floor_rotation(pitch_deg=20, roll_deg=0)
+    optical_axis = rotation @ [0.0, 0.0, 1.0]
+    assert optical_axis[1] > 0 and optical_axis[0] == pytest.approx(0.0)  # pitched down, y is down
+    assert math.degrees(math.asin(optical_axis[1])) == pytest.approx(20.0)
+    rolled = synth.camera_to_floor_rotation(pitch_deg=0, roll_deg=10) @ [1.0, 0.0, 0.0]
+    assert rolled[1] > 0  # positive roll turns the camera's x axis downwards
+    assert np.allclose(rotation @ rotation.T, np.eye(3)) and np.linalg.det(rotation) == pytest.approx(1.0)
+
+
+def test_yaw_convention() -> None:
+    assert np.allclose(synth.facing_from_yaw(0), [0, 0, -1])  # faces the observer
+    assert np.allclose(synth.facing_from_yaw(90), [1, 0, 0])  # faces the observer's right
+    assert np.allclose(synth.facing_from_yaw(180), [0, 0, 1])  # faces away
+    for yaw in (-135.0, -30.0, 0.0, 45.0, 170.0):
+        assert synth.yaw_from_facing(synth.facing_from_yaw(yaw)) == pytest.approx(yaw)
+
+
+def test_ground_truth_in_scene_format(rendered: synth.RenderedScene) -> None:
+    armchair, stool = rendered.objects
+    assert set(armchair) == {"id", "category", "confidence", "centre", "size", "facing"}
+    assert armchair["id"] == "object_0" and armchair["category"] == "armChair"
+    assert np.allclose(armchair["facing"], synth.facing_from_yaw(30), atol=1e-5)
+    assert stool["facing"] is None  # stools, bins and tables are not oriented
+    width, height, depth = stool["size"]
+    assert stool["centre"][1] == pytest.approx(1.0 - height / 2, abs=1e-3)  # y down, floor at y = 1
+    assert stool["centre"][0] == pytest.approx(0.3, abs=0.02) and stool["centre"][2] == pytest.approx(1.7, abs=0.02)
+    assert 0.4 <= height <= 0.8 and 0.25 <= width <= 0.45
+
+
+def test_ground_truth_matches_the_rendered_points(noiseless: synth.RenderedScene) -> None:
+    for index, truth in enumerate(noiseless.objects):
+        points = to_frame(noiseless.camera_to_floor, noiseless.points[noiseless.labels == index])
+        assert len(points) > 500
+        heights = 1.0 - points[:, 1]
+        assert heights.max() <= truth["size"][1] + 1e-6
+        assert heights.max() == pytest.approx(truth["size"][1], abs=0.03)  # the top is visible
+        assert np.linalg.norm(points[:, [0, 2]].mean(axis=0) - np.array(truth["centre"])[[0, 2]]) < 0.45
+
+
+def test_depth_noise_follows_the_kinect_model() -> None:
+    layout = {"camera": {"height": 1.0, "pitch_deg": 0}, "walls": [{"side": "back", "distance": 3.0}]}
+    noisy = synth.render_scene(layout, seed=1)
+    clean = synth.render_scene(layout, seed=1, noise=False)
+    wall = (noisy.labels == synth.LABEL_WALL) & (clean.labels == synth.LABEL_WALL)
+    errors = noisy.points[wall, 2] - clean.points[wall, 2]
+    expected = synth.AXIAL_SIGMA_PER_Z2 * 3.0**2  # 1.3 cm at 3 m
+    step = 3.0**2 / (synth.DISPARITY_FOCAL_BASELINE / synth.DISPARITY_STEP)  # 2.6 cm quantisation step
+    assert abs(errors.mean()) < 0.1 * expected
+    assert 0.8 * expected < errors.std() < 2.0 * expected
+    levels = np.unique(np.round(noisy.points[wall, 2], 5))
+    assert np.diff(levels).min() > 0.8 * step  # depth comes in disparity steps
+
+
+def test_missing_returns_at_range_limits_and_grazing_angles() -> None:
+    layout = {"camera": {"height": 1.0, "pitch_deg": 0}, "walls": False}
+    points, _ = synth.render_layout(layout, seed=2)
+    rows = points.reshape(synth.HEIGHT, synth.WIDTH, 3)
+    # Level camera, floor only: the upper half sees nothing, the far floor beyond 4.5 m is missing.
+    assert np.isnan(rows[: synth.HEIGHT // 2]).all()
+    finite = np.isfinite(points).all(axis=1)
+    assert points[finite, 2].max() <= synth.MAX_RANGE  # the limit is on depth, as for a Kinect
+    # The floor row v is at depth 525 / (v - 239.5) m: returns thin out as incidence grows past 70°.
+    row_depth = synth.FY / (np.arange(synth.HEIGHT) - synth.CY + 1e-9)
+    returned = np.isfinite(rows[:, :, 2]).mean(axis=1)
+    near = returned[(row_depth > 2.2) & (row_depth < 2.6)].mean()  # incidence 66-69°
+    far = returned[(row_depth > 3.8) & (row_depth < 4.4)].mean()  # incidence 75-77°
+    assert near > 0.98 and far < 0.8 * near
+
+
+def test_every_category_varies_with_its_seed() -> None:
+    for category in synth.CATEGORIES:
+        sizes = []
+        for seed in range(4):
+            mesh = synth.furniture_mesh(category, seed)
+            assert len(mesh.triangles) > 0
+            vertices = np.asarray(mesh.vertices)
+            assert vertices[:, 1].min() == pytest.approx(0.0, abs=0.03)  # stands on the floor
+            sizes.append(np.ptp(vertices, axis=0))
+        assert len({tuple(np.round(size, 3)) for size in sizes}) == 4, category
+
+
+def test_rubbish_bin_is_open_at_the_top() -> None:
+    layout = {"camera": {"height": 1.6, "pitch_deg": 40}, "objects": [{"category": "rubbishBin", "x": 0, "z": 1.2}]}
+    rendered = synth.render_scene(layout, seed=0, noise=False)
+    points = to_frame(rendered.camera_to_floor, rendered.points[rendered.labels == 0])
+    heights = 1.6 - points[:, 1]
+    assert (heights < 0.05).sum() > 100  # the camera sees the bottom through the opening
+
+
+def test_unknown_category_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown category"):
+        synth.furniture_mesh("sofa", 0)
+    with pytest.raises(ValueError, match="unknown category"):
+        synth.render_training_views("sofa", 1, 0)
+
+
+def test_training_views_are_cropped_clusters() -> None:
+    views = synth.render_training_views("white-chair", 3, seed=4)
+    assert len(views) == 3
+    for view in views:
+        assert view.points.ndim == 2 and view.points.shape[1] == 3 and len(view.points) >= 150
+        assert np.isfinite(view.points).all()
+        assert view.truth["category"] == "white-chair" and view.truth["facing"] is not None
+        assert 1.0 <= view.distance <= 4.0 and 0.6 <= view.camera.height <= 1.6
+        # Camera frame, cropped to the object: nothing at floor level, nothing far from the object.
+        in_floor = to_frame(view.camera.camera_to_floor, view.points)
+        assert (view.camera.height - in_floor[:, 1]).min() > 0.015
+        horizontal = in_floor[:, [0, 2]] - np.array(view.truth["centre"])[[0, 2]]
+        assert np.linalg.norm(horizontal, axis=1).max() < 0.6
+    assert len({round(view.distance, 6) for view in views}) == 3
+    again = synth.render_training_views("white-chair", 3, seed=4)
+    assert all(np.array_equal(a.points, b.points) for a, b in zip(views, again, strict=True))
+
+
+def test_layout_from_scene_round_trip() -> None:
+    scene = {"objects": synth.layout_truth(LAYOUT)}
+    layout = synth.layout_from_scene(scene)
+    assert layout["camera"] == synth.DEFAULT_CAMERA
+    for item, original in zip(layout["objects"], LAYOUT["objects"], strict=True):
+        assert item["category"] == original["category"]
+        if item["category"] == "armChair":
+            assert item["yaw_deg"] == pytest.approx(original["yaw_deg"])
+    # The armchair's box centre is off its footprint centre only by the reclined back (a few cm).
+    assert layout["objects"][0]["x"] == pytest.approx(-0.9, abs=0.1)
+    assert layout["objects"][1]["x"] == pytest.approx(0.3, abs=1e-3)
+    with pytest.raises(ValueError, match="unknown category"):
+        synth.layout_from_scene({"objects": [{"id": "o", "category": "sofa", "centre": [0, 0, 2]}]})
+
+
+def test_in_view_checks_the_whole_box() -> None:
+    camera = synth.Camera(height=1.0, pitch_deg=15, roll_deg=0)
+    near = synth.layout_truth({"camera": {"height": 1.0}, "objects": [{"category": "stool", "x": 0, "z": 2}]})[0]
+    aside = synth.layout_truth({"camera": {"height": 1.0}, "objects": [{"category": "stool", "x": 3, "z": 2}]})[0]
+    assert synth.in_view(near, camera) and not synth.in_view(aside, camera)

@@ -9,12 +9,20 @@ import pytest
 
 REAL = Path(__file__).resolve().parent.parent.parent / "shared" / "reference" / "real"
 CAPTURES = [
-    # Known failure: the camera is level, 1.33 m up, and the floor is a small, far patch; the floor
-    # RANSAC of perception/floor.py finds no plane with nothing below it (reported as one error line).
-    pytest.param("pcl_office1_kinect_officechair_desk_bin.pcd",
-                 marks=pytest.mark.xfail(reason="floor not found (level camera, little floor)", strict=True)),
+    # The camera is level, 1.33 m up, and the floor is a small, far patch: the noise-robust floor
+    # search of perception/floor.py finds it.
+    "pcl_office1_kinect_officechair_desk_bin.pcd",
     "doilab_rgbd_chair_table_bin_backpack_optical.pcd", "tum_officechairs_desk_depth.png",
-    "nyu_diningroom_f5_depth.pgm"]
+    "tum_officechairs_desk_from_depth.pcd", "pcl_kinect_officechair_drawers_bottles_floor.pcd",
+    "esanet_kinect2_sofa_coffeetable_depth.png", "esanet_kinect2_sofa_coffeetable_from_depth_APPROX.pcd",
+    "nyu_diningroom_f1_depth.pgm", "nyu_diningroom_f3_depth.pgm", "nyu_diningroom_f5_depth.pgm",
+    "nyu_diningroom_f1_from_depth.pcd",
+    # SUN RGB-D's upright frame has z up (not the optical frame): the floor search assumes a camera
+    # whose "down" is near its y axis and finds no floor; it says so in one line.
+    pytest.param("sunrgbd_000017_bedroom.ply",
+                 marks=pytest.mark.xfail(reason="z-up frame: no floor found", strict=True,
+                                         raises=ValueError)),
+]
 
 
 @pytest.mark.skipif(not REAL.is_dir(), reason="no real captures in ../shared/reference/real")

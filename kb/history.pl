@@ -55,14 +55,7 @@ deictic_location(Scene, Reference, Other, Label) :-
     VX is XO - XR, VZ is ZO - ZR,
     Ahead is -(VX*DX + VZ*DZ),                      % towards the observer
     Leftward is VX*(-DZ) + VZ*DX,                   % the observer's left of (dx,dz) is (-dz,dx)
-    Angle is atan2(Leftward, Ahead) * 180 / pi,
-    scene_param(Scene, intrinsic_front_angle, Front),
-    scene_param(Scene, intrinsic_back_angle, Back),
-    (   abs(Angle) =< Front -> Label = centre
-    ;   abs(Angle) > Back   -> Label = behind
-    ;   Angle > 0           -> Label = left
-    ;   Label = right
-    ).
+    direction_label(Scene, Ahead, Leftward, Label).
 
 %!  object_of_kind(+Scene, +Kind, ?Object) is nondet.
 %

@@ -11,6 +11,7 @@
             close_object/3,                 % +Scene, ?Object, ?Other
             is_oriented/4,                  % +Scene, ?Answer, ?Object, ?Direction
             location_wrt_close_object/4,    % +Scene, ?Oriented, ?Other, ?Label
+            direction_label/4,              % +Scene, +Ahead, +Leftward, -Label
             in_between/4,                   % +Scene, ?Object, ?A, ?B
             object_volume/3,                % +Scene, ?Object, -Volume
             observer_range/3,               % +Scene, ?Object, -Range
@@ -275,6 +276,15 @@ location_wrt_close_object(Scene, Id1, Id2, Label) :-
     DX is X2 - X1, DZ is Z2 - Z1,
     Ahead is DX*FX + DZ*FZ,
     Leftward is DX*(-FZ) + DZ*FX,                   % left of a front (fx,fz) is (-fz,fx)
+    direction_label(Scene, Ahead, Leftward, Label).
+
+%!  direction_label(+Scene, +Ahead, +Leftward, -Label) is det.
+%
+%   Label of a direction given by its components along a front (Ahead) and that front's left
+%   (Leftward): centre within intrinsic_front_angle of the front, behind beyond
+%   intrinsic_back_angle, left or right otherwise.
+
+direction_label(Scene, Ahead, Leftward, Label) :-
     Angle is atan2(Leftward, Ahead) * 180 / pi,
     scene_param(Scene, intrinsic_front_angle, Front),
     scene_param(Scene, intrinsic_back_angle, Back),

@@ -10,25 +10,7 @@ from hypothesis import strategies as st
 
 from kb import api, prolog
 from kb.scene_format import SceneError, validate_scene
-
-CATEGORIES = ["armChair", "officeChair", "stool", "rubbishBin", "white-table", "wooden-chair", "white-chair"]
-
-
-@st.composite
-def scenes(draw: st.DrawFn, max_objects: int = 8) -> dict:
-    n = draw(st.integers(min_value=1, max_value=max_objects))
-    objects = []
-    for i in range(n):
-        oriented = draw(st.booleans())
-        yaw = draw(st.floats(min_value=-math.pi, max_value=math.pi))
-        objects.append({
-            "id": f"object_{i}",
-            "category": draw(st.sampled_from(CATEGORIES)),
-            "centre": [draw(st.floats(-3, 3)), draw(st.floats(0, 1)), draw(st.floats(0.5, 6))],
-            "size": [draw(st.floats(0.2, 1)), draw(st.floats(0.2, 1.2)), draw(st.floats(0.2, 1))],
-            "facing": [math.sin(yaw), 0.0, -math.cos(yaw)] if oriented else None,
-        })
-    return {"id": "random", "objects": objects}
+from tests.support import scenes
 
 
 def by_predicate(terms: list[list]) -> dict[str, list[tuple]]:

@@ -89,6 +89,7 @@ def _hypotheses(
     axis: np.ndarray | None,
     max_angle_deg: float,
     neighbourhood: int = 48,
+    local_cell: float = 0.6,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidate planes (normals (H,3), offsets (H,)) from minimal samples of ``points``."""
     m = len(points)
@@ -101,8 +102,8 @@ def _hypotheses(
         if m > neighbourhood:
             # Every other sample is local, so that a plane holding a few per cent of the points (a far
             # floor, a wall at the edge of the view) is still drawn often: its other points are near the
-            # anchor in the order of 30 cm cells (points of one cell are consecutive in that order).
-            order = np.argsort(np.floor(points / 0.6).astype(np.int64) @ np.array([1 << 40, 1 << 20, 1]))
+            # anchor in the order of ``local_cell`` cubes (points of one cube are consecutive in it).
+            order = np.argsort(np.floor(points / local_cell).astype(np.int64) @ np.array([1 << 40, 1 << 20, 1]))
             rank = np.empty(m, dtype=np.int64)
             rank[order] = np.arange(m)
             local = indices[1::2]
@@ -189,6 +190,7 @@ def ransac_plane(
     n_hypotheses: int = 200,
     score_size: int = 1024,
     draw_size: int = 4096,
+    local_cell: float = 0.6,
     refine_iterations: int = 2,
 ) -> PlaneFit | None:
     """Best plane through ``points`` (N,3) by seeded RANSAC, or None if none can be formed.
@@ -199,7 +201,8 @@ def ransac_plane(
     ``axis`` (a vertical plane), ``"parallel"`` to ``axis`` (a horizontal plane).  A point is an inlier within
     ``threshold``, or within ``noise_sigmas`` standard deviations of the depth noise if larger.
     ``offset_range`` bounds the camera's distance to the plane (``d``).  Hypotheses are drawn from at most
-    ``draw_size`` points, scored on at most ``score_size``, and the best is refined on all of ``points``.
+    ``draw_size`` points (half of them local: within ``local_cell`` cubes), scored on at most
+    ``score_size``, and the best is refined on all of ``points``.
     """
     if len(points) < 3:
         return None
@@ -208,7 +211,7 @@ def ransac_plane(
             raise ValueError(f"plane constraint {constraint!r} needs an axis")
         axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     drawn = points if len(points) <= draw_size else points[rng.integers(0, len(points), draw_size)]
-    normals, offsets = _hypotheses(drawn, rng, n_hypotheses, constraint, axis, max_angle_deg)
+    normals, offsets = _hypotheses(drawn, rng, n_hypotheses, constraint, axis, max_angle_deg, local_cell=local_cell)
     if offset_range is not None:
         keep = (offsets >= offset_range[0]) & (offsets <= offset_range[1])
         normals, offsets = normals[keep], offsets[keep]
@@ -400,7 +403,8 @@ def find_walls(
     max_behind: float = 0.05,
     end_margin: float = 0.25,
     camera_to_floor: np.ndarray | None = None,
-    view_margin_deg: float = 1.5,
+    top_of_view_deg: float | None = None,
+    view_margin_deg: float = 1.0,
     seed: int = 0,
     sample_size: int = 4096,
 ) -> Walls:
@@ -410,8 +414,8 @@ def find_walls(
     metres along the floor with ``min_coverage`` of that span occupied in 10 cm bins (a row of chair
     backs has gaps; furniture in front of a wall hides its foot, not the wall above it) or, narrower,
     rises above ``tall_top`` metres, taller than the furniture, or from the floor out of the top of the
-    view (within ``view_margin_deg`` of the highest elevation seen, when ``camera_to_floor`` is given;
-    otherwise to within 10 cm of the highest point seen).  It reaches ``min_top`` metres above the
+    image (given ``camera_to_floor`` and ``top_of_view_deg``, the elevation of the image's top row above
+    the optical axis: its points come within ``view_margin_deg`` of it).  It reaches ``min_top`` metres above the
     floor or the top of what was seen, and has almost nothing behind it (at most ``max_behind`` of its
     own points' worth, within its extent): the back of a chair or a person has the rest of the room
     behind it.  Its points and what is behind it within its extent, lengthened by ``end_margin`` at each
@@ -429,10 +433,9 @@ def find_walls(
     sample_ranges = ranges_of(sample)
     sample_heights = camera_height - sample[:, 1]
     top_seen = float(np.percentile(sample_heights, 99))
-    if camera_to_floor is not None:  # elevation above the optical axis: the top of the view is the largest
+    if camera_to_floor is not None and top_of_view_deg is not None:
         camera_points = sample @ camera_to_floor[:3, :3]  # floor → camera (the inverse rotation)
-        elevation = np.degrees(np.arctan2(-camera_points[:, 1], camera_points[:, 2]))
-        top_of_view = float(np.percentile(elevation, 99.9))
+        elevation = np.degrees(np.arctan2(-camera_points[:, 1], camera_points[:, 2]))  # above the optical axis
     min_count = max(20, int(min_fraction * len(sample)), int(min_points * len(sample) / n))
     remaining = np.ones(len(sample), dtype=bool)
 
@@ -470,10 +473,11 @@ def find_walls(
         foot, top = np.percentile(sample_heights[members], [5, 95])
         long_wall = high - low >= min_length and len(occupied) / n_bins >= min_coverage
         # Narrower: taller than furniture, or from the floor up out of the view.
-        if camera_to_floor is not None:
-            out_of_view = float(np.percentile(elevation[members], 99)) >= top_of_view - view_margin_deg
-        else:
-            out_of_view = top >= top_seen - 0.1
+        out_of_view = (
+            camera_to_floor is not None
+            and top_of_view_deg is not None
+            and float(np.percentile(elevation[members], 99)) >= top_of_view_deg - view_margin_deg
+        )
         tall_wall = high - low >= 0.3 and (top >= tall_top or (foot <= 0.1 and out_of_view))
         if not ((long_wall or tall_wall) and (top >= min_top or top >= top_seen - 0.1)):
             continue

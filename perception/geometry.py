@@ -244,6 +244,7 @@ def find_back(
     coverage_cell: float = 0.03,
     min_solid: float = 0.75,
     min_top_span: float = 0.6,
+    local_cell: float = 0.15,
     solid_cell: float = 0.04,
     min_tall: float = 0.15,
     min_rise: float = 0.15,
@@ -281,6 +282,7 @@ def find_back(
             axis=UP,
             max_angle_deg=max_tilt_deg,
             n_hypotheses=150,
+            local_cell=local_cell,
         )
         if fit is None or fit.count < min_points:
             break

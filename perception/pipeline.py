@@ -44,6 +44,10 @@ __all__ = [
     "voxel_downsample",
 ]
 
+# Elevation of a Kinect v1 image's top row above the optical axis (cy = 239.5 px, fy = 525 px); pass
+# wall_options={"top_of_view_deg": ...} for another camera, or None when it is unknown.
+KINECT_TOP_OF_VIEW_DEG = 24.5
+
 # (cluster_points, cluster_normals), camera frame, → (category, confidence) or None (not recognised).
 Classifier = Callable[[np.ndarray, np.ndarray], "tuple[str, float] | None"]
 
@@ -300,7 +304,7 @@ def _segment(
                 floor.camera_height,
                 camera_to_floor=floor.camera_to_floor,
                 seed=seed,
-                **(wall_options or {}),
+                **{"top_of_view_deg": KINECT_TOP_OF_VIEW_DEG, **(wall_options or {})},
             )
         else:
             walls = Walls([], np.zeros(len(points_floor), dtype=bool))

@@ -60,7 +60,8 @@ def _components(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
 
 
 def _grid_labels(points: np.ndarray, tolerance: float) -> np.ndarray:
-    keys, strides = cell_keys(points, tolerance, margin=1)
+    # Cubes a hair larger than the tolerance: two points exactly ``tolerance`` apart are neighbours.
+    keys, strides = cell_keys(points, tolerance * (1 + 1e-9), margin=1)
     occupied, cell_of_point = np.unique(keys, return_inverse=True)
     offsets = [dx * strides[0] + dy * strides[1] + dz for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)]
     sources, targets = [], []

@@ -17,11 +17,23 @@ along the floor normal (the floor is ``y = camera_height``), z forward along the
   ``[0, 0, 1]`` (or, with ``background_facing="plane"``, along the back's normal pointing away from
   the observer).  Otherwise it is not oriented and ``facing`` is None.
 
-The seat is the strongest peak of the histogram of point heights (a Hough transform for horizontal
-planes) whose points spread over a seat-sized footprint.  The back is found by seeded RANSAC among the
-points above the seat, for planes within 25° of vertical (chair backs recline); it must rise to the
-top of the object (armrests and the front of a solid base do not), be wide and tall enough, and be
-flat (a bin's wall fits a plane in a narrow strip only and bends away from it).
+Seat candidates are peaks of the histogram of point heights at sitting height or above (a Hough
+transform for horizontal planes), keeping only points with nothing just above or below them (the
+slice of a vertical surface is not a seat) and spread over a seat-sized footprint; the tops of two
+armrests count, as a plane in pieces does for RANSAC.  The back is found by seeded RANSAC among the
+points above the lowest candidate, for planes within 25° of vertical (chair backs recline): it must
+rise above the seat to the top of the object (armrests and the front of a solid base do not), be wide,
+covered across its width and at its top (not a stool's two legs, not the side of an armrest), tall
+enough, and flat (a bin's wall fits a plane in a narrow strip only and bends away from it).  Without
+a seat the back must also be a solid surface.  A chair seen from the side shows its back edge-on, too
+oblique to return points: then the part rising above one end of the seat is the back, square to the
+side of the seat that faces it (:func:`back_seen_edge_on`).
+
+Measured on random single-object views (camera 0.6–1.6 m high, pitch 0–40°, roll ±15°, objects fully
+in view 1.2–3.5 m away, any yaw; tests/test_geometry.py): with ``background_facing="plane"`` 95 % of
+chairs face the right 45° sector (median error under 1°, side views are most of the misses), 89 % with
+``"paper"`` (rear views with the seat hidden snap to the background); no stool, bin or table came out
+oriented.
 """
 
 from __future__ import annotations

@@ -36,6 +36,12 @@ oriented bounding box, ``size`` is ``[width, height, depth]`` with width across 
 object's own front direction (``height`` from the floor to its top), and ``facing`` is the front
 direction for the four chair categories and ``None`` for stools, bins and tables.
 
+Entry points: :func:`render_layout` (points and ground truth), :func:`render_scene` (also the
+per-pixel labels: object index, ``LABEL_FLOOR``, ``LABEL_WALL`` or ``LABEL_NONE``, and a noiseless
+option), :func:`render_training_views` (segmented-cluster-like single-object views),
+:func:`layout_from_scene`, :func:`layout_truth` (ground truth without rendering), :func:`random_view`
+and :func:`in_view`.
+
 Sensor model (Kinect v1)
 ------------------------
 640×480, fx = fy = 525, cx = 319.5, cy = 239.5.  Depth noise is Gaussian in disparity with an axial

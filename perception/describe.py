@@ -227,16 +227,21 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
     with _timed(timings, "classify"):
+        vectors: list[np.ndarray | None] = []
         for cluster in segmentation.clusters:
             try:
                 vector = classifier.cluster_descriptor(cluster.points)
             except ValueError:  # too few points with a normal to describe
                 vector = None
-            if vector is None or not np.isfinite(vector).all():
-                best, confidence = None, 0.0
-            else:
-                labels, confidences = classifier.predict_with_confidence(vector[None, :], reject=False)
-                best, confidence = str(labels[0]), float(confidences[0])
+            vectors.append(vector if vector is not None and np.isfinite(vector).all() else None)
+        described = [i for i, vector in enumerate(vectors) if vector is not None]
+        decisions: list[tuple[str | None, float]] = [(None, 0.0)] * len(vectors)
+        if described:  # one SVM call for all clusters of the frame
+            labels, confidences = classifier.predict_with_confidence(
+                np.stack([vectors[i] for i in described]), reject=False)
+            for i, label, confidence in zip(described, labels, confidences, strict=True):
+                decisions[i] = (str(label), float(confidence))
+        for cluster, (best, confidence) in zip(segmentation.clusters, decisions, strict=True):
             if best is not None and best != CLUTTER and confidence >= threshold:
                 perceived = perceived_object(cluster, len(objects), best, confidence)
                 if options["orientation_by_category"] and best in NON_ORIENTED_CATEGORIES:

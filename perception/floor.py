@@ -236,12 +236,21 @@ def ransac_plane(
     return PlaneFit(plane=plane, inliers=inliers)
 
 
-def floor_frame_transform(plane: np.ndarray) -> np.ndarray:
-    """4×4 transform camera → observer floor frame for a floor ``plane`` (normal up, camera side +)."""
+def floor_frame_transform(plane: np.ndarray, viewing: np.ndarray | None = None) -> np.ndarray:
+    """4×4 transform camera → observer floor frame for a floor ``plane`` (normal up, camera side +).
+
+    Forward is ``viewing`` (the camera's viewing direction in the cloud's coordinates; by default the
+    optical axis, +z) projected onto the floor."""
     down = -np.asarray(plane[:3], dtype=float)
-    forward = np.array([0.0, 0.0, 1.0]) - down[2] * down  # the optical axis projected onto the floor
-    if np.linalg.norm(forward) < 1e-6:  # looking straight down: the image's up direction is forward
-        forward = np.array([0.0, -1.0, 0.0]) - down[1] * down
+    if viewing is None:
+        forward = np.array([0.0, 0.0, 1.0]) - down[2] * down  # the optical axis projected onto the floor
+        if np.linalg.norm(forward) < 1e-6:  # looking straight down: the image's up direction is forward
+            forward = np.array([0.0, -1.0, 0.0]) - down[1] * down
+    else:
+        viewing = np.asarray(viewing, dtype=float)
+        forward = viewing - (viewing @ down) * down
+        if np.linalg.norm(forward) < 1e-6:  # looking straight down: any direction along the floor
+            forward = _basis_across(down)[0]
     forward /= np.linalg.norm(forward)
     transform = np.eye(4)
     transform[:3, :3] = np.stack([np.cross(down, forward), down, forward])
@@ -268,6 +277,77 @@ def _principal_extents(points: np.ndarray, normal: np.ndarray) -> tuple[float, f
     coords = flat @ vectors[:, 1:]
     low, high = np.percentile(coords, [2, 98], axis=0)
     return float(high[0] - low[0]), float(high[1] - low[1])
+
+
+def viewing_direction(points: np.ndarray) -> np.ndarray:
+    """Unit mean direction from the camera (the origin) to ``points`` (N,3): where the camera looks."""
+    ranges = ranges_of(points)
+    seen = ranges > 1e-9
+    mean = (points[seen] / ranges[seen, None]).mean(axis=0) if seen.any() else np.array([0.0, 0.0, 1.0])
+    length = np.linalg.norm(mean)
+    return mean / length if length > 1e-9 else np.array([0.0, 0.0, 1.0])
+
+
+def _centre_of_view(points: np.ndarray, plane: np.ndarray, viewing: np.ndarray) -> np.ndarray:
+    """The camera's forward direction along the floor ``plane``: the middle of the points' bearings
+    (2nd–98th percentile) about the floor normal, starting from ``viewing`` projected on the floor.  The
+    field of view is symmetric about the optical axis; the mean direction leans towards the fuller side."""
+    down = -plane[:3]
+    forward = viewing - (viewing @ down) * down
+    if np.linalg.norm(forward) < 1e-6:
+        return viewing
+    forward /= np.linalg.norm(forward)
+    right = np.cross(down, forward)
+    bearings = np.arctan2(points @ right, points @ forward)
+    low, high = np.percentile(bearings, [2, 98])
+    middle = 0.5 * (low + high)
+    return np.cos(middle) * forward + np.sin(middle) * right
+
+
+def _any_orientation_floor(
+    sample: np.ndarray,
+    rng: np.random.Generator,
+    threshold: float,
+    min_count: int,
+    min_extent: float,
+    max_below_fraction: float,
+    camera_height_range: tuple[float, float],
+    max_candidates: int,
+    max_pitch_deg: float = 70.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The floor of a cloud in an unknown frame, as ``(plane, on_plane, viewing direction)``, or None.
+
+    Large planes of any orientation are found one after another.  The floor is the largest (most points
+    in its band) of those with a footprint of ``min_extent`` metres both ways, the camera
+    ``camera_height_range`` above it and (almost) nothing beyond it, that the camera looks down at rather
+    than up at (the viewing direction — the points' mean direction — points into it) but not head-on
+    (the viewing direction at most ``max_pitch_deg`` below the plane: a wall facing the camera is not a
+    floor)."""
+    viewing = viewing_direction(sample)
+    remaining = np.ones(len(sample), dtype=bool)
+    usable: list[tuple[np.ndarray, np.ndarray]] = []
+    for _ in range(2 * max_candidates):
+        if remaining.sum() < min_count:
+            break
+        fit = ransac_plane(sample[remaining], rng, threshold=threshold, offset_range=camera_height_range)
+        if fit is None or fit.count < min_count:
+            break
+        plane = fit.plane
+        distances = sample @ plane[:3] + plane[3]
+        on_plane = np.abs(distances) < threshold
+        remaining &= ~on_plane
+        looking_down = -(viewing @ plane[:3])
+        if (
+            on_plane.sum() >= min_count
+            and np.mean(distances < -2 * threshold) <= max_below_fraction
+            and np.sin(np.radians(max_pitch_deg)) >= looking_down > 0.0
+            and min(_principal_extents(sample[on_plane], plane[:3])) >= min_extent
+        ):
+            usable.append((plane, on_plane))
+    if not usable:
+        return None
+    plane, on_plane = max(usable, key=lambda candidate: int(candidate[1].sum()))
+    return plane, on_plane, viewing
 
 
 @dataclass(frozen=True)
@@ -310,6 +390,10 @@ def find_floor(
     plain ``threshold`` (bands widened for far planes would favour slanted planes through far clutter);
     the mask marks the floor band, widened by ``noise_sigmas`` standard deviations of depth noise, and
     everything below it.
+
+    When no such plane qualifies — the cloud need not be in the optical frame: SUN RGB-D's upright frame
+    has z up — planes of any orientation are tried (``_any_orientation_floor``), and the floor frame's
+    forward is then the middle of the view along the floor instead of the projected +z axis.
 
     Raises EmptyCloudError when no point is finite, NoFloorError when no plane qualifies.
     """
@@ -354,6 +438,15 @@ def find_floor(
         and camera_height_range[0] <= plane[3] <= camera_height_range[1]
         and min(_principal_extents(sample[on_plane], plane[:3])) >= min_extent
     ]
+    viewing = None
+    if not usable:
+        # The cloud may not be in the optical frame (SUN RGB-D's upright frame has z up): any large plane
+        # with the camera above it and (almost) nothing beyond it can be the floor.
+        found = _any_orientation_floor(
+            sample, rng, threshold, min_count, min_extent, max_below_fraction, camera_height_range, max_candidates
+        )
+        if found is not None:
+            usable, viewing = [found[:2]], found[2]
     if not usable:
         described = "; ".join(
             f"{plane[3]:.2f} m from the camera, {on.sum()}/{len(sample)} sampled points, {below:.0%} below it"
@@ -365,7 +458,10 @@ def find_floor(
         )
     plane, on_plane = max(usable, key=lambda candidate: candidate[0][3])
     for _ in range(2):
-        plane = refit_plane(sample[on_plane], plane, "cone", up, max_tilt_deg)
+        if viewing is None:
+            plane = refit_plane(sample[on_plane], plane, "cone", up, max_tilt_deg)
+        else:
+            plane = refit_plane(sample[on_plane], plane, "cone", plane[:3], 20.0)
         on_plane = np.abs(sample @ plane[:3] + plane[3]) < noise_thresholds(
             sample_ranges, plane[3], threshold, noise_sigmas
         )
@@ -377,7 +473,9 @@ def find_floor(
     else:
         mask = np.zeros(len(points), dtype=bool)
         mask[finite] = floor_band
-    return Floor(plane=plane, camera_to_floor=floor_frame_transform(plane), mask=mask)
+    if viewing is not None:
+        viewing = _centre_of_view(sample, plane, viewing)
+    return Floor(plane=plane, camera_to_floor=floor_frame_transform(plane, viewing), mask=mask)
 
 
 @dataclass(frozen=True)

@@ -170,3 +170,36 @@ def test_floor_frame_transform_conventions() -> None:
     assert np.allclose(transform[:3, 3], 0.0)  # the origin stays at the camera
     point_on_floor = -1.2 * up
     assert to_frame(transform, point_on_floor[None])[0] == pytest.approx([0.0, 1.2, 0.0])
+
+
+# (x, y, z) → (x, z, −y): the optical frame (y down, z forward) turned into a z-up frame such as SUN RGB-D's.
+_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+@pytest.mark.parametrize(
+    "layout",
+    [
+        {"camera": {"height": 1.1, "pitch_deg": 15}, "objects": [{"category": "wooden-chair", "x": 0, "z": 2}]},
+        {
+            "camera": {"height": 0.8, "pitch_deg": 20, "roll_deg": 5},
+            "walls": True,
+            "objects": [{"category": "white-table", "x": 0.3, "z": 2.2}],
+        },
+        {"camera": {"height": 1.4, "pitch_deg": 0}, "walls": True},
+    ],
+)
+def test_floor_of_a_z_up_cloud(layout: dict) -> None:
+    # The optical-frame search finds no floor (the floor normal is far from −y); the fallback over planes
+    # of any orientation does, at the camera height, and levels the frame with forward along the view.
+    points, _ = synth.render_layout(layout, 0)
+    rendered = synth.render_scene(layout, 0)
+    points = voxel_downsample(drop_invalid(points), 0.01) @ _Z_UP.T
+    floor = find_floor(points)
+    assert floor.camera_height == pytest.approx(layout["camera"]["height"], abs=0.02)
+    truth = rendered.camera_to_floor[:3, :3] @ _Z_UP.T  # camera_to_floor of the z-up cloud
+    estimate = floor.camera_to_floor[:3, :3]
+    assert _angle_deg(estimate[1], truth[1]) < 1.0  # y: the floor normal, down
+    assert _angle_deg(estimate[2], truth[2]) < 5.0  # z: the mean viewing direction, near the optical axis
+    assert np.allclose(estimate @ estimate.T, np.eye(3), atol=1e-9) and np.linalg.det(estimate) == pytest.approx(1)
+    floor_points = to_frame(floor.camera_to_floor, points[floor.mask])
+    assert np.median(floor_points[:, 1]) == pytest.approx(layout["camera"]["height"], abs=0.02)

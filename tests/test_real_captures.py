@@ -17,11 +17,9 @@ CAPTURES = [
     "esanet_kinect2_sofa_coffeetable_depth.png", "esanet_kinect2_sofa_coffeetable_from_depth_APPROX.pcd",
     "nyu_diningroom_f1_depth.pgm", "nyu_diningroom_f3_depth.pgm", "nyu_diningroom_f5_depth.pgm",
     "nyu_diningroom_f1_from_depth.pcd",
-    # SUN RGB-D's upright frame has z up (not the optical frame): the floor search assumes a camera
-    # whose "down" is near its y axis and finds no floor; it says so in one line.
-    pytest.param("sunrgbd_000017_bedroom.ply",
-                 marks=pytest.mark.xfail(reason="z-up frame: no floor found", strict=True,
-                                         raises=ValueError)),
+    # SUN RGB-D's upright frame has z up (not the optical frame): the optical-frame floor search finds
+    # nothing and the fallback over planes of any orientation finds the floor (camera ~1.2 m above it).
+    "sunrgbd_000017_bedroom.ply",
 ]
 
 

@@ -115,8 +115,17 @@ def thinned(points: np.ndarray, normals: np.ndarray | None, voxel: float | None,
     if not voxel or len(points) == 0:
         return points, normals
     cells = np.floor(points / voxel).astype(np.int64)
-    _, first, inverse, counts = np.unique(cells, axis=0, return_index=True, return_inverse=True,
-                                          return_counts=True)
+    lowest = cells.min(axis=0)
+    spans = cells.max(axis=0) - lowest + 1
+    if float(np.prod(spans.astype(np.float64))) < 2.0 ** 62:
+        # One linear key per cube, x most significant: the same order, first occurrences and counts as
+        # np.unique(cells, axis=0), at a fraction of its cost.
+        cells = cells - lowest
+        key = (cells[:, 0] * spans[1] + cells[:, 1]) * spans[2] + cells[:, 2]
+        _, first, inverse, counts = np.unique(key, return_index=True, return_inverse=True, return_counts=True)
+    else:
+        _, first, inverse, counts = np.unique(cells, axis=0, return_index=True, return_inverse=True,
+                                              return_counts=True)
     inverse = inverse.ravel()
     means = np.stack([np.bincount(inverse, points[:, axis], len(counts)) for axis in range(3)], axis=1)
     return means / counts[:, None], None if normals is None else normals[first]

@@ -235,13 +235,10 @@ def _voxel_grid(points: np.ndarray, leaf: float) -> tuple[np.ndarray, np.ndarray
     occupied, voxel_of_point = np.unique(linear, return_inverse=True)
     # PCL sums each voxel's points in float32, one after the other. Its order within a voxel comes from an
     # unstable sort; the cloud's own order is the closest reproducible choice.
-    by_voxel = np.argsort(voxel_of_point, kind="stable")
+    # np.add.at adds unbuffered, one point after the other in the cloud's order, in float32.
     sizes = np.bincount(voxel_of_point, minlength=len(occupied))
-    starts = np.cumsum(sizes) - sizes
     sums = np.zeros((len(occupied), 3), dtype=_F32)
-    for rank in range(int(sizes.max())):
-        voxels = np.flatnonzero(sizes > rank)
-        sums[voxels] += points[by_voxel[starts[voxels] + rank]]
+    np.add.at(sums, voxel_of_point, points)
     centroids = sums / sizes[:, None].astype(_F32)
     return centroids, occupied, lower, upper, multipliers
 
@@ -259,8 +256,10 @@ class _FlannTraversal:
     _LEAF_SIZE = 15
 
     def __init__(self, points: np.ndarray) -> None:
+        points = np.ascontiguousarray(points)
         self.points = points  # (N, 3) float32
         count = len(points)
+        flat = points.ravel()  # point i, axis a at 3 i + a
         order = np.arange(count)  # FLANN's vind_: tree position -> point
         # Per level: for every tree position, the index of the internal node holding it (-1 if in a leaf),
         # and each node's first position, split position (start of its second child) and cut axis.
@@ -273,50 +272,64 @@ class _FlannTraversal:
         low, high = points.min(axis=0)[None, :], points.max(axis=0)[None, :]  # approximate boxes (S, 3)
         while True:
             internal = ends - starts > self._LEAF_SIZE
-            starts, ends, low, high = starts[internal], ends[internal], low[internal], high[internal]
-            if len(starts) == 0:
-                break
+            if not internal.all():
+                starts, ends, low, high = starts[internal], ends[internal], low[internal], high[internal]
             nodes = len(starts)
+            if nodes == 0:
+                break
             lengths = ends - starts
+            first_of_node = np.cumsum(lengths) - lengths  # each node's first entry among the P positions
             node = np.repeat(np.arange(nodes), lengths)
-            position = np.arange(lengths.sum()) + np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+            position = np.arange(lengths.sum()) + np.repeat(starts - first_of_node, lengths)
             values = points[order[position]]  # (P, 3)
-            smallest = np.minimum.reduceat(values, np.cumsum(lengths) - lengths, axis=0)
-            largest = np.maximum.reduceat(values, np.cumsum(lengths) - lengths, axis=0)
+            smallest = np.minimum.reduceat(values, first_of_node, axis=0)
+            largest = np.maximum.reduceat(values, first_of_node, axis=0)
             axis, cut = self._middle_split(low, high, smallest, largest)
 
             # planeSplit: two Hoare passes, < cut to the front, then == cut after them.
             local = position - starts[node]
-            below = values[np.arange(len(position)), axis[node]] < cut[node]
+            axis_of_entry = axis[node]
+            cut_of_entry = cut[node]
+            below = flat[order[position] * 3 + axis_of_entry] < cut_of_entry
             before = np.bincount(node, below, minlength=nodes).astype(np.int64)
-            self._swap(order, position, node, ~below & (local < before[node]), below & (local >= before[node]))
-            values = points[order[position], axis[node]]
-            rest = local >= before[node]
-            equal = values <= cut[node]
+            front_part = local < before[node]
+            self._swap(order, position, node, ~below & front_part, below & ~front_part, nodes)
+            values = flat[order[position] * 3 + axis_of_entry]
+            rest = ~front_part
+            equal = values <= cut_of_entry
             ties = np.bincount(node, equal & rest, minlength=nodes).astype(np.int64)
             bound = before + ties
-            self._swap(order, position, node, rest & ~equal & (local < bound[node]),
-                       rest & equal & (local >= bound[node]))
+            tie_part = local < bound[node]
+            self._swap(order, position, node, rest & ~equal & tie_part, rest & equal & ~tie_part, nodes)
             half = lengths // 2
             index = np.where(before > half, before, np.where(bound < half, bound, half))
 
             node_of_position = np.full(count, -1, dtype=np.int64)
             node_of_position[position] = node
+            splits = starts + index
             self.node_of_position.append(node_of_position)
-            self.split.append(starts + index)
+            self.split.append(splits)
             self.cut_axis.append(axis)
             self.start.append(starts)
             self.end.append(ends)
 
+            # The children, first then second of each node: boxes split at the cut.
             rows = np.arange(nodes)
-            first_high = high.copy()
-            first_high[rows, axis] = cut
-            second_low = low.copy()
-            second_low[rows, axis] = cut
-            starts = np.stack([starts, starts + index], axis=1).ravel()
-            ends = np.stack([starts[0::2] + index, ends], axis=1).ravel()
-            low = np.stack([low, second_low], axis=1).reshape(-1, 3)
-            high = np.stack([first_high, high], axis=1).reshape(-1, 3)
+            child_starts = np.empty(2 * nodes, dtype=starts.dtype)
+            child_starts[0::2] = starts
+            child_starts[1::2] = splits
+            child_ends = np.empty(2 * nodes, dtype=ends.dtype)
+            child_ends[0::2] = splits
+            child_ends[1::2] = ends
+            child_low = np.empty((2 * nodes, 3), dtype=low.dtype)
+            child_low[0::2] = low
+            child_low[1::2] = low
+            child_low[1::2][rows, axis] = cut
+            child_high = np.empty((2 * nodes, 3), dtype=high.dtype)
+            child_high[0::2] = high
+            child_high[1::2] = high
+            child_high[0::2][rows, axis] = cut
+            starts, ends, low, high = child_starts, child_ends, child_low, child_high
         self.point_at_position = order
         self.position_of_point = np.empty(count, dtype=np.int64)
         self.position_of_point[order] = np.arange(count)
@@ -327,8 +340,13 @@ class _FlannTraversal:
         padded = np.vstack([sorted_points, sorted_points[:1]])
         for starts, splits, ends, axis in zip(self.start, self.split, self.end, self.cut_axis, strict=True):
             rows = np.arange(len(starts))
-            first = np.maximum.reduceat(padded, np.stack([starts, splits], axis=1).ravel(), axis=0)[0::2]
-            second = np.minimum.reduceat(padded, np.stack([splits, ends], axis=1).ravel(), axis=0)[0::2]
+            bounds = np.empty(2 * len(starts), dtype=np.int64)
+            bounds[0::2] = starts
+            bounds[1::2] = splits
+            first = np.maximum.reduceat(padded, bounds, axis=0)[0::2]
+            bounds[0::2] = splits
+            bounds[1::2] = ends
+            second = np.minimum.reduceat(padded, bounds, axis=0)[0::2]
             self.divide_low.append(first[rows, axis])
             self.divide_high.append(second[rows, axis])
 
@@ -337,57 +355,87 @@ class _FlannTraversal:
                       ) -> tuple[np.ndarray, np.ndarray]:
         """FLANN's middleSplit: the axis of largest spread (guessed from the approximate box, checked on the
         points) and the middle of the points' extent along it."""
-        nodes = len(low)
-        rows = np.arange(nodes)
+        rows = np.arange(len(low))
         box_span = high - low
         axis = np.argmax(box_span, axis=1)  # first largest, as FLANN's strict > scan
-        span = largest[rows, axis] - smallest[rows, axis]
-        cut = (smallest[rows, axis] + largest[rows, axis]) / _F32(2)
+        exact = largest - smallest
+        middle = (smallest + largest) / _F32(2)
+        span = exact[rows, axis]
+        cut = middle[rows, axis]
         first_axis = axis.copy()
         for other in range(3):
-            exact = largest[:, other] - smallest[:, other]
-            better = (first_axis != other) & (box_span[:, other] > span) & (exact > span)
-            span = np.where(better, exact, span)
-            axis = np.where(better, other, axis)
-            cut = np.where(better, (smallest[:, other] + largest[:, other]) / _F32(2), cut)
+            better = (first_axis != other) & (box_span[:, other] > span) & (exact[:, other] > span)
+            if better.any():
+                span = np.where(better, exact[:, other], span)
+                axis = np.where(better, other, axis)
+                cut = np.where(better, middle[:, other], cut)
         return axis, cut.astype(_F32)
 
     @staticmethod
     def _swap(order: np.ndarray, position: np.ndarray, node: np.ndarray, misplaced_front: np.ndarray,
-              misplaced_back: np.ndarray) -> None:
-        """Hoare's exchanges: the k-th misplaced element from the front of a node with the k-th from its back."""
+              misplaced_back: np.ndarray, nodes: int) -> None:
+        """Hoare's exchanges: the k-th misplaced element from the front of a node with the k-th from its back.
+
+        ``position`` increases along the entries, node by node, so the misplaced back elements of a node are
+        put in decreasing order by reversing each node's run.
+        """
         front = position[misplaced_front]
         back = position[misplaced_back]
-        back = back[np.lexsort((-back, node[misplaced_back]))]
+        if len(back) == 0:
+            return
+        runs = np.bincount(node[misplaced_back], minlength=nodes)
+        run_start = np.cumsum(runs) - runs
+        back_node = node[misplaced_back]
+        back = back[2 * run_start[back_node] + runs[back_node] - 1 - np.arange(len(back))]
         order[front], order[back] = order[back], order[front].copy()
 
     def first_found(self, queries: np.ndarray, group: np.ndarray, points: np.ndarray, groups: int,
                     ) -> np.ndarray:
         """For each group of pairs (query ``queries[i]`` (float32), point ``points[i]``), the point that a
-        search from the query reaches first; -1 for an empty group. ``group`` (M,) numbers the groups.
+        search from the query reaches first; -1 for an empty group. ``group`` (M,) numbers the groups, and
+        all the pairs of a group must share their query.
 
-        Goes down the tree level by level, keeping the pairs in the subtree the search enters first.
+        Goes down the tree level by level, once per group: at each internal node the search enters the
+        child on the query's side of the cut first, and stays in it when it holds one of the group's
+        points (else it goes on in the other child). In the leaf reached, the points are visited in tree
+        order.
         """
-        position = self.position_of_point[points]
-        alive = np.arange(len(points))
+        count = len(self.points)
+        first = np.full(groups, -1, dtype=np.int64)
+        if len(points) == 0:
+            return first
+        # The pairs as sorted keys group * (count + 1) + tree position: a range of positions of one group is
+        # a range of keys.
+        stride = np.int64(count + 1)
+        keys = np.sort(group.astype(np.int64) * stride + self.position_of_point[points])
+        present = np.bincount(group, minlength=groups) > 0
+        members = np.flatnonzero(present)
+        query_of_group = np.empty((groups, queries.shape[1]), dtype=queries.dtype)
+        query_of_group[group] = queries
+        query = query_of_group[members]
+        base = members.astype(np.int64) * stride
+        low = np.zeros(len(members), dtype=np.int64)  # the positions [low, high) of the current subtree
+        high = np.full(len(members), count, dtype=np.int64)
         for level, node_of_position in enumerate(self.node_of_position):
-            node = node_of_position[position[alive]]
-            inside = node >= 0
-            node = np.where(inside, node, 0)
-            value = queries[alive, self.cut_axis[level][node]]
+            node = node_of_position[np.minimum(low, count - 1)]
+            inside = np.flatnonzero(node >= 0)
+            if len(inside) == 0:
+                break
+            node = node[inside]
+            value = query[inside, self.cut_axis[level][node]]
             first_child_first = ((value - self.divide_low[level][node])
                                  + (value - self.divide_high[level][node])) < 0
-            in_second_child = position[alive] >= self.split[level][node]
-            later = inside & (in_second_child == first_child_first)
-            earlier_exists = np.zeros(groups, dtype=bool)
-            earlier_exists[group[alive[~later]]] = True
-            alive = alive[~later | ~earlier_exists[group[alive]]]
-        # The survivors of each group share a leaf, whose points are visited in tree order.
-        first_position = np.full(groups, np.iinfo(np.int64).max)
-        np.minimum.at(first_position, group[alive], position[alive])
-        found = first_position < len(self.points)
-        first = np.full(groups, -1, dtype=np.int64)
-        first[found] = self.point_at_position[first_position[found]]
+            split = self.split[level][node]
+            start, end = self.start[level][node], self.end[level][node]
+            near_low = np.where(first_child_first, start, split)
+            near_high = np.where(first_child_first, split, end)
+            key_base = base[inside]
+            holds = (np.searchsorted(keys, key_base + near_high)
+                     > np.searchsorted(keys, key_base + near_low))
+            low[inside] = np.where(holds, near_low, np.where(first_child_first, split, start))
+            high[inside] = np.where(holds, near_high, np.where(first_child_first, end, split))
+        first_position = keys[np.searchsorted(keys, base + low)] - base
+        first[members] = self.point_at_position[first_position]
         return first
 
 
@@ -402,8 +450,10 @@ def _principal_radii(centroids: np.ndarray, points: np.ndarray, normals: np.ndar
     """
     voxels = len(centroids)
     subdivisions = _RSD_SUBDIVISIONS
-    pairs = cKDTree(centroids.astype(np.float64)).sparse_distance_matrix(
-        cKDTree(points.astype(np.float64)), search_radius * (1 + 1e-6), output_type="ndarray")
+    # The pairs' order does not matter below. Unbalanced, non-compact trees are quicker to build here.
+    pairs = cKDTree(centroids.astype(np.float64), balanced_tree=False, compact_nodes=False).sparse_distance_matrix(
+        cKDTree(points.astype(np.float64), balanced_tree=False, compact_nodes=False),
+        search_radius * (1 + 1e-6), output_type="ndarray")
     voxel, point = pairs["i"].astype(np.intp), pairs["j"].astype(np.intp)
     offsets = [centroids[voxel, axis] - points[point, axis] for axis in range(3)]
     inside = within_radius_float32(offsets, search_radius)

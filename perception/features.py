@@ -410,9 +410,9 @@ class _FlannTraversal:
         keys = np.sort(group.astype(np.int64) * stride + self.position_of_point[points])
         present = np.bincount(group, minlength=groups) > 0
         members = np.flatnonzero(present)
-        query_of_group = np.empty((groups, queries.shape[1]), dtype=queries.dtype)
-        query_of_group[group] = queries
-        query = query_of_group[members]
+        pair_of_group = np.empty(groups, dtype=np.intp)
+        pair_of_group[group] = np.arange(len(group))  # any pair of the group: they share the query
+        query = queries[pair_of_group[members]]
         base = members.astype(np.int64) * stride
         low = np.zeros(len(members), dtype=np.int64)  # the positions [low, high) of the current subtree
         high = np.full(len(members), count, dtype=np.int64)

@@ -25,9 +25,9 @@ from typing import Any
 KB_DIR = Path(__file__).resolve().parent
 PROJECT_ROOT = KB_DIR.parent
 
-# The Prolog modules of the knowledge base, in load order.
-KB_MODULES = ["params", "model"]
-OPTIONAL_KB_MODULES = ["lexicon", "saliency", "grammar", "facts_file", "diff", "tidy_grammar", "history", "questions"]
+# The Prolog modules of the knowledge base, in load order; all are loaded before the first query.
+KB_MODULES = ["params", "model", "lexicon", "saliency", "grammar", "facts_file",
+              "tidy_grammar", "history", "diff", "questions", "sandbox"]
 
 
 class PrologError(RuntimeError):
@@ -92,11 +92,8 @@ def _engine() -> Any:
 
             _janus = janus_swi
         if not _loaded:
-            for name in KB_MODULES + OPTIONAL_KB_MODULES:
-                path = KB_DIR / f"{name}.pl"
-                if name in OPTIONAL_KB_MODULES and not path.exists():
-                    continue
-                _call(_janus.query_once, "ensure_loaded(File)", {"File": str(path)})
+            for name in KB_MODULES:
+                _call(_janus.query_once, "ensure_loaded(File)", {"File": str(KB_DIR / f"{name}.pl")})
             _loaded = True
     return _janus
 

@@ -11,13 +11,10 @@ from __future__ import annotations
 import json
 import threading
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 from kb import prolog
 from kb.scene_format import validate_scene
-
-SANDBOX_FILE = Path(__file__).resolve().parent / "sandbox.pl"
 
 
 @dataclass(frozen=True)
@@ -42,20 +39,9 @@ class QueryError(ValueError):
         self.kind = kind
 
 
-_load_lock = threading.Lock()
-_loaded = False
 # A few goals at a time: each may use its whole time limit, and the service must stay responsive.
 _slots = threading.BoundedSemaphore(4)
 
-
-def _load() -> None:
-    global _loaded
-    if _loaded:
-        return
-    with _load_lock:
-        if not _loaded:
-            prolog.query_once("ensure_loaded(File)", File=str(SANDBOX_FILE))
-            _loaded = True
 
 
 def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = None) -> dict[str, Any]:
@@ -67,7 +53,6 @@ def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = Non
     if len(goal) > limits.text:
         raise QueryError("too_large", f"the goal text is longer than {limits.text} characters")
     checked = validate_scene(scene)
-    _load()
     if not _slots.acquire(timeout=limits.time * 2 + 1):
         raise QueryError("busy", "too many goals are running; try again")
     try:

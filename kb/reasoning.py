@@ -8,13 +8,10 @@ first use (whether or not :mod:`kb.prolog` lists them) and goes through :mod:`kb
 from __future__ import annotations
 
 import math
-import threading
 from typing import Any
 
 from kb import prolog
 from kb.scene_format import SceneError, validate_params, validate_scene
-
-REASONING_MODULES = ["tidy_grammar", "history", "diff", "questions"]
 
 # Options of the diff itself (kb/diff.pl), accepted in ``params`` beside the model's parameters.
 DIFF_OPTIONS = {
@@ -22,19 +19,7 @@ DIFF_OPTIONS = {
     "replace_distance": "metres: an object of another category this close is a replacement (0.5)",
 }
 
-_load_lock = threading.Lock()
-_loaded = False
 
-
-def _load() -> None:
-    global _loaded
-    if _loaded:
-        return
-    with _load_lock:
-        if not _loaded:
-            for name in REASONING_MODULES:
-                prolog.query_once("ensure_loaded(File)", File=str(prolog.KB_DIR / f"{name}.pl"))
-            _loaded = True
 
 
 def _split_params(params: dict[str, Any] | None) -> tuple[dict[str, Any], dict[str, float]]:
@@ -55,7 +40,6 @@ def _split_params(params: dict[str, Any] | None) -> tuple[dict[str, Any], dict[s
 
 
 def _query(goal: str, **inputs: Any) -> dict[str, Any]:
-    _load()
     try:
         answer = prolog.query_once(goal, **inputs)
     except prolog.PrologError as error:

@@ -31,7 +31,7 @@ from fastapi.staticfiles import StaticFiles
 
 from kb import api, query
 from kb.scene_format import SceneError, validate_scene
-from server.facts_cli import PROLOG_HEADER
+from server.facts_cli import prolog_text
 from server.schemas import (
     Answer,
     AskRequest,
@@ -282,9 +282,7 @@ class SceneService:
         return cached
 
     def facts_text(self, identifier: str) -> str:
-        clauses = self.facts(identifier)
-        return f"% qualitative facts of scene {identifier} (QSn3D, Table 1)\n" + PROLOG_HEADER + "".join(
-            clause + "\n" for clause in clauses)
+        return prolog_text(f"qualitative facts of scene {identifier} (QSn3D, Table 1)", self.facts(identifier))
 
     def cached_narratives(self, identifier: str, saliency: str, style: str) -> Narratives | None:
         return self._narratives.get((identifier, saliency, style))

@@ -17,6 +17,11 @@ PROLOG_HEADER = (
 )
 
 
+def prolog_text(comment: str, clauses: list[str]) -> str:
+    """Facts as a Prolog file that ``swipl`` consults: a comment line, the header, a clause a line."""
+    return f"% {comment}\n" + PROLOG_HEADER + "".join(clause + "\n" for clause in clauses)
+
+
 def add_parameter_option(parser: argparse.ArgumentParser) -> None:
     """``--set NAME=VALUE`` (repeatable): knowledge-base parameters, as in kb/params.pl."""
     parser.add_argument(
@@ -46,10 +51,7 @@ def run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     derived = api.derive(scene, params)
     if args.format == "prolog":
-        sys.stdout.write(f"% qualitative facts of scene {scene['id']} (QSn3D, Table 1)\n")
-        sys.stdout.write(PROLOG_HEADER)
-        for clause in derived["clauses"]:
-            sys.stdout.write(clause + "\n")
+        sys.stdout.write(prolog_text(f"qualitative facts of scene {scene['id']} (QSn3D, Table 1)", derived["clauses"]))
     else:
         json.dump({"id": scene["id"], "facts": derived["clauses"], "terms": derived["terms"]}, sys.stdout, indent=1)
         sys.stdout.write("\n")

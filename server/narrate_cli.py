@@ -16,7 +16,7 @@ from typing import Any
 
 from kb import narrative
 from kb.scene_format import SceneError, validate_scene
-from server.facts_cli import PROLOG_HEADER, add_parameter_option, parameters
+from server.facts_cli import add_parameter_option, parameters, prolog_text
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -113,8 +113,5 @@ def run_parse(args: argparse.Namespace) -> int:
         json.dump({"facts": parsed["clauses"], "terms": parsed["terms"]}, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        sys.stdout.write("% facts stated by the narrative (QSn3D, Table 1)\n")
-        sys.stdout.write(PROLOG_HEADER)
-        for clause in parsed["clauses"]:
-            sys.stdout.write(clause + "\n")
+        sys.stdout.write(prolog_text("facts stated by the narrative (QSn3D, Table 1)", parsed["clauses"]))
     return 0

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from server.facts_cli import PROLOG_HEADER, add_parameter_option, parameters
+from server.facts_cli import add_parameter_option, parameters, prolog_text
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -121,10 +121,7 @@ def run_describe(args: argparse.Namespace) -> int:
                   sys.stdout, indent=1)
         sys.stdout.write("\n")
     elif args.format == "prolog":
-        sys.stdout.write(f"% qualitative facts perceived in {args.scene} (QSn3D, Table 1)\n")
-        sys.stdout.write(PROLOG_HEADER)
-        for clause in result["facts"]:
-            sys.stdout.write(clause + "\n")
+        sys.stdout.write(prolog_text(f"qualitative facts perceived in {args.scene} (QSn3D, Table 1)", result["facts"]))
     else:
         sys.stdout.write(_describe_text(result))
     return 0

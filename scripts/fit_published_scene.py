@@ -24,12 +24,14 @@ turns unacceptable, so that the published scenes do not sit on a boundary of the
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.util
 import json
 import math
 import random
 import re
 import sys
+import types
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,7 +39,6 @@ sys.path.insert(0, str(ROOT))
 
 from kb.prolog import query_once  # noqa: E402
 
-FIXTURES = ROOT / "tests" / "fixtures" / "published"
 SCENES = ROOT / "scenes" / "published"
 TEST_FILE = ROOT / "tests" / "test_published_model.py"
 
@@ -88,29 +89,29 @@ CLEARANCE = 0.05  # metres between footprints
 DEGREES_PER_METRE = 100.0  # how a margin in metres translates to facing angles
 
 
+@functools.cache
+def published_test() -> types.ModuleType:
+    """tests/test_published_model.py, loaded once: its fact normalisation, the published scenes and
+    the recorded exceptions are what this search must satisfy."""
+    spec = importlib.util.spec_from_file_location("_published_test", TEST_FILE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def normalise_fact(text: str) -> str:
     """A published or derived fact as canonical text: no spaces, no full stop, quoted atoms."""
-    text = text.strip().removesuffix(".").replace(" ", "")
-    return re.sub(r"(?<![\w'])([a-z]\w*(?:-[a-z]\w*)+)(?![\w'])", r"'\1'", text)
+    return published_test().normalise(text)
 
 
 def published_scenes() -> dict[int, dict]:
     """The twelve published scenes by number, from the test fixtures."""
-    scenes = {}
-    for name in ("published-home-scenes.json", "published-office-facts.json"):
-        for scene in json.loads((FIXTURES / name).read_text(encoding="utf-8"))["scenes"]:
-            scenes[scene["scene"]] = scene
-    return scenes
+    return published_test().PUBLISHED
 
 
 def expected_differences() -> dict[int, dict]:
-    """EXPECTED_DIFFERENCES of the published-scene test (empty if the test is not there)."""
-    if not TEST_FILE.exists():
-        return {}
-    spec = importlib.util.spec_from_file_location("_published_test", TEST_FILE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, "EXPECTED_DIFFERENCES", {})
+    """EXPECTED_DIFFERENCES of the published-scene test."""
+    return published_test().EXPECTED_DIFFERENCES
 
 
 def target_facts(number: int) -> set[str]:

@@ -620,6 +620,11 @@ def write_pcd(path: str | os.PathLike[str], points: np.ndarray, normals: np.ndar
         f"FIELDS {fields}\nSIZE {' '.join(['4'] * columns)}\nTYPE {' '.join(['F'] * columns)}\n"
         f"COUNT {' '.join(['1'] * columns)}\nWIDTH {width}\nHEIGHT {height}\nVIEWPOINT 0 0 0 1 0 0 0\n"
         f"POINTS {count}\nDATA {'binary' if binary else 'ascii'}\n")
+    _write_table(path, header, table, binary)
+
+
+def _write_table(path: str | os.PathLike[str], header: str, table: np.ndarray, binary: bool) -> None:
+    """The header, then the float32 rows of ``table``: little-endian binary or ASCII."""
     with open(path, "wb") as out:
         out.write(header.encode("ascii"))
         if binary:
@@ -637,9 +642,4 @@ def write_ply(path: str | os.PathLike[str], points: np.ndarray, normals: np.ndar
     header = (f"ply\nformat {'binary_little_endian' if binary else 'ascii'} 1.0\ncomment written by qsn3d\n"
               f"element vertex {len(points)}\n" + "".join(f"property float {n}\n" for n in names)
               + "end_header\n")
-    with open(path, "wb") as out:
-        out.write(header.encode("ascii"))
-        if binary:
-            out.write(np.ascontiguousarray(table, dtype="<f4").tobytes())
-        else:
-            np.savetxt(out, table, fmt="%.9g")
+    _write_table(path, header, table, binary)

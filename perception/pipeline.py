@@ -18,7 +18,7 @@ objects are in the observer floor frame: origin at the camera, y along the floor
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -144,6 +144,7 @@ def merge_stacked_fragments(
     floating_height: float = 0.12,
     floating_points: int = 5,
     floating_reach: float = 0.6,
+    base_hidden: Sequence[bool] | None = None,
 ) -> list[np.ndarray]:
     """Re-join the pieces of one object that occlusion cut apart.  Furniture stands on the floor and
     pieces of furniture do not stand inside each other's footprint, so two clusters are joined when
@@ -158,10 +159,12 @@ def merge_stacked_fragments(
     * one is thin (its footprint within ``thin_extent`` one way: a leg, or two legs and a rung), at most
       ``thin_ratio`` of the other's size, no taller, and within ``thin_reach`` of it on the floor: the
       far legs of a stool or a chair whose tops the seat hides; or
-    * one floats (fewer than ``floating_points`` of its points are within ``floating_height`` of the
-      floor) and the other is the cluster nearest to it on the floor, within ``floating_reach``, and not
-      in front of it: a table top whose leg joins it out of sight.  (A cluster floating behind a nearer
-      one is an object whose legs that one hides.)
+    * one floats (fewer than ``floating_points`` of the points of the group the rules above put it in
+      are within ``floating_height`` of the floor) and the other is the cluster nearest to it on the
+      floor, in another group, within ``floating_reach``, and not in front of it: a table top whose leg
+      joins it out of sight.  (A cluster floating behind a nearer one is an object whose legs that one
+      hides.)  A cluster flagged in ``base_hidden`` (one flag per cluster, see :func:`hidden_bases`)
+      does not float: the bottom of the image or a nearer object hides its base.
 
     A stool pushed under a table is joined to the table: a known limit of the rule.
     """
@@ -213,13 +216,21 @@ def merge_stacked_fragments(
             ):
                 join(index, other)
                 break
-    for index, members in enumerate(clusters):
-        if np.count_nonzero(points_floor[members, 1] > camera_height - floating_height) >= floating_points:
-            continue  # it stands on the floor
+    near_floor = [int(np.count_nonzero(points_floor[members, 1] > camera_height - floating_height))
+                  for members in clusters]
+    grounded: dict[int, int] = {}  # group root -> points near the floor, over the rules above
+    for index in range(len(clusters)):
+        grounded[root(index)] = grounded.get(root(index), 0) + near_floor[index]
+    groups_before = [root(index) for index in range(len(clusters))]
+    for index in range(len(clusters)):
+        if grounded[groups_before[index]] >= floating_points:
+            continue  # it (or the group it belongs to) stands on the floor
+        if base_hidden is not None and base_hidden[index]:
+            continue  # the bottom of the image or a nearer object hides its base
         gaps = np.array(
             [
                 trees[index].query(sparse[other], distance_upper_bound=floating_reach)[0].min()
-                if other != index and ranges[other] >= ranges[index] - 0.1
+                if groups_before[other] != groups_before[index] and ranges[other] >= ranges[index] - 0.1
                 else np.inf
                 for other in range(len(clusters))
             ]
@@ -233,6 +244,38 @@ def merge_stacked_fragments(
     merged = [np.sort(np.concatenate(parts)) for parts in groups.values()]
     merged.sort(key=lambda members: (-len(members), int(members[0])))
     return merged
+
+
+def hidden_bases(points_camera: np.ndarray, clusters: Sequence[np.ndarray], *, bin_deg: float = 0.5,
+                 below_bins: int = 3, nearer: float = 0.15, edge_bins: float = 1.0) -> list[bool]:
+    """For each cluster (indices into ``points_camera``, the whole camera-frame cloud, floor included): is
+    its base out of sight?  Rays are binned by angle (``bin_deg``); in each image column of the cluster, the
+    ``below_bins`` bins under its lowest bin are looked at.  The base is hidden when, in most of its
+    columns, either a point there is ``nearer`` metres nearer than the cluster (another object in front
+    of it), or the cluster reaches within ``edge_bins`` of the lowest ray of the frame (the image's
+    bottom edge, estimated from the points themselves so that any camera works)."""
+    if not len(clusters):
+        return []
+    z = np.maximum(points_camera[:, 2], 1e-6)
+    column = np.floor(np.degrees(np.arctan2(points_camera[:, 0], z)) / bin_deg).astype(np.int64)
+    row = np.floor(np.degrees(np.arctan2(points_camera[:, 1], z)) / bin_deg).astype(np.int64)
+    ranges = np.linalg.norm(points_camera, axis=1)
+    column -= column.min()
+    row -= row.min()
+    nearest = np.full((column.max() + 1, row.max() + 2 + below_bins), np.inf)
+    np.minimum.at(nearest, (column, row), ranges)
+    bottom = np.degrees(np.arctan2(points_camera[:, 1], z)).max()
+    answers = []
+    for members in clusters:
+        columns, rows = column[members], row[members]
+        lowest = np.full(nearest.shape[0], -1, dtype=np.int64)
+        np.maximum.at(lowest, columns, rows)
+        used = np.flatnonzero(lowest >= 0)
+        window = nearest[used[:, None], lowest[used][:, None] + np.arange(1, below_bins + 1)[None, :]]
+        in_front = (window < np.median(ranges[members]) - nearer).any(axis=1)
+        cut = np.degrees(np.arctan2(points_camera[members, 1], z[members])).max() >= bottom - edge_bins * bin_deg
+        answers.append(bool(cut or in_front.mean() > 0.5))
+    return answers
 
 
 def segment(
@@ -318,7 +361,8 @@ def _segment(
             method=cluster_method,
         )
         if merge_fragments:
-            found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height)
+            found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height,
+                                            base_hidden=hidden_bases(points, [above[objects[m]] for m in found]))
     with _timed(timings, "geometry"):
         clusters = []
         labels = np.full(len(points), -3, dtype=np.int64)

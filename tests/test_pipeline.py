@@ -15,6 +15,7 @@ from perception.pipeline import (
     NoFloorError,
     Perception,
     drop_invalid,
+    hidden_bases,
     perceive,
     segment,
     voxel_downsample,
@@ -142,6 +143,57 @@ def test_well_separated_objects_give_one_cluster_each(seed: int) -> None:
     centres = np.array([cluster.geometry.centre for cluster in segmentation.clusters])
     for true in truth:
         assert np.min(np.linalg.norm(centres - true["centre"], axis=1)) < 0.15
+
+
+# Scenes of `qsn3d evaluate --seed 2` (4, 21, 22) where the "floating" rule of merge_stacked_fragments once
+# joined two pieces of furniture: an armchair whose base the bottom of the image cuts off was joined to
+# the bin behind it; a white chair whose legs a nearer armchair hides, to the armchair behind it; and a
+# chair leg already joined to its chair pulled that chair into the chair behind.
+MERGED_ONCE = [
+    (2465405654, {"camera": {"height": 1.172, "pitch_deg": 24.1, "roll_deg": 1.6}, "walls": True, "objects": [
+        {"category": "wooden-chair", "x": 1.316, "z": 3.184, "yaw_deg": 1.6, "seed": 2851370656},
+        {"category": "wooden-chair", "x": -1.072, "z": 2.833, "yaw_deg": -102.1, "seed": 3377410527},
+        {"category": "rubbishBin", "x": 0.685, "z": 2.001, "yaw_deg": 42.9, "seed": 3181654313},
+        {"category": "armChair", "x": -0.206, "z": 1.424, "yaw_deg": 32.1, "seed": 2550362283},
+        {"category": "white-table", "x": 0.46, "z": 3.784, "yaw_deg": 128.2, "seed": 2816992217}]}),
+    (3230697020, {"camera": {"height": 0.962, "pitch_deg": 11.6, "roll_deg": -2.0}, "walls": True, "objects": [
+        {"category": "armChair", "x": -0.661, "z": 2.601, "yaw_deg": 18.8, "seed": 3880919532},
+        {"category": "white-chair", "x": 0.591, "z": 3.027, "yaw_deg": -49.0, "seed": 2890793677},
+        {"category": "armChair", "x": 0.044, "z": 1.44, "yaw_deg": 25.2, "seed": 3375642378},
+        {"category": "armChair", "x": 1.314, "z": 3.76, "yaw_deg": 175.3, "seed": 2987659676}]}),
+    (3536829538, {"camera": {"height": 1.005, "pitch_deg": 22.4, "roll_deg": 1.7}, "walls": True, "objects": [
+        {"category": "wooden-chair", "x": -0.293, "z": 2.587, "yaw_deg": -74.5, "seed": 2159394392},
+        {"category": "stool", "x": 0.935, "z": 2.734, "yaw_deg": 64.2, "seed": 2801796997},
+        {"category": "wooden-chair", "x": -0.619, "z": 1.637, "yaw_deg": -114.9, "seed": 4072413490}]}),
+]
+
+
+@pytest.mark.parametrize(("seed", "layout"), MERGED_ONCE, ids=["cut-by-frame", "hidden-legs", "joined-leg"])
+def test_objects_whose_base_is_hidden_are_not_joined_to_their_neighbours(seed: int, layout: dict) -> None:
+    points, truth = synth.render_layout(layout, seed)
+    centres = np.array([cluster.geometry.centre for cluster in segment(points).clusters])[:, [0, 2]]
+    for true in truth:  # every object has a cluster of its own, centred on it
+        assert np.min(np.linalg.norm(centres - np.array(true["centre"])[[0, 2]], axis=1)) < 0.35, true["category"]
+
+
+def _patch(column: float, row: float, distance: float, size: int = 6) -> np.ndarray:
+    """A square of camera-frame points seen at angles (column, row) degrees, ``distance`` metres away."""
+    angles = np.radians(np.stack(np.meshgrid(column + 0.2 * np.arange(size), row + 0.2 * np.arange(size)), -1))
+    directions = np.stack([np.tan(angles[..., 0]), np.tan(angles[..., 1]), np.ones(angles.shape[:2])], -1)
+    return (distance * directions / np.linalg.norm(directions, axis=-1, keepdims=True)).reshape(-1, 3)
+
+
+def test_hidden_bases_sees_occluders_and_the_bottom_of_the_frame() -> None:
+    cluster = _patch(0.0, 0.0, 3.0)  # a piece of furniture, 3 m away
+    below_far = _patch(0.0, 1.3, 3.4)  # what is seen under it: further away (floor, a table leg)
+    below_near = _patch(0.0, 1.3, 2.0)  # a nearer object hides what is under it
+    bottom = _patch(-5.0, 10.0, 4.0)  # the lowest rays of the frame
+    for under, hidden in ((below_far, False), (below_near, True)):
+        cloud = np.vstack([cluster, under, bottom])
+        assert hidden_bases(cloud, [np.arange(len(cluster))]) == [hidden]
+    at_the_edge = np.vstack([bottom, cluster])  # now the cluster is at the bottom of the frame itself
+    assert hidden_bases(at_the_edge, [np.arange(len(bottom))]) == [True]
+    assert hidden_bases(cluster, []) == []
 
 
 def test_voxel_downsample_averages_each_cube() -> None:

@@ -18,7 +18,7 @@ objects are in the observer floor frame: origin at the camera, y along the floor
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -35,6 +35,7 @@ __all__ = [
     "Classifier",
     "Cluster",
     "EmptyCloudError",
+    "HiddenBase",
     "NoFloorError",
     "Segmentation",
     "drop_invalid",
@@ -144,7 +145,7 @@ def merge_stacked_fragments(
     floating_height: float = 0.12,
     floating_points: int = 5,
     floating_reach: float = 0.6,
-    base_hidden: Sequence[bool] | None = None,
+    base_hidden: Callable[[np.ndarray], bool] | None = None,
 ) -> list[np.ndarray]:
     """Re-join the pieces of one object that occlusion cut apart.  Furniture stands on the floor and
     pieces of furniture do not stand inside each other's footprint, so two clusters are joined when
@@ -163,8 +164,8 @@ def merge_stacked_fragments(
       are within ``floating_height`` of the floor) and the other is the cluster nearest to it on the
       floor, in another group, within ``floating_reach``, and not in front of it: a table top whose leg
       joins it out of sight.  (A cluster floating behind a nearer one is an object whose legs that one
-      hides.)  A cluster flagged in ``base_hidden`` (one flag per cluster, see :func:`hidden_bases`)
-      does not float: the bottom of the image or a nearer object hides its base.
+      hides.)  A cluster for which ``base_hidden(members)`` is true (see :class:`HiddenBase`) does not
+      float: the bottom of the image or a nearer object hides its base.
 
     A stool pushed under a table is joined to the table: a known limit of the rule.
     """
@@ -225,7 +226,7 @@ def merge_stacked_fragments(
     for index in range(len(clusters)):
         if grounded[groups_before[index]] >= floating_points:
             continue  # it (or the group it belongs to) stands on the floor
-        if base_hidden is not None and base_hidden[index]:
+        if base_hidden is not None and base_hidden(clusters[index]):
             continue  # the bottom of the image or a nearer object hides its base
         gaps = np.array(
             [
@@ -246,36 +247,47 @@ def merge_stacked_fragments(
     return merged
 
 
-def hidden_bases(points_camera: np.ndarray, clusters: Sequence[np.ndarray], *, bin_deg: float = 0.5,
-                 below_bins: int = 3, nearer: float = 0.15, edge_bins: float = 1.0) -> list[bool]:
-    """For each cluster (indices into ``points_camera``, the whole camera-frame cloud, floor included): is
-    its base out of sight?  Rays are binned by angle (``bin_deg``); in each image column of the cluster, the
-    ``below_bins`` bins under its lowest bin are looked at.  The base is hidden when, in most of its
-    columns, either a point there is ``nearer`` metres nearer than the cluster (another object in front
-    of it), or the cluster reaches within ``edge_bins`` of the lowest ray of the frame (the image's
-    bottom edge, estimated from the points themselves so that any camera works)."""
-    if not len(clusters):
-        return []
-    z = np.maximum(points_camera[:, 2], 1e-6)
-    column = np.floor(np.degrees(np.arctan2(points_camera[:, 0], z)) / bin_deg).astype(np.int64)
-    row = np.floor(np.degrees(np.arctan2(points_camera[:, 1], z)) / bin_deg).astype(np.int64)
-    ranges = np.linalg.norm(points_camera, axis=1)
-    column -= column.min()
-    row -= row.min()
-    nearest = np.full((column.max() + 1, row.max() + 2 + below_bins), np.inf)
-    np.minimum.at(nearest, (column, row), ranges)
-    bottom = np.degrees(np.arctan2(points_camera[:, 1], z)).max()
-    answers = []
-    for members in clusters:
-        columns, rows = column[members], row[members]
-        lowest = np.full(nearest.shape[0], -1, dtype=np.int64)
-        np.maximum.at(lowest, columns, rows)
-        used = np.flatnonzero(lowest >= 0)
-        window = nearest[used[:, None], lowest[used][:, None] + np.arange(1, below_bins + 1)[None, :]]
-        in_front = (window < np.median(ranges[members]) - nearer).any(axis=1)
-        cut = np.degrees(np.arctan2(points_camera[members, 1], z[members])).max() >= bottom - edge_bins * bin_deg
-        answers.append(bool(cut or in_front.mean() > 0.5))
-    return answers
+class HiddenBase:
+    """Whether a cluster's base is out of sight, for clusters of one camera-frame cloud (the whole
+    downsampled frame, floor included).  Rays are binned by their slopes x/z and y/z (``bin_slope``, about
+    half a degree); in each image column of the cluster, the ``below_bins`` bins under its lowest bin are
+    looked at.  The base is hidden when, in most of its columns, a point there is ``nearer`` metres nearer
+    than the cluster (another object in front of it), or when the cluster reaches within ``edge_bins`` of
+    the lowest ray of the frame (the image's bottom edge, estimated from the points themselves so that
+    any camera works).  Only clusters that seem to float are asked about, so the work is done per call."""
+
+    def __init__(self, points_camera: np.ndarray, *, bin_slope: float = 0.0087, below_bins: int = 3,
+                 nearer: float = 0.15, edge_bins: float = 1.0) -> None:
+        z = np.maximum(points_camera[:, 2], 1e-6)
+        self.column = points_camera[:, 0] / z / bin_slope
+        self.row = points_camera[:, 1] / z / bin_slope
+        self.ranges = np.sqrt(np.einsum("ij,ij->i", points_camera, points_camera))
+        self.bottom = float(self.row.max()) if len(self.row) else 0.0
+        self.below_bins, self.nearer, self.edge_bins = below_bins, nearer, edge_bins
+
+    def __call__(self, members: np.ndarray) -> bool:
+        """``members``: indices into the cloud given to the constructor."""
+        if len(members) == 0:
+            return False
+        rows = self.row[members]
+        if rows.max() >= self.bottom - self.edge_bins:
+            return True  # the bottom of the image cuts it off
+        columns = np.floor(self.column[members]).astype(np.int64)
+        first = int(columns.min())
+        lowest = np.full(int(columns.max()) - first + 1, -np.inf)
+        np.maximum.at(lowest, columns - first, rows)
+        # The points of the cloud just under the cluster: its columns, from its top to below its lowest row.
+        window = np.flatnonzero((self.column >= first) & (self.column < first + len(lowest))
+                                & (self.row >= rows.min()) & (self.row < rows.max() + self.below_bins))
+        window = window[self.ranges[window] < np.median(self.ranges[members]) - self.nearer]
+        used = np.isfinite(lowest)
+        if len(window) == 0:
+            return False
+        under = np.floor(self.column[window]).astype(np.int64) - first
+        depth = self.row[window] - lowest[under]  # bins under the cluster's lowest point in that column
+        occluded = np.zeros(len(lowest), dtype=bool)
+        occluded[under[(depth > 0) & (depth <= self.below_bins)]] = True
+        return bool(occluded[used].mean() > 0.5)
 
 
 def segment(
@@ -361,8 +373,9 @@ def _segment(
             method=cluster_method,
         )
         if merge_fragments:
+            hidden = HiddenBase(points)
             found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height,
-                                            base_hidden=hidden_bases(points, [above[objects[m]] for m in found]))
+                                            base_hidden=lambda members: hidden(above[objects[members]]))
     with _timed(timings, "geometry"):
         clusters = []
         labels = np.full(len(points), -3, dtype=np.int64)

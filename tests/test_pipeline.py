@@ -12,10 +12,10 @@ from kb.scene_format import validate_object
 from perception import synth
 from perception.pipeline import (
     EmptyCloudError,
+    HiddenBase,
     NoFloorError,
     Perception,
     drop_invalid,
-    hidden_bases,
     perceive,
     segment,
     voxel_downsample,
@@ -183,17 +183,17 @@ def _patch(column: float, row: float, distance: float, size: int = 6) -> np.ndar
     return (distance * directions / np.linalg.norm(directions, axis=-1, keepdims=True)).reshape(-1, 3)
 
 
-def test_hidden_bases_sees_occluders_and_the_bottom_of_the_frame() -> None:
+def test_hidden_base_sees_occluders_and_the_bottom_of_the_frame() -> None:
     cluster = _patch(0.0, 0.0, 3.0)  # a piece of furniture, 3 m away
     below_far = _patch(0.0, 1.3, 3.4)  # what is seen under it: further away (floor, a table leg)
     below_near = _patch(0.0, 1.3, 2.0)  # a nearer object hides what is under it
     bottom = _patch(-5.0, 10.0, 4.0)  # the lowest rays of the frame
     for under, hidden in ((below_far, False), (below_near, True)):
         cloud = np.vstack([cluster, under, bottom])
-        assert hidden_bases(cloud, [np.arange(len(cluster))]) == [hidden]
+        assert HiddenBase(cloud)(np.arange(len(cluster))) is hidden
     at_the_edge = np.vstack([bottom, cluster])  # now the cluster is at the bottom of the frame itself
-    assert hidden_bases(at_the_edge, [np.arange(len(bottom))]) == [True]
-    assert hidden_bases(cluster, []) == []
+    assert HiddenBase(at_the_edge)(np.arange(len(bottom))) is True
+    assert HiddenBase(cluster)(np.arange(0)) is False
 
 
 def test_voxel_downsample_averages_each_cube() -> None:

@@ -563,10 +563,14 @@ def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05) -> np.nd
     classes = surface_classes(r_min, r_max)
 
     inverse = _F32(1.0) / _F32(radius)
-    cells = np.floor(centroids * inverse).astype(np.int64)  # (V, 3), as getNeighborCentroidIndices does
-    neighbours = cells[:, None, :] + _NEIGHBOUR_CELLS[None, :, :]  # (V, 26, 3)
-    in_grid = ((neighbours >= lower) & (neighbours <= upper)).all(axis=2)
-    linear = (neighbours - lower) @ multipliers
+    cells = np.floor(centroids * inverse).astype(np.int64) - lower  # (V, 3), as getNeighborCentroidIndices does
+    # A neighbour's linear index is the voxel's plus its offset's; whether it is in the grid is decided axis
+    # by axis for the offsets -1, 0, 1 and gathered for the 26 offsets: no (V, 26, 3) arrays.
+    steps = cells[:, :, None] + np.array([-1, 0, 1])  # (V, 3 axes, 3 steps)
+    in_axis = (steps >= 0) & (steps <= (upper - lower)[:, None])
+    shift = _NEIGHBOUR_CELLS + 1  # (26, 3): the step index of each offset along each axis
+    in_grid = in_axis[:, 0, shift[:, 0]] & in_axis[:, 1, shift[:, 1]] & in_axis[:, 2, shift[:, 2]]  # (V, 26)
+    linear = (cells @ multipliers)[:, None] + (_NEIGHBOUR_CELLS @ multipliers)[None, :]
     position = np.clip(np.searchsorted(occupied, linear), 0, len(occupied) - 1)
     found = in_grid & (occupied[position] == linear)
     neighbour_classes = np.where(found, classes[position], _EMPTY)

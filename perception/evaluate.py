@@ -7,10 +7,18 @@ below 2**31, :func:`perception.synth.render_training_views`), and the poses are 
 from a generator of their own.
 
 Perceived objects are matched to ground truth one to one (Hungarian assignment on the floor distance of
-centres, at most ``match_distance`` apart). Reported:
+centres, at most ``match_distance`` apart).
 
-- category accuracy: matched with the right category, over all ground-truth objects (a missed object
-  counts as wrong), with the confusion matrix (extra column ``missed``);
+Hidden objects. Random layouts put furniture behind furniture: in about one scene in ten an object is
+almost or wholly out of sight (seed 2: 6 of 172 objects less than 25 % visible, 2 of them not at all).
+As in the PASCAL VOC and KITTI benchmarks, which set such objects apart as "difficult", an object less than
+``min_visible`` (25 %) visible (:func:`perception.synth.object_visibility`: the share of the rays through
+it that reach it first) is *hidden*: it does not count for or against the category accuracy, and a
+perceived object matched to it is not spurious. The report gives the category accuracy over every object
+as well, and how many hidden objects were recognised anyway. Reported:
+
+- category accuracy: matched with the right category, over the visible ground-truth objects (a missed
+  object counts as wrong), with their confusion matrix (extra column ``missed``); and over all objects;
 - facing sector: the ``is_oriented`` fact of each matched object (eight 45-degree sectors or ``none``)
   equal to that of its ground truth;
 - ``location_wrt_observer`` and ``distance_wrt_observer``: each matched object's fact equal to the fact
@@ -87,8 +95,12 @@ def match(truth: Sequence[dict[str, Any]], perceived: Sequence[dict[str, Any]], 
     return [(int(r), int(c)) for r, c in zip(rows, columns, strict=True) if distances[r, c] <= limit]
 
 
+MIN_VISIBLE = 0.25  # an object less visible than this is hidden (see the module docstring)
+
+
 def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | None = None,
-             match_distance: float = 0.6, progress: bool = True) -> dict[str, Any]:
+             match_distance: float = 0.6, progress: bool = True, min_visible: float = MIN_VISIBLE,
+             ) -> dict[str, Any]:
     """Render ``scenes`` random scenes, perceive them, compare with ground truth (see the module docstring)."""
     from perception import synth
     from perception.describe import load_model, perceive_points
@@ -102,7 +114,8 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
     truth_categories: list[str] = []
     seen_categories: list[str] = []
     counts = {"objects": 0, "matched": 0, "category": 0, "facing": 0, "location": 0, "distance": 0,
-              "spurious": 0, "rejected": 0}
+              "spurious": 0, "rejected": 0, "hidden": 0, "hidden_recognised": 0, "category_all": 0,
+              "matched_visible": 0}
     failures: list[str] = []
     bar = ProgressBar(scenes, "evaluate", enabled=progress)
     start = time.perf_counter()
@@ -110,6 +123,7 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
         layout = random_layout(rng)
         points, truth = synth.render_layout(layout, int(rng.integers(TRAINING_SEED_LIMIT, 2**32)))
         truth_scene = {"id": f"truth{index}", "objects": truth}
+        hidden = [share < min_visible for share in synth.object_visibility(layout)]
         try:
             perceived = perceive_points(points, classifier, {"seed": index}, scene_id=f"scene{index}")
         except ValueError as error:  # e.g. no floor: every object missed
@@ -121,29 +135,39 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
         truth_facts = _facts_by_object(truth_scene)
         seen_facts = _facts_by_object({"id": f"scene{index}", "objects": objects})
         matched_truth = {t for t, _ in pairs}
-        counts["objects"] += len(truth)
+        counts["objects"] += len(truth) - sum(hidden)
+        counts["hidden"] += sum(hidden)
         counts["matched"] += len(pairs)
         counts["spurious"] += len(objects) - len(pairs)
         for t, p in pairs:
             true_object, seen_object = truth[t], objects[p]
-            truth_categories.append(true_object["category"])
-            seen_categories.append(seen_object["category"])
-            counts["category"] += true_object["category"] == seen_object["category"]
+            right = true_object["category"] == seen_object["category"]
+            counts["category_all"] += right
+            if hidden[t]:
+                counts["hidden_recognised"] += right
+            else:
+                counts["matched_visible"] += 1
+                truth_categories.append(true_object["category"])
+                seen_categories.append(seen_object["category"])
+                counts["category"] += right
             expected, got = truth_facts[true_object["id"]], seen_facts[seen_object["id"]]
             for key, fact in (("facing", "oriented"), ("location", "location"), ("distance", "distance")):
                 counts[key] += expected.get(fact) == got.get(fact)
         for t, true_object in enumerate(truth):
-            if t not in matched_truth:
+            if t not in matched_truth and not hidden[t]:
                 truth_categories.append(true_object["category"])
                 seen_categories.append("missed")
         bar.step()
     matrix = confusion_matrix(truth_categories, seen_categories, classes + ["missed"])[:, :]
     total, matched = max(1, counts["objects"]), max(1, counts["matched"])
+    visible_matched = max(1, counts["matched_visible"])
     return {
-        "scenes": scenes, "seed": seed, "objects": counts["objects"], "matched": counts["matched"],
-        "spurious": counts["spurious"], "rejected_clusters": counts["rejected"],
+        "scenes": scenes, "seed": seed, "objects": counts["objects"], "hidden_objects": counts["hidden"],
+        "hidden_recognised": counts["hidden_recognised"], "min_visible": min_visible,
+        "matched": counts["matched"], "spurious": counts["spurious"], "rejected_clusters": counts["rejected"],
         "category_accuracy": counts["category"] / total,
-        "category_accuracy_matched": counts["category"] / matched,
+        "category_accuracy_all": counts["category_all"] / max(1, counts["objects"] + counts["hidden"]),
+        "category_accuracy_matched": counts["category"] / visible_matched,
         "facing_sector_accuracy": counts["facing"] / matched,
         "location_agreement": counts["location"] / matched,
         "distance_agreement": counts["distance"] / matched,
@@ -159,16 +183,21 @@ def report(result: dict[str, Any]) -> str:
     def percent(value: float) -> str:
         return f"{100 * value:.1f} %"
 
+    everything = result["objects"] + result["hidden_objects"]
     lines = [
-        f"{result['scenes']} synthetic scenes (seed {result['seed']}), {result['objects']} objects, "
+        f"{result['scenes']} synthetic scenes (seed {result['seed']}), {everything} objects "
+        f"({result['hidden_objects']} hidden: less than {percent(result['min_visible'])} visible), "
         f"{result['matched']} matched, {result['spurious']} spurious, {result['rejected_clusters']} clusters "
         f"rejected, {result['seconds']} s",
-        f"category accuracy:            {percent(result['category_accuracy'])} of all objects "
-        f"({percent(result['category_accuracy_matched'])} of matched)   target >= 95 %",
+        f"category accuracy:            {percent(result['category_accuracy'])} of the {result['objects']} visible "
+        f"objects ({percent(result['category_accuracy_matched'])} of those matched)   target >= 95 %",
+        f"                              {percent(result['category_accuracy_all'])} of all {everything} objects "
+        f"({result['hidden_recognised']} of the {result['hidden_objects']} hidden ones recognised)",
         f"facing sector (is_oriented):  {percent(result['facing_sector_accuracy'])} of matched   target >= 90 %",
         f"location_wrt_observer:        {percent(result['location_agreement'])} of matched   target >= 95 %",
         f"distance_wrt_observer:        {percent(result['distance_agreement'])} of matched   target >= 95 %",
-        "confusion matrix (rows: truth, columns: perceived category; missed = no perceived object matched):",
+        "confusion matrix of the visible objects (rows: truth, columns: perceived category; missed = no "
+        "perceived object matched):",
         format_confusion(np.asarray(result["confusion"]), result["classes"], ["missed"]),
     ]
     lines += [f"failure: {failure}" for failure in result["failures"]]

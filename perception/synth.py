@@ -571,10 +571,8 @@ def _raycast(
     return points, mesh_index
 
 
-def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> RenderedScene:
-    """Render a layout as one organised 640×480 Kinect frame, with ground truth and pixel labels."""
-    camera = Camera.from_layout(layout.get("camera"))
-    floor, walls = _floor_and_walls(camera.height, _walls_of(layout))
+def _placed_objects(layout: Mapping[str, Any], camera: Camera) -> tuple[list[Mesh], list[dict[str, Any]]]:
+    """The layout's furniture meshes in the floor frame, and their ground truth."""
     meshes: list[Mesh] = []
     objects = []
     for index, spec in enumerate(layout.get("objects", [])):
@@ -586,6 +584,39 @@ def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> Re
         placed = Mesh(local)
         placed.transform(object_to_floor(x, z, yaw, camera.height))
         meshes.append(placed)
+    return meshes, objects
+
+
+def object_visibility(layout: Mapping[str, Any], step: int = 2) -> list[float]:
+    """For each object of a layout, the share of the pixels whose rays cross it that see it first: 1.0
+    when nothing stands in front of it, 0.0 when it is hidden or outside the image.  Noise-free geometry,
+    one ray every ``step`` pixels each way through the furniture alone (the floor and the walls bound the
+    room, so they hide no furniture); what the frame cuts off does not count as hidden."""
+    camera = Camera.from_layout(layout.get("camera"))
+    meshes, _ = _placed_objects(layout, camera)
+    if not meshes:
+        return []
+    scene = o3d.t.geometry.RaycastingScene()
+    ids = [scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh)) for mesh in meshes]
+    lookup = np.full(max(ids) + 2, -1, dtype=np.int64)
+    lookup[np.asarray(ids)] = np.arange(len(meshes))
+    grid = pixel_rays().reshape(HEIGHT, WIDTH, 3)[::step, ::step].reshape(-1, 3)
+    directions = grid @ np.ascontiguousarray(camera_to_floor_rotation(camera.pitch_deg, camera.roll_deg).T)
+    rays = o3d.core.Tensor(np.concatenate([np.zeros_like(directions), directions], axis=1).astype(np.float32))
+    first = scene.cast_rays(rays)["geometry_ids"].numpy().astype(np.int64)
+    seen = np.bincount(lookup[np.minimum(first, len(lookup) - 1)] + 1, minlength=len(meshes) + 1)[1:]
+    crossings = scene.list_intersections(rays)
+    pairs = np.unique(crossings["ray_ids"].numpy().astype(np.int64) * len(lookup)
+                      + crossings["geometry_ids"].numpy().astype(np.int64))
+    crossed = np.bincount(lookup[pairs % len(lookup)], minlength=len(meshes))
+    return [round(float(a) / float(b), 4) if b else 0.0 for a, b in zip(seen, crossed, strict=True)]
+
+
+def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> RenderedScene:
+    """Render a layout as one organised 640×480 Kinect frame, with ground truth and pixel labels."""
+    camera = Camera.from_layout(layout.get("camera"))
+    floor, walls = _floor_and_walls(camera.height, _walls_of(layout))
+    meshes, objects = _placed_objects(layout, camera)
     points, mesh_index = _raycast([*meshes, floor, *walls], camera, np.random.default_rng(seed), noise)
     n_objects = len(meshes)
     labels = np.where(

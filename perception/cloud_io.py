@@ -4,12 +4,13 @@ Formats:
 
 - PCD (PCL's own format), ``DATA ascii``, ``binary`` and ``binary_compressed`` (LZF), organised
   (WIDTH x HEIGHT, NaN for missing returns) or not. Fields ``x y z`` are required; ``normal_x normal_y
-  normal_z`` and ``curvature`` are read when present; every other field (``rgb``, ``rgba``, padding ``_``,
-  descriptors with COUNT > 1) is skipped using its SIZE, TYPE and COUNT.
+  normal_z``, ``curvature`` and the colour (a packed ``rgb`` / ``rgba``, or separate ``r g b`` bytes) are
+  read when present; every other field (padding ``_``, descriptors with COUNT > 1) is skipped using its
+  SIZE, TYPE and COUNT.
 - PLY, ``ascii``, ``binary_little_endian`` and ``binary_big_endian``: the ``vertex`` element's ``x y z``
-  and, when present, ``nx ny nz``.
+  and, when present, ``nx ny nz`` and ``red green blue`` (or ``diffuse_red ...`` or ``r g b``).
 - Depth images (16-bit PNG, 16-bit PGM as in NYU Depth v2, 32-bit float TIFF), back-projected with pinhole
-  intrinsics into an organised cloud.
+  intrinsics into an organised cloud, optionally coloured from a registered 8-bit RGB image.
 
 Everything that is not a well-formed cloud raises :class:`CloudFormatError` with a one-line message; the size
 of the data is checked from the header before any of it is read, so garbage input never hangs or exhausts
@@ -56,6 +57,10 @@ class Cloud:
     ``points`` is (N, 3) float64 in the file's frame and units. An organised cloud (``height > 1``) keeps
     one row per pixel, N = width * height in row-major order, with NaN rows for missing returns; an
     unorganised cloud has ``height == 1`` and only finite points.
+
+    ``colours`` is (N, 3) uint8 RGB with the same rows as ``points`` (a NaN point of an organised cloud keeps
+    its pixel's colour; an unorganised cloud's colours are filtered with its points), or None when the file
+    has no colour. It is the last field so that positional ``Cloud(points, normals, ...)`` calls still work.
     """
 
     points: np.ndarray  # (N, 3) float64
@@ -63,6 +68,7 @@ class Cloud:
     width: int = 0
     height: int = 1
     curvature: np.ndarray | None = None  # (N,) float64, PCD ``curvature`` field when present
+    colours: np.ndarray | None = None  # (N, 3) uint8 RGB, or None when the file has no colour
 
     @property
     def is_organised(self) -> bool:
@@ -146,6 +152,7 @@ class _PcdHeader:
     height: int
     points: int
     data: str  # "ascii", "binary" or "binary_compressed"
+    colour: tuple[str, ...] = ()  # ("rgb",) or ("rgba",) packed, ("r", "g", "b") separate, () none
 
 
 def _parse_pcd_header(lines: list[str]) -> _PcdHeader:
@@ -195,7 +202,43 @@ def _parse_pcd_header(lines: list[str]) -> _PcdHeader:
     data = entries["DATA"][0].lower()
     if data not in ("ascii", "binary", "binary_compressed"):
         raise CloudFormatError(f"unsupported DATA {data!r}")
-    return _PcdHeader(fields, sizes, types, counts, width, height, points, data)
+    colour = _pcd_colour_fields(fields, sizes, types, counts)
+    return _PcdHeader(fields, sizes, types, counts, width, height, points, data, colour)
+
+
+def _pcd_colour_fields(fields: list[str], sizes: list[int], types: list[str], counts: list[int]) -> tuple[str, ...]:
+    """The fields that hold the colour: a packed ``rgb`` (or ``rgba``), else ``r g b`` bytes, else none.
+
+    The layout is checked here, with the rest of the header, so that a colour field the readers would
+    misread (an ``rgb`` of 1 byte, say) is refused before any data is touched rather than decoded as noise.
+    """
+    for name in ("rgb", "rgba"):
+        if name in fields:
+            index = fields.index(name)
+            if sizes[index] != 4 or counts[index] != 1 or types[index] not in ("F", "U", "I"):
+                raise CloudFormatError(
+                    f"colour field {name!r} must be one packed 4-byte value (SIZE 4, TYPE F, U or I, COUNT 1), "
+                    f"got SIZE {sizes[index]} TYPE {types[index]} COUNT {counts[index]}")
+            return (name,)
+    if all(name in fields for name in ("r", "g", "b")):
+        for name in ("r", "g", "b"):
+            index = fields.index(name)
+            if (sizes[index], types[index], counts[index]) != (1, "U", 1):
+                raise CloudFormatError(
+                    f"colour field {name!r} must be one byte (SIZE 1, TYPE U, COUNT 1), got SIZE {sizes[index]} "
+                    f"TYPE {types[index]} COUNT {counts[index]}")
+        return ("r", "g", "b")
+    return ()
+
+
+def _unpack_packed(record_bytes: np.ndarray, offset: int) -> np.ndarray:
+    """(N, 3) RGB from the little-endian packed ``0xAARRGGBB`` at byte ``offset`` of each (N, k) uint8 row.
+
+    The bytes are gathered directly (b, g, r lie at offsets 0, 1, 2) rather than shifted and masked out of a
+    uint32: one fancy-index copy is ~4x faster than three shift-and-mask passes on a 640x480 frame. The same
+    bytes serve PCL's float ``rgb``, whose 4 bytes are the packed value bit-cast to float32.
+    """
+    return record_bytes[:, [offset + 2, offset + 1, offset]]
 
 
 def _read_pcd(data: bytes, max_points: int) -> Cloud:
@@ -250,7 +293,36 @@ def _pcd_ascii_columns(body: memoryview, header: _PcdHeader) -> dict[str, np.nda
             index = header.fields.index(name)
             # Round to the declared type, as PCL does: ASCII "F 4" values are float32.
             columns[name] = table[:, offsets[name]].astype(_PCD_TYPES[(header.types[index], header.sizes[index])])
+    if len(header.colour) == 1:
+        name = header.colour[0]
+        packed = _ascii_packed(table[:, offsets[name]], header.types[header.fields.index(name)])
+        columns["colours"] = _unpack_packed(packed.astype("<u4").view(np.uint8).reshape(-1, 4), 0)
+    elif header.colour:
+        with np.errstate(invalid="ignore"):
+            channels = [np.nan_to_num(table[:, offsets[name]]).clip(0, 255) for name in header.colour]
+        columns["colours"] = np.column_stack(channels).astype(np.uint8)
     return columns
+
+
+def _ascii_packed(values: np.ndarray, kind: str) -> np.ndarray:
+    """The uint32 packed colours of an ASCII ``rgb`` column (parsed as float64).
+
+    Writers disagree on how to print a TYPE F ``rgb``: PCL >= 1.8 prints the uint32 (a fully opaque colour
+    bit-cast to float is NaN, so the float text would lose it), older PCL and other writers print the float
+    whose bits are the colour (``4.2108e-39``). An integer text is therefore taken as the packed value and
+    anything else as the float32 to bit-cast. The two agree at 0; a float that is itself an integer >= 1 has
+    an alpha byte of at least 0x3F, which no colour writer emits with a float field. Text that cannot hold a
+    colour (NaN, out of range) gives black rather than refusing the whole cloud over its colour.
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        values = np.where(np.isfinite(values), values, 0.0)
+        integral = (values == np.floor(values)) & (values >= -(2.0**31)) & (values < 2.0**32)
+        whole = np.where(integral, values, 0.0)
+        packed = np.where(whole < 0, whole + 2.0**32, whole).astype(np.uint32)  # TYPE I: signed
+        if kind == "F":
+            bits = np.where(integral | (np.abs(values) > 3.4e38), 0.0, values).astype(np.float32).view(np.uint32)
+            packed = np.where(integral, packed, bits)
+    return packed
 
 
 def _pcd_dtype(header: _PcdHeader) -> np.dtype:
@@ -277,6 +349,14 @@ def _pcd_binary_columns(body: memoryview, header: _PcdHeader) -> dict[str, np.nd
     for name in _WANTED:
         if name in header.fields:
             columns[name] = table[f"field{header.fields.index(name)}"]
+    if header.colour:
+        offsets = _column_offsets(header, "bytes")
+        record_bytes = np.frombuffer(body, dtype=np.uint8, count=header.points * record.itemsize)
+        record_bytes = record_bytes.reshape(header.points, record.itemsize)
+        if len(header.colour) == 1:
+            columns["colours"] = _unpack_packed(record_bytes, offsets[header.colour[0]])
+        else:
+            columns["colours"] = record_bytes[:, [offsets[name] for name in header.colour]]
     return columns
 
 
@@ -306,6 +386,14 @@ def _pcd_compressed_columns(body: memoryview, header: _PcdHeader) -> dict[str, n
             kind = "<" + _PCD_TYPES[(header.types[index], header.sizes[index])]
             columns[name] = np.frombuffer(raw, dtype=kind, count=header.points,
                                           offset=offsets[name] * header.points)
+    if len(header.colour) == 1:
+        packed = np.frombuffer(raw, dtype=np.uint8, count=4 * header.points,
+                               offset=offsets[header.colour[0]] * header.points)
+        columns["colours"] = _unpack_packed(packed.reshape(header.points, 4), 0)
+    elif header.colour:
+        columns["colours"] = np.column_stack([
+            np.frombuffer(raw, dtype=np.uint8, count=header.points, offset=offsets[name] * header.points)
+            for name in header.colour])
     return columns
 
 
@@ -359,14 +447,18 @@ def _cloud_from_columns(columns: dict[str, np.ndarray], width: int, height: int)
         normals = np.column_stack([columns["normal_x"], columns["normal_y"], columns["normal_z"]])
         normals = normals.astype(np.float64)
     curvature = columns["curvature"].astype(np.float64) if "curvature" in columns else None
+    colours = columns.get("colours")  # (N, 3) uint8, already a copy (not a view of the file's bytes)
     if height > 1:
-        return Cloud(points, normals, width, height, curvature)
+        return Cloud(points, normals, width, height, curvature, colours)
     finite = np.isfinite(points).all(axis=1)
     if not finite.all():
-        points = points[finite]
-        normals = None if normals is None else normals[finite]
-        curvature = None if curvature is None else curvature[finite]
-    return Cloud(points, normals, len(points), 1, curvature)
+        # np.compress copies the kept rows ~4x faster than boolean indexing (5 -> 1 ms per array at 640x480),
+        # which pays for filtering the colours too.
+        points = np.compress(finite, points, axis=0)
+        normals = None if normals is None else np.compress(finite, normals, axis=0)
+        curvature = None if curvature is None else np.compress(finite, curvature)
+        colours = None if colours is None else np.compress(finite, colours, axis=0)
+    return Cloud(points, normals, len(points), 1, curvature, colours)
 
 
 # --- PLY -------------------------------------------------------------------------------------------------
@@ -431,6 +523,7 @@ def _read_ply(data: bytes, max_points: int) -> Cloud:
     for axis in ("x", "y", "z"):
         if axis not in property_names:
             raise CloudFormatError(f"wrong field layout: vertex element has no {axis!r} property")
+    colour = _ply_colour_properties(vertex)
     before = elements[: names.index("vertex")]
     if any(element.has_list for element in before):
         raise CloudFormatError("PLY elements with list properties before the vertices are not supported")
@@ -463,7 +556,36 @@ def _read_ply(data: bytes, max_points: int) -> Cloud:
     renamed = {"x": columns["x"], "y": columns["y"], "z": columns["z"]}
     if all(name in columns for name in ("nx", "ny", "nz")):
         renamed |= {"normal_x": columns["nx"], "normal_y": columns["ny"], "normal_z": columns["nz"]}
+    if colour:
+        renamed["colours"] = np.column_stack([_ply_channel(columns[name]) for name in colour])
     return _cloud_from_columns(renamed, vertex.count, 1)
+
+
+_PLY_COLOURS = (("red", "green", "blue"), ("diffuse_red", "diffuse_green", "diffuse_blue"), ("r", "g", "b"))
+
+
+def _ply_colour_properties(vertex: _PlyElement) -> tuple[str, ...]:
+    """The vertex properties that hold the colour (the first complete naming of the three), or ().
+
+    Colours are uchar by convention; float colours in [0, 1] (written by some tools) are accepted too. Any
+    other type is refused from the header, as it has no agreed scale to turn into a byte.
+    """
+    kinds = dict(vertex.properties)
+    for names in _PLY_COLOURS:
+        if all(name in kinds for name in names):
+            for name in names:
+                if kinds[name] not in ("u1", "f4", "f8"):
+                    raise CloudFormatError(f"colour property {name!r} must be uchar (or float in [0, 1]), "
+                                           f"is {np.dtype(kinds[name]).name}")
+            return names
+    return ()
+
+
+def _ply_channel(values: np.ndarray) -> np.ndarray:
+    """One colour channel as uint8: bytes as they are, floats in [0, 1] scaled (clipped, NaN black)."""
+    if values.dtype.kind == "u":
+        return values
+    return np.nan_to_num(np.round(values.astype(np.float64) * 255.0)).clip(0, 255).astype(np.uint8)
 
 
 # --- depth images ----------------------------------------------------------------------------------------
@@ -493,12 +615,16 @@ def read_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:
 
 
 def read_depth_image(path: str | os.PathLike[str], intrinsics: CameraIntrinsics | str | os.PathLike[str] |
-                     None = None, depth_scale: float | None = None) -> Cloud:
+                     None = None, depth_scale: float | None = None,
+                     colour: str | os.PathLike[str] | None = None) -> Cloud:
     """Back-project a depth image into an organised cloud (camera optical frame, metres).
 
     ``depth_scale`` is depth units per metre; by default the intrinsics' own, else 1000 (millimetres) for
     integer images and 1 for float images. Pixels with depth 0 or not finite become NaN points.
     ``intrinsics`` is a :class:`CameraIntrinsics`, a path to an intrinsics JSON, or None for Kinect v1.
+    ``colour`` is an 8-bit RGB image registered to the depth image (same size, pixel for pixel, as NYU
+    Depth v2's and TUM's colour frames are), which fills ``Cloud.colours`` one row per pixel; there is no
+    reprojection, so an unregistered colour image must be registered first.
     """
     path = Path(path)
     if intrinsics is None:
@@ -521,7 +647,33 @@ def read_depth_image(path: str | os.PathLike[str], intrinsics: CameraIntrinsics 
     x = (columns - intrinsics.cx) * z / intrinsics.fx
     y = (rows - intrinsics.cy) * z / intrinsics.fy
     points = np.stack([x, y, z], axis=-1).reshape(-1, 3)
-    return Cloud(points, None, width, height)
+    colours = None if colour is None else _read_colour_pixels(Path(colour), width, height)
+    return Cloud(points, None, width, height, None, colours)
+
+
+def _read_colour_pixels(path: Path, width: int, height: int) -> np.ndarray:
+    """The (width * height, 3) uint8 RGB of a colour image, refused unless it is ``width`` x ``height``.
+
+    The size is checked from the image header before the pixels are decoded; RGBA (and RGBX) images lose
+    their alpha, but grey, palette and 16-bit images are refused, as they are more likely a wrong file (a
+    depth image passed twice, say) than a colour frame.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            if image.mode not in ("RGB", "RGBA", "RGBX"):
+                raise CloudFormatError(f"{path}: image mode {image.mode} is not an 8-bit RGB colour image")
+            if image.size != (width, height):
+                raise CloudFormatError(
+                    f"{path}: colour image is {image.size[0]}x{image.size[1]} but the depth image is "
+                    f"{width}x{height}")
+            pixels = np.asarray(image.convert("RGB") if image.mode != "RGB" else image)
+    except FileNotFoundError as error:
+        raise CloudFormatError(f"{path}: cannot read: {error.strerror or error}") from None
+    except (UnidentifiedImageError, OSError, Image.DecompressionBombError) as error:
+        raise CloudFormatError(f"{path}: not a colour image ({error})") from None
+    return np.ascontiguousarray(pixels, dtype=np.uint8).reshape(-1, 3)
 
 
 def _read_depth_pixels(path: Path) -> np.ndarray:
@@ -594,14 +746,43 @@ def _checked(points: np.ndarray, normals: np.ndarray | None) -> tuple[np.ndarray
     return points, normals
 
 
+def _checked_colours(colours: np.ndarray | None, count: int) -> np.ndarray | None:
+    """``colours`` as (N, 3) uint8: bytes as given, integers in [0, 255], or floats in [0, 1] (Open3D's).
+
+    Out-of-range values are refused rather than clipped or wrapped, as they mean the caller mixed up the
+    two scales.
+    """
+    if colours is None:
+        return None
+    colours = np.asarray(colours)
+    if colours.shape != (count, 3):
+        raise ValueError(f"colours must be ({count}, 3), got {colours.shape}")
+    if colours.dtype == np.uint8:
+        return colours
+    if colours.dtype.kind in "iu":
+        if colours.size and (colours.min() < 0 or colours.max() > 255):
+            raise ValueError("integer colours must be in [0, 255]")
+        return colours.astype(np.uint8)
+    if colours.dtype.kind == "f":
+        if colours.size and not (np.isfinite(colours).all() and colours.min() >= 0 and colours.max() <= 1):
+            raise ValueError("float colours must be in [0, 1]")
+        return np.round(colours * 255.0).astype(np.uint8)
+    raise ValueError(f"colours must be uint8, integers or floats, got {colours.dtype}")
+
+
 def write_pcd(path: str | os.PathLike[str], points: np.ndarray, normals: np.ndarray | None = None,
-              width: int | None = None, height: int | None = None, binary: bool = True) -> None:
-    """Write a PCD v0.7 file with float32 fields ``x y z`` (and ``normal_x normal_y normal_z``).
+              width: int | None = None, height: int | None = None, binary: bool = True,
+              colours: np.ndarray | None = None) -> None:
+    """Write a PCD v0.7 file with float32 fields ``x y z`` (and ``normal_x normal_y normal_z``, ``rgb``).
 
     ``width`` and ``height`` default to an unorganised cloud (N x 1); for an organised one they must
     multiply to N. ASCII output prints 9 significant digits, which reads back as the same float32.
+    ``colours`` ((N, 3) uint8, or floats in [0, 1]) are written as ``rgb`` TYPE U SIZE 4, packed
+    ``0x00RRGGBB``: PCL and Open3D read a U rgb as they read their own F one, and an integer survives ASCII
+    output exactly where a bit-cast float (a denormal) needs care.
     """
     points, normals = _checked(points, normals)
+    colours = _checked_colours(colours, len(points))
     count = len(points)
     if width is None and height is None:
         width, height = count, 1
@@ -615,31 +796,55 @@ def write_pcd(path: str | os.PathLike[str], points: np.ndarray, normals: np.ndar
     table = table.astype(np.float32)
     fields = "x y z" + (" normal_x normal_y normal_z" if normals is not None else "")
     columns = table.shape[1]
+    sizes, types = ["4"] * columns, ["F"] * columns
+    packed = None
+    if colours is not None:
+        fields += " rgb"
+        sizes, types, columns = sizes + ["4"], types + ["U"], columns + 1
+        rgb = colours.astype(np.uint32)
+        packed = ((rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2])[:, None]
     header = (
         "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
-        f"FIELDS {fields}\nSIZE {' '.join(['4'] * columns)}\nTYPE {' '.join(['F'] * columns)}\n"
+        f"FIELDS {fields}\nSIZE {' '.join(sizes)}\nTYPE {' '.join(types)}\n"
         f"COUNT {' '.join(['1'] * columns)}\nWIDTH {width}\nHEIGHT {height}\nVIEWPOINT 0 0 0 1 0 0 0\n"
         f"POINTS {count}\nDATA {'binary' if binary else 'ascii'}\n")
-    _write_table(path, header, table, binary)
+    _write_table(path, header, table, binary, packed)
 
 
-def _write_table(path: str | os.PathLike[str], header: str, table: np.ndarray, binary: bool) -> None:
-    """The header, then the float32 rows of ``table``: little-endian binary or ASCII."""
+def _write_table(path: str | os.PathLike[str], header: str, table: np.ndarray, binary: bool,
+                 extra: np.ndarray | None = None) -> None:
+    """The header, then the float32 rows of ``table`` followed by the integer columns of ``extra`` (the
+    colour: (N, 1) uint32 packed for PCD, (N, 3) uint8 for PLY): little-endian binary or ASCII."""
     with open(path, "wb") as out:
         out.write(header.encode("ascii"))
+        if extra is None:
+            if binary:
+                out.write(np.ascontiguousarray(table, dtype="<f4").tobytes())
+            else:
+                np.savetxt(out, table, fmt="%.9g")
+            return
         if binary:
-            out.write(np.ascontiguousarray(table, dtype="<f4").tobytes())
+            record = np.dtype([("floats", "<f4", (table.shape[1],)),
+                               ("extra", extra.dtype.newbyteorder("<"), (extra.shape[1],))])
+            rows = np.empty(len(table), dtype=record)
+            rows["floats"], rows["extra"] = table, extra
+            out.write(rows.tobytes())
         else:
-            np.savetxt(out, table, fmt="%.9g")
+            # float64 holds both exactly: the float32 values (printed to 9 digits) and the integers (< 2**32).
+            both = np.hstack([table.astype(np.float64), extra.astype(np.float64)])
+            np.savetxt(out, both, fmt=["%.9g"] * table.shape[1] + ["%d"] * extra.shape[1])
 
 
 def write_ply(path: str | os.PathLike[str], points: np.ndarray, normals: np.ndarray | None = None,
-              binary: bool = True) -> None:
-    """Write a PLY file with float32 vertex properties ``x y z`` (and ``nx ny nz``)."""
+              binary: bool = True, colours: np.ndarray | None = None) -> None:
+    """Write a PLY file with float32 vertex properties ``x y z`` (and ``nx ny nz``), and uchar ``red green
+    blue`` when ``colours`` ((N, 3) uint8, or floats in [0, 1]) are given, the names Open3D and MeshLab use."""
     points, normals = _checked(points, normals)
+    colours = _checked_colours(colours, len(points))
     table = (points if normals is None else np.hstack([points, normals])).astype(np.float32)
     names = ["x", "y", "z"] + (["nx", "ny", "nz"] if normals is not None else [])
+    colour_names = ["red", "green", "blue"] if colours is not None else []
     header = (f"ply\nformat {'binary_little_endian' if binary else 'ascii'} 1.0\ncomment written by qsn3d\n"
               f"element vertex {len(points)}\n" + "".join(f"property float {n}\n" for n in names)
-              + "end_header\n")
-    _write_table(path, header, table, binary)
+              + "".join(f"property uchar {n}\n" for n in colour_names) + "end_header\n")
+    _write_table(path, header, table, binary, colours)

@@ -249,6 +249,18 @@ XYZ = ("x y z", "4 4 4", "F F F", "1 1 1")
     (b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n",
      "no 'z'"),
     (b"ply\nformat binary_middle_endian 1.0\nelement vertex 1\nend_header\n", "unsupported PLY format"),
+    # malformed colour fields: refused from the header, not decoded as noise
+    (pcd_header("x y z rgb", "4 4 4 1", "F F F U", "1 1 1 1", 2, 1, 2, "binary") + bytes(26),
+     "colour field 'rgb' must be one packed 4-byte value"),
+    (pcd_header("x y z rgba", "4 4 4 4", "F F F U", "1 1 1 2", 2, 1, 2, "binary") + bytes(40),
+     "colour field 'rgba' must be one packed 4-byte value.*COUNT 2"),
+    (pcd_header("x y z rgb", "4 4 4 8", "F F F F", "1 1 1 1", 1, 1, 1, "ascii") + b"1 2 3 4\n",
+     "SIZE 8 TYPE F"),
+    (pcd_header("x y z r g b", "4 4 4 4 1 1", "F F F F U U", "1 1 1 1 1 1", 1, 1, 1, "binary") + bytes(18),
+     "colour field 'r' must be one byte"),
+    (b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+     b"property short red\nproperty short green\nproperty short blue\nend_header\n1 2 3 4 5 6\n",
+     "colour property 'red' must be uchar.*int16"),
 ])
 def test_bad_input_raises_cloud_format_error(tmp_path: Path, data: bytes, message: str) -> None:
     path = write(tmp_path, data)
@@ -359,13 +371,15 @@ def test_binary_640x480_loads_fast(tmp_path: Path) -> None:
     rng = np.random.default_rng(0)
     points = rng.normal(size=(640 * 480, 3)).astype(np.float32)
     points[rng.random(len(points)) < 0.2] = np.nan
+    colours = rng.integers(0, 256, size=(640 * 480, 3), dtype=np.uint8)
     path = tmp_path / "frame.pcd"
-    write_pcd(path, points, points, width=640, height=480)
+    write_pcd(path, points, points, width=640, height=480, colours=colours)
     read_cloud(path)
     start = time.process_time()  # CPU time: other jobs on the machine do not count
     cloud = read_cloud(path)
     elapsed = time.process_time() - start
     np.testing.assert_array_equal(cloud.points, points.astype(np.float64))
+    np.testing.assert_array_equal(cloud.colours, colours)
     assert elapsed < 0.1  # typically ~10 ms
 
 
@@ -460,3 +474,314 @@ def test_real_depth_png_scale_argument_overrides_intrinsics() -> None:
     in_metres = read_depth_image(path, intrinsics)
     as_millimetres = read_depth_image(path, intrinsics, depth_scale=1000.0)
     np.testing.assert_allclose(as_millimetres.points, in_metres.points * 5, equal_nan=True)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Colours
+
+
+byte_colours = st.integers(0, 255)
+
+
+def unpack(packed: np.ndarray) -> np.ndarray:
+    """Reference unpacking by shifts, independent of the reader's byte gather."""
+    packed = packed.astype(np.uint32)
+    return np.column_stack([(packed >> 16) & 255, (packed >> 8) & 255, packed & 255]).astype(np.uint8)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(count=st.integers(1, 50), with_normals=st.booleans(), binary=st.booleans(), data=st.data())
+def test_pcd_colour_round_trip_filters_like_points(tmp_path: Path, count: int, with_normals: bool, binary: bool,
+                                                   data: st.DataObject) -> None:
+    """Unorganised: the colours of dropped NaN points go with them, the rest stay aligned with their points."""
+    points = data.draw(arrays(np.float32, (count, 3), elements=finite_coordinates))
+    points[data.draw(arrays(np.bool_, count))] = np.nan
+    colours = data.draw(arrays(np.uint8, (count, 3), elements=byte_colours))
+    normals = points[::-1].copy() if with_normals else None
+    path = tmp_path / "colour.pcd"
+    write_pcd(path, points, normals, binary=binary, colours=colours)
+    cloud = read_cloud(path)
+    kept = np.isfinite(points).all(axis=1)
+    np.testing.assert_array_equal(cloud.points, points[kept].astype(np.float64))
+    np.testing.assert_array_equal(cloud.colours, colours[kept])
+    assert cloud.colours.dtype == np.uint8 and cloud.colours.shape == (kept.sum(), 3)
+    if with_normals:
+        np.testing.assert_array_equal(cloud.normals, normals[kept].astype(np.float64))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(width=st.integers(2, 9), height=st.integers(2, 7), binary=st.booleans(), data=st.data())
+def test_pcd_colour_round_trip_organised_keeps_every_pixel(tmp_path: Path, width: int, height: int, binary: bool,
+                                                           data: st.DataObject) -> None:
+    count = width * height
+    points = data.draw(arrays(np.float32, (count, 3), elements=finite_coordinates))
+    points[data.draw(arrays(np.bool_, count))] = np.nan
+    colours = data.draw(arrays(np.uint8, (count, 3), elements=byte_colours))
+    path = tmp_path / "organised.pcd"
+    write_pcd(path, points, width=width, height=height, binary=binary, colours=colours)
+    cloud = read_cloud(path)
+    assert (cloud.width, cloud.height, len(cloud)) == (width, height, count)
+    np.testing.assert_array_equal(cloud.points, points.astype(np.float64))
+    np.testing.assert_array_equal(cloud.colours, colours)  # NaN points keep their pixel's colour
+
+
+def test_clouds_without_colour_have_none(tmp_path: Path) -> None:
+    write_pcd(tmp_path / "c.pcd", np.ones((3, 3)))
+    write_ply(tmp_path / "c.ply", np.ones((3, 3)))
+    assert read_cloud(tmp_path / "c.pcd").colours is None
+    assert read_cloud(tmp_path / "c.ply").colours is None
+    assert Cloud(np.zeros((1, 3)), None, 1, 1, None).colours is None  # positional calls still work
+
+
+def packed_records(kind: str, name: str, packed: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, bytes]:
+    """x y z and a packed colour field of TYPE ``kind`` (F: the uint32's bits as float32), binary records."""
+    dtype = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), (name, {"F": "<f4", "U": "<u4", "I": "<i4"}[kind])])
+    records = np.zeros(len(points), dtype=dtype)
+    records["x"], records["y"], records["z"] = points.T
+    records[name] = packed.astype("<u4").view(dtype[name])  # the same 4 bytes, whatever the TYPE
+    return records, dtype
+
+
+def pcd_body(records: np.ndarray, dtype: np.dtype, data: str, ascii_value=None) -> bytes:
+    if data == "binary":
+        return records.tobytes()
+    if data == "binary_compressed":
+        columns = b"".join(np.ascontiguousarray(records[name]).tobytes() for name in dtype.names)
+        body = lzf_literals(columns)
+        return struct.pack("<II", len(body), len(columns)) + body
+    return "".join(f"{record[0]:.9g} {record[1]:.9g} {record[2]:.9g} {ascii_value(record[3])}\n"
+                   for record in records).encode()
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(kind=st.sampled_from("FUI"), name=st.sampled_from(["rgb", "rgba"]),
+       data_kind=st.sampled_from(["ascii", "binary", "binary_compressed"]), organised=st.booleans(),
+       data=st.data())
+def test_packed_colour_types(tmp_path: Path, kind: str, name: str, data_kind: str, organised: bool,
+                             data: st.DataObject) -> None:
+    """F (PCL's float bit-cast), U and I packed colours, in all three DATA forms; for ``rgba`` the top byte is
+    alpha and ignored. ASCII F is the float text whose bits are the colour (alpha 0, so a denormal)."""
+    count = 12
+    points = data.draw(arrays(np.float32, (count, 3), elements=finite_coordinates))
+    points[data.draw(arrays(np.bool_, count))] = np.nan
+    packed = data.draw(arrays(np.uint32, count, elements=st.integers(0, 2**24 - 1)))
+    if name == "rgba" and data_kind != "ascii":
+        packed = packed | (data.draw(arrays(np.uint32, count, elements=st.integers(0, 255))) << 24)
+    elif name == "rgba" and kind != "F":
+        packed = packed | np.uint32(0xFF << 24)  # opaque; as I it prints negative
+    records, dtype = packed_records(kind, name, packed, points)
+    width, height = (4, 3) if organised else (count, 1)
+    body = pcd_body(records, dtype, data_kind, ascii_value=lambda v: f"{v:.9g}" if kind == "F" else str(v))
+    path = tmp_path / "packed.pcd"
+    path.write_bytes(pcd_header(f"x y z {name}", "4 4 4 4", f"F F F {kind}", "1 1 1 1", width, height, count,
+                                data_kind) + body)
+    cloud = read_cloud(path)
+    kept = np.ones(count, bool) if organised else np.isfinite(points).all(axis=1)
+    np.testing.assert_array_equal(cloud.colours, unpack(packed)[kept])
+
+
+@pytest.mark.parametrize(("kind", "text", "rgb"), [
+    ("F", "4.2108e-39", (0x2D, 0xD9, 0xFF)),  # old PCL: the float's text; bits 0x002DD9FF
+    ("F", "16711680", (255, 0, 0)),  # PCL >= 1.8 prints a TYPE F rgb as its uint32
+    ("F", "4278190335", (0, 0, 255)),  # 0xFF0000FF: opaque blue, NaN as a float, so only the integer holds it
+    ("F", "0", (0, 0, 0)),
+    ("U", "4278190335", (0, 0, 255)),
+    ("I", "-16776961", (0, 0, 255)),  # 0xFF0000FF as int32
+    ("I", "65280", (0, 255, 0)),
+])
+def test_ascii_packed_rgb_text(tmp_path: Path, kind: str, text: str, rgb: tuple[int, int, int]) -> None:
+    path = write(tmp_path, pcd_header("x y z rgb", "4 4 4 4", f"F F F {kind}", "1 1 1 1", 1, 1, 1, "ascii")
+                 + f"1 2 3 {text}\n".encode())
+    assert read_cloud(path).colours.tolist() == [list(rgb)]
+
+
+@pytest.mark.parametrize("data_kind", ["ascii", "binary", "binary_compressed"])
+def test_pcd_separate_rgb_bytes(tmp_path: Path, data_kind: str) -> None:
+    dtype = np.dtype([("x", "<f4"), ("r", "u1"), ("y", "<f4"), ("g", "u1"), ("b", "u1"), ("z", "<f4")])
+    rng = np.random.default_rng(5)
+    records = np.zeros(20, dtype=dtype)
+    for axis in "xyz":
+        records[axis] = rng.normal(size=20)
+    for channel in "rgb":
+        records[channel] = rng.integers(0, 256, 20)
+    records["x"][3] = np.nan
+    if data_kind == "ascii":
+        body = "".join(" ".join(f"{value:.9g}" for value in record) + "\n" for record in records).encode()
+    else:
+        body = pcd_body(records, dtype, data_kind)
+    path = write(tmp_path, pcd_header("x r y g b z", "4 1 4 1 1 4", "F U F U U F", "1 1 1 1 1 1", 20, 1, 20,
+                                      data_kind) + body)
+    kept = np.arange(20) != 3
+    np.testing.assert_array_equal(read_cloud(path).colours,
+                                  np.column_stack([records["r"], records["g"], records["b"]])[kept])
+
+
+def test_mixed_layout_reads_the_u4_rgb_field(tmp_path: Path) -> None:
+    records, _ = mixed_layout_records(50)
+    path = write(tmp_path, pcd_header(*MIXED_FIELDS, 50, 1, 50, "binary") + records.tobytes())
+    np.testing.assert_array_equal(read_cloud(path).colours, unpack(records["rgb"]))
+
+
+def test_open3d_compressed_colours_read_back(tmp_path: Path) -> None:
+    """Open3D's binary_compressed writer (real LZF back references) with colours; and it reads ours."""
+    rng = np.random.default_rng(2)
+    points = np.repeat(rng.normal(size=(50, 3)), 40, axis=0)
+    colours = np.repeat(rng.integers(0, 256, size=(50, 3), dtype=np.uint8), 40, axis=0)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.colors = o3d.utility.Vector3dVector(colours / 255.0)
+    path = tmp_path / "o3d.pcd"
+    assert o3d.io.write_point_cloud(str(path), cloud, write_ascii=False, compressed=True)
+    np.testing.assert_array_equal(read_cloud(path).colours, colours)
+    for binary in (True, False):
+        write_pcd(tmp_path / "ours.pcd", points, colours=colours, binary=binary)
+        write_ply(tmp_path / "ours.ply", points, colours=colours, binary=binary)
+        for name in ("ours.pcd", "ours.ply"):
+            theirs = np.asarray(o3d.io.read_point_cloud(str(tmp_path / name)).colors)
+            np.testing.assert_array_equal(np.round(theirs * 255), colours)
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(points=arrays(np.float32, st.tuples(st.integers(1, 40), st.just(3)), elements=finite_coordinates),
+       with_normals=st.booleans(), binary=st.booleans(), data=st.data())
+def test_ply_colour_round_trip(tmp_path: Path, points: np.ndarray, with_normals: bool, binary: bool,
+                               data: st.DataObject) -> None:
+    colours = data.draw(arrays(np.uint8, (len(points), 3), elements=byte_colours))
+    normals = -points if with_normals else None
+    path = tmp_path / "colour.ply"
+    write_ply(path, points, normals, binary=binary, colours=colours)
+    cloud = read_cloud(path)
+    np.testing.assert_array_equal(cloud.points, points.astype(np.float64))
+    np.testing.assert_array_equal(cloud.colours, colours)
+    assert cloud.colours.dtype == np.uint8
+
+
+@pytest.mark.parametrize("names", [("red", "green", "blue"), ("diffuse_red", "diffuse_green", "diffuse_blue"),
+                                   ("r", "g", "b")])
+@pytest.mark.parametrize("file_format", ["ascii", "binary_little_endian", "binary_big_endian"])
+def test_ply_colour_property_names(tmp_path: Path, names: tuple[str, str, str], file_format: str) -> None:
+    order = ">" if file_format == "binary_big_endian" else "<"
+    dtype = np.dtype([("x", order + "f4"), (names[2], "u1"), ("y", order + "f4"), ("z", order + "f4"),
+                      (names[0], "u1"), ("alpha", "u1"), (names[1], "u1")])
+    records = np.zeros(3, dtype=dtype)
+    records["x"], records["y"], records["z"] = [1, np.nan, 3], [4, 5, 6], [7, 8, 9]
+    records[names[0]], records[names[1]], records[names[2]] = [10, 20, 30], [40, 50, 60], [70, 80, 255]
+    header = (f"ply\nformat {file_format} 1.0\nelement vertex 3\nproperty float x\nproperty uchar {names[2]}\n"
+              f"property float y\nproperty float z\nproperty uchar {names[0]}\nproperty uchar alpha\n"
+              f"property uchar {names[1]}\nend_header\n").encode()
+    if file_format == "ascii":
+        body = "".join(" ".join(str(value) for value in record.tolist()) + "\n" for record in records).encode()
+    else:
+        body = records.tobytes()
+    cloud = read_cloud(write(tmp_path, header + body, "c.ply"))
+    assert cloud.colours.tolist() == [[10, 40, 70], [30, 60, 255]]  # the NaN vertex and its colour dropped
+
+
+def test_ply_float_colours_are_scaled(tmp_path: Path) -> None:
+    path = write(tmp_path, b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                 b"property float z\nproperty float red\nproperty float green\nproperty float blue\nend_header\n"
+                 b"1 2 3 0 0.5 1\n4 5 6 1 0.2 0\n", "f.ply")
+    assert read_cloud(path).colours.tolist() == [[0, 128, 255], [255, 51, 0]]
+
+
+def test_writers_take_float_and_integer_colours_and_check_them(tmp_path: Path) -> None:
+    points = np.zeros((2, 3))
+    write_pcd(tmp_path / "c.pcd", points, colours=np.array([[0.0, 0.5, 1.0], [1.0, 0.2, 0.0]]))
+    assert read_cloud(tmp_path / "c.pcd").colours.tolist() == [[0, 128, 255], [255, 51, 0]]
+    write_ply(tmp_path / "c.ply", points, colours=np.array([[1, 2, 3], [255, 0, 9]]))
+    assert read_cloud(tmp_path / "c.ply").colours.tolist() == [[1, 2, 3], [255, 0, 9]]
+    with pytest.raises(ValueError, match=r"colours must be \(2, 3\)"):
+        write_pcd(tmp_path / "c.pcd", points, colours=np.zeros((3, 3), np.uint8))
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        write_ply(tmp_path / "c.ply", points, colours=np.full((2, 3), 2.0))
+    with pytest.raises(ValueError, match=r"\[0, 255\]"):
+        write_pcd(tmp_path / "c.pcd", points, colours=np.full((2, 3), 256))
+
+
+@settings(max_examples=100, deadline=2000)
+@given(cut=st.integers(0, 400), flips=st.lists(st.integers(0, 400), max_size=6),
+       data_kind=st.sampled_from(["ascii", "binary"]))
+def test_damaged_colour_pcd_is_refused_or_read(cut: int, flips: list[int], data_kind: str,
+                                               tmp_path_factory) -> None:
+    directory = tmp_path_factory.mktemp("damaged")
+    rng = np.random.default_rng(4)
+    write_pcd(directory / "c.pcd", rng.normal(size=(8, 3)), binary=data_kind == "binary",
+              colours=rng.integers(0, 256, (8, 3), dtype=np.uint8))
+    data = bytearray((directory / "c.pcd").read_bytes())
+    for flip in flips:
+        data[flip % len(data)] ^= 0x5A
+    (directory / "c.pcd").write_bytes(bytes(data[: max(1, len(data) - cut)]))
+    try:
+        cloud = read_cloud(directory / "c.pcd")
+    except CloudFormatError as error:
+        assert "\n" not in str(error)
+        return
+    assert cloud.colours is None or cloud.colours.shape == (len(cloud), 3)
+
+
+REAL_COLOUR_CLOUDS = ["pcl_office1_kinect_officechair_desk_bin.pcd", "pcl_kinect_officechair_drawers_bottles_floor.pcd",
+                      "doilab_rgbd_chair_table_bin_backpack_optical.pcd", "tum_officechairs_desk_from_depth.pcd",
+                      "nyu_diningroom_f1_from_depth.pcd", "nyu_diningroom_f3_from_depth.pcd",
+                      "nyu_diningroom_f5_from_depth.pcd", "esanet_kinect2_sofa_coffeetable_from_depth_APPROX.pcd",
+                      "sunrgbd_000017_bedroom.ply"]
+
+
+@pytest.mark.parametrize("name", REAL_COLOUR_CLOUDS)
+def test_real_capture_colours_match_open3d(name: str) -> None:
+    """The PCL captures' rgb is TYPE F (bit-cast), the derived ones' TYPE U; Open3D reads both the same."""
+    path = real(name)
+    cloud = read_cloud(path)
+    assert cloud.colours is not None and cloud.colours.shape == (len(cloud), 3)
+    assert cloud.colours.dtype == np.uint8
+    theirs = np.asarray(o3d.io.read_point_cloud(str(path), remove_nan_points=not cloud.is_organised).colors)
+    np.testing.assert_array_equal(cloud.colours, np.round(theirs * 255))
+    # sensible: a real scene is neither black nor one flat colour, and its channels differ
+    assert 40 < cloud.colours.mean() < 220 and cloud.colours.std(axis=0).min() > 20
+
+
+def test_depth_image_with_colour_png(tmp_path: Path) -> None:
+    rng = np.random.default_rng(6)
+    depth = rng.integers(0, 4000, size=(6, 8)).astype(np.uint16)
+    depth[0, :3] = 0
+    colour = rng.integers(0, 256, size=(6, 8, 3), dtype=np.uint8)
+    Image.fromarray(depth).save(tmp_path / "depth.png")
+    Image.fromarray(colour).save(tmp_path / "colour.png")
+    intrinsics = CameraIntrinsics(8, 6, 5.0, 5.0, 3.5, 2.5)
+    cloud = read_depth_image(tmp_path / "depth.png", intrinsics, colour=tmp_path / "colour.png")
+    np.testing.assert_array_equal(cloud.colours, colour.reshape(-1, 3))  # row-major, one row per pixel
+    assert np.isnan(cloud.points[:3]).all()  # missing depth keeps its pixel's colour
+    np.testing.assert_allclose(cloud.points, expected_back_projection(depth / 1000.0, intrinsics))
+    assert read_depth_image(tmp_path / "depth.png", intrinsics).colours is None
+    rgba = np.dstack([colour, np.full((6, 8), 7, np.uint8)])
+    Image.fromarray(rgba).save(tmp_path / "rgba.png")
+    np.testing.assert_array_equal(
+        read_depth_image(tmp_path / "depth.png", intrinsics, colour=tmp_path / "rgba.png").colours,
+        colour.reshape(-1, 3))
+
+
+def test_colour_png_must_match_the_depth_image(tmp_path: Path) -> None:
+    Image.fromarray(np.ones((6, 8), dtype=np.uint16)).save(tmp_path / "depth.png")
+    Image.fromarray(np.zeros((6, 9, 3), dtype=np.uint8)).save(tmp_path / "wide.png")
+    intrinsics = CameraIntrinsics(8, 6, 5.0, 5.0, 3.5, 2.5)
+    cases = [("wide.png", "colour image is 9x6 but the depth image is 8x6"),
+             ("depth.png", "image mode I;16 is not an 8-bit RGB colour image"),
+             ("nowhere.png", "cannot read")]
+    (tmp_path / "text.png").write_text("not an image")
+    cases.append(("text.png", "not a colour image"))
+    for name, message in cases:
+        with pytest.raises(CloudFormatError, match=message) as error:
+            read_depth_image(tmp_path / "depth.png", intrinsics, colour=tmp_path / name)
+        assert "\n" not in str(error.value) and name in str(error.value)
+
+
+@pytest.mark.parametrize(("stem", "depth", "intrinsics", "derived"), [
+    ("tum_officechairs_desk", "depth.png", "tum_officechairs_desk_intrinsics.json", "from_depth.pcd"),
+    ("nyu_diningroom_f1", "depth.pgm", "nyu_diningroom_intrinsics.json", "from_depth.pcd"),
+    ("esanet_kinect2_sofa_coffeetable", "depth.png", "esanet_kinect2_sofa_coffeetable_intrinsics_APPROX.json",
+     "from_depth_APPROX.pcd"),
+])
+def test_real_depth_and_colour_match_their_derived_clouds(stem: str, depth: str, intrinsics: str,
+                                                          derived: str) -> None:
+    """The reference's derived PCDs took each kept pixel's colour from the registered colour image."""
+    cloud = read_depth_image(real(f"{stem}_{depth}"), real(intrinsics), colour=real(f"{stem}_color.png"))
+    finite = np.isfinite(cloud.points).all(axis=1)
+    np.testing.assert_array_equal(cloud.colours[finite], read_cloud(real(f"{stem}_{derived}")).colours)

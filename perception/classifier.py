@@ -49,11 +49,13 @@ import numpy as np
 
 from perception.features import FEATURE_LENGTH, FeatureSettings, features
 
-__all__ = ["CLUTTER", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "SHAPE_LENGTH", "CategoryClassifier",
-           "ModelFormatError", "descriptor", "shape_descriptor"]
+__all__ = ["CLUTTER", "COLOUR_LENGTH", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "GEOMETRY_LENGTH",
+           "SHAPE_LENGTH", "CategoryClassifier", "ModelFormatError", "colour_descriptor", "descriptor",
+           "shape_descriptor"]
 
 FORMAT = "qsn3d-category-model"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)  # version 1: no colour columns (read as colourless training views)
 
 # Normals on a 2 cm grid need a wider radius than PCL's 3 cm on a 1 cm grid to have enough neighbours.
 DEFAULT_FEATURE_SETTINGS = FeatureSettings(normal_radius=0.04, grsd_radius=0.05)
@@ -65,7 +67,10 @@ DEFAULT_GAMMA_GRID = (1e-4, 3e-4, 1e-3, 3e-3)
 _BAND = 0.1  # metres: the height bands of the shape descriptor
 _BANDS = 10
 SHAPE_LENGTH = 3 + 2 * _BANDS
-DESCRIPTOR_LENGTH = FEATURE_LENGTH + SHAPE_LENGTH
+GEOMETRY_LENGTH = FEATURE_LENGTH + SHAPE_LENGTH
+_HUES, _SATURATIONS, _VALUES = 12, 5, 5
+COLOUR_LENGTH = _HUES + _SATURATIONS + _VALUES
+DESCRIPTOR_LENGTH = GEOMETRY_LENGTH + COLOUR_LENGTH
 
 
 def shape_descriptor(points: np.ndarray) -> np.ndarray:
@@ -96,9 +101,34 @@ def shape_descriptor(points: np.ndarray) -> np.ndarray:
     return out
 
 
-def descriptor(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings | None = None) -> np.ndarray:
-    """(DESCRIPTOR_LENGTH,): the paper's VFH + GRSD of a floor-frame cluster, then its shape descriptor."""
-    return np.concatenate([features(points, normals, settings), shape_descriptor(points)])
+def colour_descriptor(colours: np.ndarray | None) -> np.ndarray:
+    """(COLOUR_LENGTH,) of a cluster's colours ((M, 3) RGB, uint8): the share of its points in each of 12
+    hue sectors weighted by their saturation (greys vote for no hue), then the shares in 5 saturation and 5
+    brightness bands.  All NaN when the cloud has no colour (``None`` or no rows)."""
+    if colours is None or len(colours) == 0:
+        return np.full(COLOUR_LENGTH, np.nan)
+    rgb = np.asarray(colours, dtype=np.float64) / 255.0
+    value = rgb.max(axis=1)
+    chroma = value - rgb.min(axis=1)
+    saturation = np.divide(chroma, value, out=np.zeros_like(value), where=value > 0)
+    red, green, blue = rgb.T
+    safe = np.where(chroma > 0, chroma, 1.0)
+    hue = np.where(value == red, (green - blue) / safe % 6.0,
+                   np.where(value == green, (blue - red) / safe + 2.0, (red - green) / safe + 4.0))  # sixths
+    n = len(rgb)
+    hues = np.bincount(np.minimum((hue * _HUES / 6.0).astype(np.int64), _HUES - 1), saturation, _HUES) / n
+    saturations = np.bincount(np.minimum((saturation * _SATURATIONS).astype(np.int64), _SATURATIONS - 1),
+                              minlength=_SATURATIONS) / n
+    values = np.bincount(np.minimum((value * _VALUES).astype(np.int64), _VALUES - 1), minlength=_VALUES) / n
+    return np.concatenate([hues, saturations, values])
+
+
+def descriptor(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings | None = None,
+               colours: np.ndarray | None = None) -> np.ndarray:
+    """(DESCRIPTOR_LENGTH,): the paper's VFH + GRSD of a floor-frame cluster, its shape descriptor, then its
+    colour descriptor (NaN without colours)."""
+    return np.concatenate([features(points, normals, settings), shape_descriptor(points),
+                           colour_descriptor(colours)])
 
 
 def thinned(points: np.ndarray, normals: np.ndarray | None, voxel: float | None,
@@ -132,14 +162,17 @@ def thinned(points: np.ndarray, normals: np.ndarray | None, voxel: float | None,
 
 
 def cluster_descriptor(points: np.ndarray, normals: np.ndarray | None, settings: FeatureSettings,
-                       voxel: float | None) -> np.ndarray:
-    """Thin a floor-frame cluster to ``voxel``, estimate its normals unless given, and describe it."""
+                       voxel: float | None, colours: np.ndarray | None = None) -> np.ndarray:
+    """Thin a floor-frame cluster to ``voxel``, estimate its normals unless given, and describe it (colour:
+    from all of its points' ``colours``, when given)."""
     from perception.normals import estimate_normals
 
-    points, normals = thinned(points, normals, voxel)
+    thin_points, normals = thinned(points, normals, voxel)
     if normals is None:
-        normals, _ = estimate_normals(points, settings.normal_radius, settings.viewpoint)
-    return descriptor(points, normals, settings)
+        normals, _ = estimate_normals(thin_points, settings.normal_radius, settings.viewpoint)
+    if colours is not None:
+        colours = np.asarray(colours)[np.isfinite(np.asarray(points, dtype=np.float64)).all(axis=1)]
+    return descriptor(thin_points, normals, settings, colours)
 
 
 def _weighted(matrix: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -147,9 +180,11 @@ def _weighted(matrix: np.ndarray, weights: np.ndarray) -> np.ndarray:
 
 
 def _hellinger(matrix: np.ndarray) -> np.ndarray:
-    """Square root of the histogram columns (VFH and GRSD are non-negative); shape columns untouched."""
+    """Square root of the histogram columns (VFH, GRSD, and colour shares when there: all non-negative);
+    shape columns untouched."""
     out = np.array(matrix, dtype=np.float64)
     out[:, :FEATURE_LENGTH] = np.sqrt(np.clip(out[:, :FEATURE_LENGTH], 0.0, None))
+    out[:, GEOMETRY_LENGTH:] = np.sqrt(np.clip(out[:, GEOMETRY_LENGTH:], 0.0, None))
     return out
 
 
@@ -165,25 +200,31 @@ class ModelFormatError(ValueError):
 class CategoryClassifier:
     """RBF SVC over standardised cluster features, with a confidence and a rejection threshold.
 
-    Parameters are only stored here (scikit-learn style); :meth:`fit` learns.
+    Two SVCs share the training set: one over geometry and colour, for clusters with colour, and one over
+    geometry alone (the paper's situation), for clouds without colour (depth images, colourless PCD/PLY)
+    and for models trained on colourless views.  Parameters are only stored here (scikit-learn style);
+    :meth:`fit` learns.
 
     - ``C_grid``, ``gamma_grid``: the values tried by the grid search;
     - ``cv``: number of stratified folds (reduced to the smallest class size when that is smaller);
     - ``threshold``: clusters whose confidence (largest class probability) is below it are rejected;
     - ``voxel``: clusters are thinned to this grid (metres) before their normals and features;
     - ``shape_weight``: weight of the shape descriptor's standardised columns (0: the paper's features only);
+    - ``colour_weight``: weight of the colour descriptor's standardised columns;
     - ``feature_settings``: how the features were (and must be) computed, stored with the model;
     - ``random_state``: seeds the folds and LIBSVM's probability calibration.
     """
 
     def __init__(self, C_grid: Sequence[float] = DEFAULT_C_GRID, gamma_grid: Sequence[float] = DEFAULT_GAMMA_GRID,
                  cv: int = 5, threshold: float = 0.5, shape_weight: float = 3.0, voxel: float | None = 0.02,
-                 feature_settings: FeatureSettings | None = None, random_state: int = 0) -> None:
+                 feature_settings: FeatureSettings | None = None, random_state: int = 0,
+                 colour_weight: float = 2.0) -> None:
         self.C_grid = C_grid
         self.gamma_grid = gamma_grid
         self.cv = cv
         self.threshold = threshold
         self.shape_weight = shape_weight
+        self.colour_weight = colour_weight
         self.voxel = voxel
         self.feature_settings = feature_settings
         self.random_state = random_state
@@ -191,51 +232,85 @@ class CategoryClassifier:
     # --- learning ----------------------------------------------------------------------------------------
 
     def fit(self, X: np.ndarray, y: Sequence[str]) -> CategoryClassifier:
-        """Grid search over C and gamma (stratified k-fold accuracy), then a probability SVC on all of X."""
+        """Grid search over C and gamma (stratified k-fold accuracy) for each SVC, then probability SVCs.
+
+        Rows of ``X`` whose colour columns are NaN are colourless views: they train the geometry SVC only.
+        The colour SVC is trained when every category has at least 2 views with colour."""
+        features_matrix, labels = self._checked_training_set(X, y)
+        self.geometry_C_, self.geometry_gamma_, geometry_accuracy, geometry_confusion = self._search(
+            features_matrix[:, :GEOMETRY_LENGTH], labels, colour=False)
+        coloured = _has_colour(features_matrix)
+        self.colour_ = _trainable(labels, coloured)
+        if self.colour_:
+            self.C_, self.gamma_, self.cv_accuracy_, self.cv_confusion_ = self._search(
+                features_matrix[coloured], labels[coloured], colour=True)
+        else:
+            self.C_, self.gamma_ = self.geometry_C_, self.geometry_gamma_
+            self.cv_accuracy_, self.cv_confusion_ = geometry_accuracy, geometry_confusion
+        self.geometry_cv_accuracy_ = geometry_accuracy
+        self._fit_final(features_matrix, labels)
+        return self
+
+    def _search(self, features_matrix: np.ndarray, labels: np.ndarray, colour: bool,
+                ) -> tuple[float, float, float, np.ndarray]:
+        """``(C, gamma, cross-validated accuracy, confusion)`` of the best grid point for one SVC."""
         from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_predict
 
-        features_matrix, labels = self._checked_training_set(X, y)
         folds = self._folds(labels)
         search = GridSearchCV(
-            self._pipeline(1.0, 1e-3, probability=False),
+            self._pipeline(1.0, 1e-3, probability=False, colour=colour),
             {"svc__C": list(self.C_grid), "svc__gamma": list(self.gamma_grid)},
             cv=StratifiedKFold(folds, shuffle=True, random_state=self.random_state),
             scoring="accuracy", refit=False, n_jobs=1)
         search.fit(features_matrix, labels)
-        self.C_ = float(search.best_params_["svc__C"])
-        self.gamma_ = float(search.best_params_["svc__gamma"])
+        C, gamma = float(search.best_params_["svc__C"]), float(search.best_params_["svc__gamma"])
         # Cross-validated predictions with the chosen C and gamma: what training reports.
         predicted = cross_val_predict(
-            self._pipeline(self.C_, self.gamma_, probability=False), features_matrix, labels,
+            self._pipeline(C, gamma, probability=False, colour=colour), features_matrix, labels,
             cv=StratifiedKFold(folds, shuffle=True, random_state=self.random_state))
-        self.cv_accuracy_ = float(np.mean(predicted == labels))
-        self.classes_ = np.unique(labels)
-        self.cv_confusion_ = _confusion(labels, predicted, self.classes_)
-        self._fit_final(features_matrix, labels)
-        return self
+        return C, gamma, float(np.mean(predicted == labels)), _confusion(labels, predicted, np.unique(labels))
 
     def _fit_final(self, features_matrix: np.ndarray, labels: np.ndarray) -> None:
+        """Fit the SVC used for coloured clusters now; the geometry-only one when first needed (it is not
+        needed at all for colour captures, and each fit costs a second or two)."""
         self.training_features_ = features_matrix
         self.training_labels_ = labels
-        pipeline = self._pipeline(self.C_, self.gamma_, probability=True)
-        pipeline.fit(features_matrix, labels)
-        self.pipeline_ = pipeline
-        self.classes_ = np.asarray(pipeline.classes_)
+        self.classes_ = np.unique(labels)
+        self._geometry_pipeline: Any = None
+        if getattr(self, "colour_", False):
+            coloured = _has_colour(features_matrix)
+            self.pipeline_ = self._pipeline(self.C_, self.gamma_, probability=True, colour=True,
+                                            labels=labels[coloured])
+            self.pipeline_.fit(features_matrix[coloured], labels[coloured])
+        else:
+            self.pipeline_ = self.geometry_pipeline()
 
-    def _pipeline(self, C: float, gamma: float, probability: bool):
-        """Hellinger map, standardisation, shape weighting, RBF SVC; with ``probability`` the SVC is wrapped
-        in a sigmoid (Platt) calibration fitted on cross-validated decisions, as LIBSVM's ``-b 1`` does."""
+    def geometry_pipeline(self) -> Any:
+        """The fitted geometry-only SVC pipeline (fitted on first use)."""
+        if self._geometry_pipeline is None:
+            pipeline = self._pipeline(self.geometry_C_, self.geometry_gamma_, probability=True, colour=False,
+                                      labels=self.training_labels_)
+            pipeline.fit(self.training_features_[:, :GEOMETRY_LENGTH], self.training_labels_)
+            self._geometry_pipeline = pipeline
+        return self._geometry_pipeline
+
+    def _pipeline(self, C: float, gamma: float, probability: bool, colour: bool,
+                  labels: np.ndarray | None = None) -> Any:
+        """Hellinger map, standardisation, shape (and colour) weighting, RBF SVC; with ``probability`` the SVC
+        is wrapped in a sigmoid (Platt) calibration fitted on cross-validated decisions, as LIBSVM's ``-b 1``
+        does."""
         from sklearn.calibration import CalibratedClassifierCV
         from sklearn.model_selection import StratifiedKFold
         from sklearn.pipeline import Pipeline
         from sklearn.preprocessing import FunctionTransformer, StandardScaler
         from sklearn.svm import SVC
 
-        weights = np.ones(DESCRIPTOR_LENGTH)
-        weights[FEATURE_LENGTH:] = self.shape_weight
+        weights = np.ones(DESCRIPTOR_LENGTH if colour else GEOMETRY_LENGTH)
+        weights[FEATURE_LENGTH:GEOMETRY_LENGTH] = self.shape_weight
+        weights[GEOMETRY_LENGTH:] = self.colour_weight
         svc = SVC(kernel="rbf", C=C, gamma=gamma, random_state=self.random_state)
         if probability:
-            folds = self._folds(self.training_labels_) if hasattr(self, "training_labels_") else self.cv
+            folds = self._folds(labels) if labels is not None else self.cv
             svc = CalibratedClassifierCV(
                 svc, method="sigmoid", ensemble=False,
                 cv=StratifiedKFold(folds, shuffle=True, random_state=self.random_state))
@@ -259,8 +334,11 @@ class CategoryClassifier:
             raise ValueError(f"features must be (n, {DESCRIPTOR_LENGTH}) descriptors, got {features_matrix.shape}")
         if len(features_matrix) != len(labels):
             raise ValueError(f"{len(features_matrix)} feature vectors but {len(labels)} labels")
-        if not np.isfinite(features_matrix).all():
+        if not np.isfinite(features_matrix[:, :GEOMETRY_LENGTH]).all():
             raise ValueError("training features hold NaN or infinite values")
+        colour = features_matrix[:, GEOMETRY_LENGTH:]
+        if (np.isfinite(colour).any(axis=1) != np.isfinite(colour).all(axis=1)).any():
+            raise ValueError("a training view's colour descriptor is partly NaN (all or nothing)")
         if len(np.unique(labels)) < 2:
             raise ValueError("training needs views of at least 2 categories")
         return features_matrix, labels
@@ -272,10 +350,20 @@ class CategoryClassifier:
             raise RuntimeError("the classifier is not fitted: call fit() or load() first")
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """(n, n_classes) class probabilities, columns in ``classes_`` order."""
+        """(n, n_classes) class probabilities, columns in ``classes_`` order.  Rows with colour go to the
+        colour SVC (when the model has one), the others to the geometry SVC."""
         self._check_fitted()
         features_matrix = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        return self.pipeline_.predict_proba(features_matrix)
+        if features_matrix.shape[1] == GEOMETRY_LENGTH:  # geometry only
+            features_matrix = np.hstack([features_matrix, np.full((len(features_matrix), COLOUR_LENGTH), np.nan)])
+        coloured = _has_colour(features_matrix) if self.colour_ else np.zeros(len(features_matrix), dtype=bool)
+        probabilities = np.zeros((len(features_matrix), len(self.classes_)))
+        if coloured.any():
+            probabilities[coloured] = self.pipeline_.predict_proba(features_matrix[coloured])
+        if not coloured.all():
+            probabilities[~coloured] = self.geometry_pipeline().predict_proba(
+                features_matrix[~coloured, :GEOMETRY_LENGTH])
+        return probabilities
 
     def predict_with_confidence(self, X: np.ndarray, reject: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Labels (n,) object array and confidences (n,) float; with ``reject`` a label whose confidence is
@@ -292,18 +380,19 @@ class CategoryClassifier:
         """Best labels (n,), without rejection."""
         return self.predict_with_confidence(X, reject=False)[0]
 
-    def classify_cluster(self, points: np.ndarray, normals: np.ndarray | None = None) -> tuple[str, float] | None:
+    def classify_cluster(self, points: np.ndarray, normals: np.ndarray | None = None,
+                         colours: np.ndarray | None = None) -> tuple[str, float] | None:
         """``(category, confidence)`` of one cluster, or None when it is rejected or has too few normals.
 
         ``points`` and ``normals`` (N, 3) must be in the observer floor frame (origin at the camera, y down):
-        the shape descriptor needs to know which way is up.
+        the shape descriptor needs to know which way is up.  ``colours`` (N, 3) RGB when the cloud has them.
         """
         self._check_fitted()
         try:
-            vector = self.cluster_descriptor(points, normals)
+            vector = self.cluster_descriptor(points, normals, colours)
         except ValueError:  # fewer than 2 points with a normal
             return None
-        if not np.isfinite(vector).all():
+        if not np.isfinite(vector[:GEOMETRY_LENGTH]).all():
             return None
         labels, confidences = self.predict_with_confidence(vector[None, :])
         if labels[0] is None:
@@ -316,10 +405,18 @@ class CategoryClassifier:
     def settings(self) -> FeatureSettings:
         return self.feature_settings or DEFAULT_FEATURE_SETTINGS
 
-    def cluster_descriptor(self, points: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
+    @property
+    def uses_colour(self) -> bool:
+        """Whether the model has an SVC over colour (it was trained on views with colour)."""
+        self._check_fitted()
+        return bool(self.colour_)
+
+    def cluster_descriptor(self, points: np.ndarray, normals: np.ndarray | None = None,
+                           colours: np.ndarray | None = None) -> np.ndarray:
         """The descriptor of one floor-frame cluster as this model computes it: thinned to ``voxel``, normals
-        estimated (radius ``settings.normal_radius``, towards the camera at the origin) unless given."""
-        return cluster_descriptor(points, normals, self.settings, self.voxel)
+        estimated (radius ``settings.normal_radius``, towards the camera at the origin) unless given, colour
+        columns NaN without ``colours``."""
+        return cluster_descriptor(points, normals, self.settings, self.voxel, colours)
 
     # --- the model file ----------------------------------------------------------------------------------
 
@@ -334,17 +431,23 @@ class CategoryClassifier:
             "format_version": FORMAT_VERSION,
             "C": self.C_,
             "gamma": self.gamma_,
+            "geometry_C": self.geometry_C_,
+            "geometry_gamma": self.geometry_gamma_,
+            "colour": bool(self.colour_),
             "C_grid": [float(c) for c in self.C_grid],
             "gamma_grid": [float(g) for g in self.gamma_grid],
             "cv": int(self.cv),
             "threshold": float(self.threshold),
             "shape_weight": float(self.shape_weight),
+            "colour_weight": float(self.colour_weight),
             "voxel": None if not self.voxel else float(self.voxel),
             "random_state": int(self.random_state),
             "feature_settings": self.settings.to_dict(),
-            "descriptor": {"vfh_grsd": FEATURE_LENGTH, "shape": SHAPE_LENGTH, "frame": "observer floor frame"},
+            "descriptor": {"vfh_grsd": FEATURE_LENGTH, "shape": SHAPE_LENGTH, "colour": COLOUR_LENGTH,
+                           "frame": "observer floor frame"},
             "classes": [str(c) for c in self.classes_],
             "cv_accuracy": getattr(self, "cv_accuracy_", None),
+            "geometry_cv_accuracy": getattr(self, "geometry_cv_accuracy_", None),
             "cv_confusion": None if getattr(self, "cv_confusion_", None) is None
             else self.cv_confusion_.tolist(),
             "fitted_with": {"numpy": np.__version__, "scipy": scipy.__version__, "scikit-learn": sklearn.__version__},
@@ -357,8 +460,9 @@ class CategoryClassifier:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], threshold: float | None = None) -> CategoryClassifier:
-        """Read a model file and refit its SVC with the stored C and gamma (deterministic, well under a
-        second). ``threshold`` overrides the stored rejection threshold."""
+        """Read a model file and refit its SVC with the stored C and gamma (deterministic, a second or two).
+        ``threshold`` overrides the stored rejection threshold.  Version 1 files (before colour) load as
+        models without colour."""
         path = Path(path)
         try:
             with np.load(path, allow_pickle=False) as archive:
@@ -371,22 +475,32 @@ class CategoryClassifier:
             raise ModelFormatError(f"{path}: not a qsn3d category model ({type(error).__name__}: {error})") from None
         if not isinstance(settings, dict) or settings.get("format") != FORMAT:
             raise ModelFormatError(f"{path}: not a qsn3d category model")
-        if settings.get("format_version") != FORMAT_VERSION:
-            raise ModelFormatError(f"{path}: model format version {settings.get('format_version')} is not "
-                                   f"supported (this qsn3d reads version {FORMAT_VERSION})")
+        version = settings.get("format_version")
+        if version not in READABLE_VERSIONS:
+            raise ModelFormatError(f"{path}: model format version {version} is not supported (this qsn3d "
+                                   f"reads versions {', '.join(map(str, READABLE_VERSIONS))})")
         try:
+            if version == 1 and features_matrix.ndim == 2 and features_matrix.shape[1] == GEOMETRY_LENGTH:
+                features_matrix = np.hstack([features_matrix, np.full((len(features_matrix), COLOUR_LENGTH), np.nan)])
             model = cls(C_grid=tuple(settings["C_grid"]), gamma_grid=tuple(settings["gamma_grid"]),
                         cv=int(settings["cv"]),
                         threshold=float(settings["threshold"] if threshold is None else threshold),
                         shape_weight=float(settings["shape_weight"]),
+                        colour_weight=float(settings.get("colour_weight", 2.0)),
                         voxel=None if settings.get("voxel") is None else float(settings["voxel"]),
                         feature_settings=FeatureSettings.from_dict(settings["feature_settings"]),
                         random_state=int(settings["random_state"]))
             model.C_, model.gamma_ = float(settings["C"]), float(settings["gamma"])
+            model.geometry_C_ = float(settings.get("geometry_C", model.C_))
+            model.geometry_gamma_ = float(settings.get("geometry_gamma", model.gamma_))
+            model.colour_ = bool(settings.get("colour", False))
             checked_features, checked_labels = cls._checked_training_set(features_matrix, labels)
+            if model.colour_ and not _trainable(checked_labels, _has_colour(checked_features)):
+                raise ValueError("it says it has colour, but its views have too little of it")
         except (KeyError, TypeError, ValueError) as error:
             raise ModelFormatError(f"{path}: damaged model file ({error})") from None
         model.cv_accuracy_ = settings.get("cv_accuracy")
+        model.geometry_cv_accuracy_ = settings.get("geometry_cv_accuracy")
         confusion = settings.get("cv_confusion")
         model._fit_final(checked_features, checked_labels)
         model.cv_confusion_ = None if confusion is None else np.asarray(confusion, dtype=int)
@@ -399,6 +513,19 @@ class CategoryClassifier:
         return {"classes": [str(c) for c in self.classes_], "C": self.C_, "gamma": self.gamma_,
                 "threshold": self.threshold, "views": {str(k): int(v) for k, v in counts.items()},
                 "cv_accuracy": getattr(self, "cv_accuracy_", None)}
+
+
+def _has_colour(features_matrix: np.ndarray) -> np.ndarray:
+    """(n,) bool: which descriptors have their colour columns."""
+    return np.isfinite(features_matrix[:, GEOMETRY_LENGTH:]).all(axis=1)
+
+
+def _trainable(labels: np.ndarray, coloured: np.ndarray) -> bool:
+    """Whether the coloured views alone can train an SVC: every category with at least 2 of them."""
+    if not coloured.any():
+        return False
+    counts = dict(zip(*np.unique(labels[coloured], return_counts=True), strict=True))
+    return all(counts.get(label, 0) >= 2 for label in np.unique(labels))
 
 
 def _confusion(truth: np.ndarray, predicted: np.ndarray, classes: np.ndarray) -> np.ndarray:

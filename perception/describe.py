@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from perception.classifier import CLUTTER, CategoryClassifier
+from perception.classifier import CLUTTER, GEOMETRY_LENGTH, CategoryClassifier
 from perception.cloud_io import (
     DEFAULT_MAX_POINTS,
     CameraIntrinsics,
@@ -59,6 +59,7 @@ __all__ = [
     "load_model",
     "perceive_file",
     "perceive_points",
+    "read_capture",
     "read_points",
 ]
 
@@ -157,6 +158,14 @@ def _sibling_intrinsics(path: Path) -> Path | None:
 
 def read_points(path: str | os.PathLike[str], options: dict[str, Any] | None = None) -> np.ndarray:
     """The camera-frame points (N, 3) of a capture file (cloud, depth image or layout), NaN rows allowed."""
+    return read_capture(path, options)[0]
+
+
+def read_capture(path: str | os.PathLike[str], options: dict[str, Any] | None = None,
+                 ) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(points (N, 3), colours (N, 3) uint8 or None)``: the camera-frame points of a capture file (cloud,
+    depth image or layout), NaN rows allowed, and their colours when the file has them (a cloud's ``rgb``,
+    the colour image registered to a depth image, a rendered layout's colour image)."""
     options = {**DEFAULT_OPTIONS, **(options or {})}
     path = Path(path)
     if not path.exists():
@@ -172,15 +181,28 @@ def read_points(path: str | os.PathLike[str], options: dict[str, Any] | None = N
             intrinsics = read_intrinsics(sibling) if sibling is not None else None
         elif not isinstance(intrinsics, CameraIntrinsics):
             intrinsics = read_intrinsics(intrinsics)
-        cloud = read_depth_image(path, intrinsics, options["depth_scale"])
+        cloud = read_depth_image(path, intrinsics, options["depth_scale"], colour=_sibling_colour(path))
     else:
         cloud = read_cloud(path, max_points=int(options["max_points"]))
     if len(cloud) > int(options["max_points"]):
         raise CloudFormatError(f"{path}: {len(cloud)} points is over the limit of {options['max_points']}")
-    return cloud.points
+    return cloud.points, cloud.colours
 
 
-def _render_layout_file(path: Path, seed: int) -> np.ndarray:
+def _sibling_colour(path: Path) -> Path | None:
+    """The colour image registered to a depth image: ``X_depth.png`` -> ``X_color.png`` or ``X_colour.png``
+    (NYU Depth v2's and ESANet's naming), when it exists."""
+    stem = path.stem
+    for marker in ("_depth", "-depth"):
+        if marker in stem:
+            for word in ("color", "colour", "rgb"):
+                candidate = path.with_name(stem.replace(marker, marker[0] + word) + ".png")
+                if candidate.exists():
+                    return candidate
+    return None
+
+
+def _render_layout_file(path: Path, seed: int) -> tuple[np.ndarray, np.ndarray | None]:
     from perception import synth
 
     try:
@@ -203,24 +225,28 @@ def _render_layout_file(path: Path, seed: int) -> np.ndarray:
             raise DescribeError(f"{path}: objects[{index}] has unknown category {item['category']!r} "
                                 f"(known: {', '.join(synth.CATEGORIES)})")
     try:
-        points, _ = synth.render_layout(layout, seed)
+        rendered = synth.render_scene(layout, seed)
     except (KeyError, TypeError) as error:
         raise DescribeError(f"{path}: bad layout ({type(error).__name__}: {error})") from None
-    return points
+    except ValueError as error:  # e.g. a bad "colour"
+        raise DescribeError(f"{path}: bad layout ({error})") from None
+    return rendered.points, rendered.colours
 
 
 # --- perceiving ----------------------------------------------------------------------------------------
 
 
 def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
-                    options: dict[str, Any] | None = None, scene_id: str = "scene") -> Perceived:
-    """Perceive a camera-frame cloud (N, 3): segmentation, then the category of each cluster."""
+                    options: dict[str, Any] | None = None, scene_id: str = "scene",
+                    colours: np.ndarray | None = None) -> Perceived:
+    """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, then
+    the category of each cluster."""
     from perception.pipeline import perceived_object, segment
 
     options = {**DEFAULT_OPTIONS, **(options or {})}
     timings: dict[str, float] = {}
     segment_options = {"background_facing": options["background_facing"], **(options["segment"] or {})}
-    segmentation = segment(points, seed=int(options["seed"]), **segment_options)
+    segmentation = segment(points, seed=int(options["seed"]), colours=colours, **segment_options)
     classifier = load_model(model)  # after the segmentation: bad input fails before a model is loaded
     timings.update({stage: value for stage, value in segmentation.timings.items() if stage != "total"})
     threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
@@ -230,10 +256,10 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
         vectors: list[np.ndarray | None] = []
         for cluster in segmentation.clusters:
             try:
-                vector = classifier.cluster_descriptor(cluster.points)
+                vector = classifier.cluster_descriptor(cluster.points, colours=cluster.colours)
             except ValueError:  # too few points with a normal to describe
                 vector = None
-            vectors.append(vector if vector is not None and np.isfinite(vector).all() else None)
+            vectors.append(vector if vector is not None and np.isfinite(vector[:GEOMETRY_LENGTH]).all() else None)
         described = [i for i, vector in enumerate(vectors) if vector is not None]
         decisions: list[tuple[str | None, float]] = [(None, 0.0)] * len(vectors)
         if described:  # one SVM call for all clusters of the frame
@@ -267,9 +293,9 @@ def perceive_file(path: str | os.PathLike[str], model: CategoryClassifier | str 
     path = Path(path)
     checked_params = validate_params(params)
     start = time.perf_counter()
-    points = read_points(path, options)
+    points, colours = read_capture(path, options)
     read_ms = 1000.0 * (time.perf_counter() - start)
-    perceived = perceive_points(points, model, options, scene_id=_scene_id(path))
+    perceived = perceive_points(points, model, options, scene_id=_scene_id(path), colours=colours)
     perceived.timings = {"read": read_ms, **perceived.timings}
     if checked_params:
         perceived.scene["params"] = checked_params

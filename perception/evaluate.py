@@ -100,8 +100,9 @@ MIN_VISIBLE = 0.25  # an object less visible than this is hidden (see the module
 
 def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | None = None,
              match_distance: float = 0.6, progress: bool = True, min_visible: float = MIN_VISIBLE,
-             ) -> dict[str, Any]:
-    """Render ``scenes`` random scenes, perceive them, compare with ground truth (see the module docstring)."""
+             colour: bool = True) -> dict[str, Any]:
+    """Render ``scenes`` random scenes, perceive them, compare with ground truth (see the module docstring).
+    Without ``colour`` the frames are perceived as depth only (the paper's features, no colour image)."""
     from perception import synth
     from perception.describe import load_model, perceive_points
     from perception.training import ProgressBar
@@ -121,11 +122,13 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
     start = time.perf_counter()
     for index in range(scenes):
         layout = random_layout(rng)
-        points, truth = synth.render_layout(layout, int(rng.integers(TRAINING_SEED_LIMIT, 2**32)))
+        rendered = synth.render_scene(layout, int(rng.integers(TRAINING_SEED_LIMIT, 2**32)))
+        points, truth = rendered.points, rendered.objects
         truth_scene = {"id": f"truth{index}", "objects": truth}
         hidden = [share < min_visible for share in synth.object_visibility(layout)]
         try:
-            perceived = perceive_points(points, classifier, {"seed": index}, scene_id=f"scene{index}")
+            perceived = perceive_points(points, classifier, {"seed": index}, scene_id=f"scene{index}",
+                                        colours=rendered.colours if colour else None)
         except ValueError as error:  # e.g. no floor: every object missed
             failures.append(f"scene {index}: {error}")
             perceived = None
@@ -162,7 +165,8 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
     total, matched = max(1, counts["objects"]), max(1, counts["matched"])
     visible_matched = max(1, counts["matched_visible"])
     return {
-        "scenes": scenes, "seed": seed, "objects": counts["objects"], "hidden_objects": counts["hidden"],
+        "scenes": scenes, "seed": seed, "colour": colour, "objects": counts["objects"],
+        "hidden_objects": counts["hidden"],
         "hidden_recognised": counts["hidden_recognised"], "min_visible": min_visible,
         "matched": counts["matched"], "spurious": counts["spurious"], "rejected_clusters": counts["rejected"],
         "category_accuracy": counts["category"] / total,
@@ -185,7 +189,8 @@ def report(result: dict[str, Any]) -> str:
 
     everything = result["objects"] + result["hidden_objects"]
     lines = [
-        f"{result['scenes']} synthetic scenes (seed {result['seed']}), {everything} objects "
+        f"{result['scenes']} synthetic scenes (seed {result['seed']}, "
+        f"{'depth and colour' if result.get('colour', True) else 'depth only'}), {everything} objects "
         f"({result['hidden_objects']} hidden: less than {percent(result['min_visible'])} visible), "
         f"{result['matched']} matched, {result['spurious']} spurious, {result['rejected_clusters']} clusters "
         f"rejected, {result['seconds']} s",

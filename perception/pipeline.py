@@ -43,6 +43,7 @@ __all__ = [
     "perceive",
     "segment",
     "voxel_downsample",
+    "voxel_grid",
 ]
 
 # Elevation of a Kinect v1 image's top row above the optical axis (cy = 239.5 px, fy = 525 px); pass
@@ -58,6 +59,7 @@ class Cluster:
     points: np.ndarray  # (M,3) observer floor frame
     points_camera: np.ndarray  # (M,3) camera frame (what the classifier and VFH's viewpoint expect)
     geometry: ObjectGeometry
+    colours: np.ndarray | None = None  # (M,3) uint8 RGB when the cloud has colour
 
 
 @dataclass
@@ -87,17 +89,27 @@ def _timed(timings: dict[str, float], stage: str) -> Iterator[None]:
 
 def drop_invalid(points: np.ndarray) -> np.ndarray:
     """The finite rows of an (N,3) cloud; raises EmptyCloudError if there are none."""
+    return _finite(points, None)[0]
+
+
+def _finite(points: np.ndarray, colours: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The finite rows of an (N,3) cloud and the same rows of its colours."""
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"expected an (N, 3) array of points, got shape {points.shape}")
+    if colours is not None and (colours.ndim != 2 or colours.shape != points.shape):
+        raise ValueError(f"expected (N, 3) colours for {len(points)} points, got shape {colours.shape}")
     finite = finite_rows(points)
     # np.compress copies whole rows; boolean indexing of an (N,3) array is about five times slower.
-    valid = points if finite.all() else np.compress(finite, points, axis=0)
+    everything = bool(finite.all())
+    valid = points if everything else np.compress(finite, points, axis=0)
+    if colours is not None and not everything:
+        colours = np.compress(finite, colours, axis=0)
     if len(valid) == 0:
         raise EmptyCloudError(
             "the point cloud is empty" if len(points) == 0 else f"all {len(points)} points are NaN or infinite"
         )
-    return valid
+    return valid, colours
 
 
 def voxel_downsample(
@@ -108,10 +120,16 @@ def voxel_downsample(
     With ``return_inverse``, also the index of each input point's cube (N,).  Sorting int64 cube keys
     once and summing with ``bincount`` keeps a 300k-point frame near 15 ms.
     """
+    means, inverse, _ = voxel_grid(points, voxel)
+    return (means, inverse) if return_inverse else means
+
+
+def voxel_grid(points: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(means (M,3), inverse (N,), one (M,))``: the cube means, each point's cube, and the index of one
+    input point in each cube (whose colour stands for the cube's: cheaper than averaging colours)."""
     n = len(points)
     if n == 0:
-        empty = np.zeros((0, 3))
-        return (empty, np.zeros(0, dtype=np.int64)) if return_inverse else empty
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     if voxel <= 0:
         raise ValueError(f"voxel size must be positive, got {voxel}")
     keys, _ = cell_keys(points, voxel)
@@ -127,7 +145,7 @@ def voxel_downsample(
     means = np.empty((m, 3))
     for axis in range(3):
         means[:, axis] = np.bincount(inverse, weights=np.ascontiguousarray(points[:, axis]), minlength=m) / counts
-    return (means, inverse) if return_inverse else means
+    return means, inverse, order[new_cell]
 
 
 def merge_stacked_fragments(
@@ -305,8 +323,10 @@ def segment(
     seed: int = 0,
     floor_options: dict[str, Any] | None = None,
     wall_options: dict[str, Any] | None = None,
+    colours: np.ndarray | None = None,
 ) -> Segmentation:
-    """Clusters with their geometry, in the observer floor frame, from a camera-frame cloud (N,3).
+    """Clusters with their geometry, in the observer floor frame, from a camera-frame cloud (N,3), and
+    with ``colours`` ((N,3) uint8 RGB, rows as the cloud's) each cluster's colours.
 
     Raises EmptyCloudError (no finite point) or NoFloorError (no floor), both ValueErrors.
     """
@@ -325,6 +345,7 @@ def segment(
             seed=seed,
             floor_options=floor_options,
             wall_options=wall_options,
+            colours=colours,
         )
 
 
@@ -342,13 +363,15 @@ def _segment(
     seed: int,
     floor_options: dict[str, Any] | None,
     wall_options: dict[str, Any] | None,
+    colours: np.ndarray | None = None,
 ) -> Segmentation:
     timings: dict[str, float] = {}
     with _timed(timings, "finite"):
-        points = drop_invalid(cloud_points)
+        points, colours = _finite(cloud_points, None if colours is None else np.asarray(colours))
     with _timed(timings, "voxel"):
         if voxel:
-            points = voxel_downsample(points, voxel)
+            points, _, one = voxel_grid(points, voxel)
+            colours = None if colours is None else colours[one]
     with _timed(timings, "floor"):
         floor = find_floor(points, seed=seed, **(floor_options or {}))
         above = np.flatnonzero(~floor.mask)
@@ -389,7 +412,8 @@ def _segment(
             geometry = object_geometry(
                 cluster_points, floor.camera_height, seed=seed + index, background_facing=background_facing
             )
-            clusters.append(Cluster(cluster_points, points[above[rows]], geometry))
+            clusters.append(Cluster(cluster_points, points[above[rows]], geometry,
+                                    None if colours is None else colours[above[rows]]))
     timings["total"] = sum(timings.values())
     return Segmentation(clusters, floor, walls, points, labels, timings)
 

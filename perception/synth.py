@@ -388,6 +388,74 @@ def furniture_mesh(category: str, seed: int) -> Mesh:
 
 
 # --------------------------------------------------------------------------------------------
+# Colour (the RGB half of the RGB-D camera)
+# --------------------------------------------------------------------------------------------
+
+# Albedo families, as HSV ranges (hue in degrees, saturation, value).  The paper names two categories by
+# their material: a white chair and a white table are white (a little warm or cold, never saturated), a
+# wooden chair is wood (light beech to dark walnut); the paper's stool is "a wooden beech stool", so most
+# stools are wood too.  Armchairs, office chairs and bins come in any colour: colour alone never tells
+# them apart, nor a wooden chair from a stool, nor a white chair from a white table.
+WHITE = ((0.0, 360.0), (0.0, 0.08), (0.82, 1.0))
+WOOD = ((18.0, 42.0), (0.3, 0.75), (0.25, 0.8))
+ANY = ((0.0, 360.0), (0.0, 0.85), (0.08, 0.95))
+COLOUR_FAMILIES: dict[str, tuple[tuple[tuple[float, float], ...], ...]] = {
+    "white-chair": (WHITE,),
+    "white-table": (WHITE,),
+    "wooden-chair": (WOOD,),
+    "stool": (WOOD, WOOD, ANY),  # two in three wood
+    "armChair": (ANY,),
+    "officeChair": (ANY,),
+    "rubbishBin": (ANY,),
+}
+AMBIENT = 0.35  # share of the light that does not depend on the surface's incidence
+COLOUR_NOISE = 0.02  # standard deviation of the colour camera's noise, in [0, 1] units
+
+
+def _hsv_to_rgb(hue_deg: float, saturation: float, value: float) -> np.ndarray:
+    import colorsys
+
+    return np.array(colorsys.hsv_to_rgb((hue_deg % 360.0) / 360.0, saturation, value))
+
+
+def object_colour(category: str, seed: int, given: Sequence[float] | None = None) -> np.ndarray:
+    """(1, 3) albedo in [0, 1] of one piece of furniture: ``given`` (a layout's ``"colour": [r, g, b]``,
+    0-255) or drawn from its category's families with the instance's seed (the same instance always has
+    the same colour)."""
+    if given is not None:
+        rgb = np.asarray(given, dtype=float)
+        if rgb.shape != (3,) or not np.isfinite(rgb).all() or (rgb < 0).any() or (rgb > 255).any():
+            raise ValueError(f"an object's colour is [r, g, b] with values 0-255, got {given!r}")
+        return (rgb / 255.0)[None, :]
+    rng = np.random.default_rng([int(seed), 0xC0102])
+    families = COLOUR_FAMILIES[category]
+    hue, saturation, value = families[int(rng.integers(len(families)))]
+    return _hsv_to_rgb(rng.uniform(*hue), rng.uniform(*saturation), rng.uniform(*value))[None, :]
+
+
+def _room_colours(n_walls: int, seed: int) -> np.ndarray:
+    """(1 + n_walls, 3): a floor (greys, wood, tiles) and walls (light, barely saturated) per frame."""
+    rng = np.random.default_rng([int(seed), 0x500F])
+    floor = _hsv_to_rgb(rng.uniform(0.0, 360.0), rng.uniform(0.0, 0.4), rng.uniform(0.2, 0.8))
+    wall = _hsv_to_rgb(rng.uniform(0.0, 360.0), rng.uniform(0.0, 0.15), rng.uniform(0.7, 0.95))
+    return np.vstack([floor, *([wall] * n_walls)])
+
+
+def _shaded(albedo: np.ndarray, mesh_index: np.ndarray, cos_incidence: np.ndarray, rng: np.random.Generator,
+            noise: bool) -> np.ndarray:
+    """(N, 3) uint8: each pixel's albedo lit by ambient light and a light at the camera (Lambert), with an
+    exposure per frame and, with ``noise``, Gaussian sensor noise."""
+    hit = mesh_index >= 0
+    light = AMBIENT + (1.0 - AMBIENT) * np.clip(cos_incidence, 0.0, 1.0)
+    exposure = rng.uniform(0.85, 1.15) if noise else 1.0
+    colours = np.zeros((len(mesh_index), 3))
+    colours[hit] = albedo[mesh_index[hit]] * (light[hit] * exposure)[:, None]
+    if noise:
+        colours[hit] += rng.normal(0.0, COLOUR_NOISE, size=(int(hit.sum()), 3))
+    return np.round(np.clip(colours, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+# --------------------------------------------------------------------------------------------
 # Poses
 # --------------------------------------------------------------------------------------------
 
@@ -461,6 +529,7 @@ class RenderedScene:
     objects: list[dict[str, Any]]  # ground truth, scene format, observer floor frame
     labels: np.ndarray  # (480*640,) object index, or LABEL_FLOOR / LABEL_WALL / LABEL_NONE
     camera: Camera
+    colours: np.ndarray | None = None  # (480*640, 3) uint8 RGB of the registered colour image, 0 where no return
 
     @property
     def camera_to_floor(self) -> np.ndarray:
@@ -541,8 +610,9 @@ def _sensor_model(
 
 def _raycast(
     meshes: Sequence[Mesh], camera: Camera, rng: np.random.Generator, noise: bool = True
-) -> tuple[np.ndarray, np.ndarray]:
-    """Cast one ray per pixel into ``meshes`` (floor frame); returns camera points and mesh index."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cast one ray per pixel into ``meshes`` (floor frame); returns camera points, mesh index and the
+    cosine of each ray's incidence on the surface it hit."""
     scene = o3d.t.geometry.RaycastingScene()
     geometry_ids = [
         scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh)) for mesh in meshes
@@ -568,7 +638,7 @@ def _raycast(
     else:
         depth = np.where(hit & (depth >= MIN_RANGE) & (depth <= MAX_RANGE), depth, np.nan)
     points = directions_camera * depth[:, None]
-    return points, mesh_index
+    return points, mesh_index, cos_incidence
 
 
 def _placed_objects(layout: Mapping[str, Any], camera: Camera) -> tuple[list[Mesh], list[dict[str, Any]]]:
@@ -617,7 +687,7 @@ def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> Re
     camera = Camera.from_layout(layout.get("camera"))
     floor, walls = _floor_and_walls(camera.height, _walls_of(layout))
     meshes, objects = _placed_objects(layout, camera)
-    points, mesh_index = _raycast([*meshes, floor, *walls], camera, np.random.default_rng(seed), noise)
+    points, mesh_index, cos_incidence = _raycast([*meshes, floor, *walls], camera, np.random.default_rng(seed), noise)
     n_objects = len(meshes)
     labels = np.where(
         mesh_index < 0,
@@ -625,7 +695,14 @@ def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> Re
         np.where(mesh_index < n_objects, mesh_index, np.where(mesh_index == n_objects, LABEL_FLOOR, LABEL_WALL)),
     )
     labels = np.where(np.isfinite(points[:, 0]), labels, LABEL_NONE)
-    return RenderedScene(points=points, objects=objects, labels=labels, camera=camera)
+    albedo = np.vstack([
+        *[object_colour(spec["category"], int(spec.get("seed", index)), spec.get("colour"))
+          for index, spec in enumerate(layout.get("objects", []))],
+        *_room_colours(len(walls), seed),
+    ])
+    colours = _shaded(albedo, mesh_index, cos_incidence, np.random.default_rng([seed, 0xC010]), noise)
+    colours[labels == LABEL_NONE] = 0
+    return RenderedScene(points=points, objects=objects, labels=labels, camera=camera, colours=colours)
 
 
 def render_layout(layout: Mapping[str, Any], seed: int) -> tuple[np.ndarray, list[dict[str, Any]]]:
@@ -671,6 +748,7 @@ class TrainingView:
     camera: Camera
     distance: float  # horizontal distance from the camera to the object, metres
     azimuth_deg: float  # bearing of the object from the optical axis, positive to the right
+    colours: np.ndarray | None = None  # (M, 3) uint8 RGB of those points
 
 
 def random_view(
@@ -747,15 +825,17 @@ def render_training_views(
         camera = Camera.from_layout(layout["camera"])
         rendered = render_scene(layout, int(rng.integers(2**31)))
         points = rendered.points[rendered.labels == 0]
+        colours = rendered.colours[rendered.labels == 0]
         heights = camera.height - points @ camera.camera_to_floor[1, :3]
-        points = points[heights > floor_margin]
+        points, colours = points[heights > floor_margin], colours[heights > floor_margin]
         if voxel:
-            from perception.pipeline import voxel_downsample
+            from perception.pipeline import voxel_grid
 
-            points = voxel_downsample(points, voxel)
+            points, _, one = voxel_grid(points, voxel)
+            colours = colours[one]
         if len(points) < min_points:
             continue
-        views.append(TrainingView(points, rendered.objects[0], camera, distance, azimuth))
+        views.append(TrainingView(points, rendered.objects[0], camera, distance, azimuth, colours))
     return views
 
 

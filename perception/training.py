@@ -114,7 +114,7 @@ def load_training_directory(directory: str | os.PathLike[str], model: CategoryCl
     for category, path in files:
         cloud = read_cloud(path)
         try:
-            vector = model.cluster_descriptor(cloud.points, cloud.normals)
+            vector = model.cluster_descriptor(cloud.points, cloud.normals, cloud.colours)
         except ValueError as error:
             raise TrainingDataError(f"{path}: cannot compute features ({error})") from None
         vectors.append(vector)
@@ -163,7 +163,8 @@ def render_views(directory: str | os.PathLike[str], per_category: int = DEFAULT_
                  seed: int = DEFAULT_TRAINING_SEED, categories: Sequence[str] | None = None,
                  progress: bool = True) -> dict[str, int]:
     """Render labelled single-object views into ``directory/<category>/view_XXX.pcd`` (binary PCD in the
-    observer floor frame, points only: :func:`train_directory` estimates their normals as for a capture)."""
+    observer floor frame, points and colours: :func:`train_directory` estimates their normals as for a
+    capture)."""
     from perception import synth
 
     if per_category < 1:
@@ -175,14 +176,17 @@ def render_views(directory: str | os.PathLike[str], per_category: int = DEFAULT_
     for index, category in enumerate(categories):
         target = directory / category
         target.mkdir(parents=True, exist_ok=True)
-        for number, view in enumerate(_views(category, per_category, _category_seed(seed, index), bar.step)):
-            write_pcd(target / f"view_{number:03d}.pcd", view)
+        for number, (view, colours) in enumerate(_views(category, per_category, _category_seed(seed, index),
+                                                        bar.step)):
+            write_pcd(target / f"view_{number:03d}.pcd", view, colours=colours)
         written[category] = per_category
     return written
 
 
-def _views(category: str, count: int, seed: int, step: Callable[[], None]) -> Iterable[np.ndarray]:
-    """Rendered views one at a time (each ``render_training_views`` call renders one view, its own seed)."""
+def _views(category: str, count: int, seed: int, step: Callable[[], None],
+           ) -> Iterable[tuple[np.ndarray, np.ndarray | None]]:
+    """Rendered views one at a time, ``(floor-frame points, colours)`` (each ``render_training_views`` call
+    renders one view, its own seed)."""
     from perception import synth
 
     rng = np.random.default_rng(seed)
@@ -190,14 +194,15 @@ def _views(category: str, count: int, seed: int, step: Callable[[], None]) -> It
         (view,) = synth.render_training_views(category, 1, int(rng.integers(2**31)))
         step()
         # Camera frame -> observer floor frame (same origin, so the VFH viewpoint stays the origin).
-        yield view.points @ view.camera.camera_to_floor[:3, :3].T
+        yield view.points @ view.camera.camera_to_floor[:3, :3].T, view.colours
 
 
 def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int = DEFAULT_TRAINING_SEED,
                        clutter: bool = True, progress: bool = True) -> dict[str, int]:
     """Labelled clusters as live mode sees them (Fig. 4 recorded in scenes): render random rooms of 2-5
     objects, segment them with :func:`perception.pipeline.segment`, match each cluster to the ground truth
-    and write its floor-frame points to ``directory/<category>/scene_SEED_XXXX_K.pcd``. Training on these as well
+    and write its floor-frame points (and colours) to ``directory/<category>/scene_SEED_XXXX_K.pcd``. Training
+    on these as well
     as on single-object views teaches the classifier what segmentation does (floor cut, occlusion by
     neighbours, fragments). With ``clutter``, clusters that match no object are written to
     ``directory/clutter/``: the classifier learns a background class whose clusters describe rejects like
@@ -216,9 +221,10 @@ def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int
     written: dict[str, int] = {}
     for index in range(scenes):
         layout = random_layout(rng, instance_seeds=(0, TRAINING_SEED_LIMIT))
-        points, truth = synth.render_layout(layout, int(rng.integers(TRAINING_SEED_LIMIT)))
+        rendered = synth.render_scene(layout, int(rng.integers(TRAINING_SEED_LIMIT)))
+        truth = rendered.objects
         try:
-            segmentation = segment(points, seed=index)
+            segmentation = segment(rendered.points, seed=index, colours=rendered.colours)
         except NoFloorError:
             bar.step()
             continue
@@ -233,7 +239,7 @@ def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int
                 continue
             target = directory / category
             target.mkdir(parents=True, exist_ok=True)
-            write_pcd(target / f"scene_{seed}_{index:04d}_{c}.pcd", cluster.points)
+            write_pcd(target / f"scene_{seed}_{index:04d}_{c}.pcd", cluster.points, colours=cluster.colours)
             written[category] = written.get(category, 0) + 1
         bar.step()
     return written
@@ -251,8 +257,8 @@ def synthetic_training_set(per_category: int = DEFAULT_VIEWS_PER_CATEGORY, seed:
     bar = ProgressBar(per_category * len(categories), "render", enabled=progress)
     vectors, labels = [], []
     for index, category in enumerate(categories):
-        for points in _views(category, per_category, _category_seed(seed, index), bar.step):
-            vectors.append(model.cluster_descriptor(points.astype(np.float32).astype(np.float64)))
+        for points, colours in _views(category, per_category, _category_seed(seed, index), bar.step):
+            vectors.append(model.cluster_descriptor(points.astype(np.float32).astype(np.float64), colours=colours))
             labels.append(category)
     return np.vstack(vectors), np.asarray(labels)
 

@@ -79,6 +79,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--seed", type=int, default=1)
     evaluate.add_argument("--model", metavar="MODEL", help="a model file (default: the bundled model)")
     evaluate.add_argument("--json", action="store_true")
+    evaluate.add_argument("--no-colour", dest="colour", action="store_false",
+                          help="perceive depth only (the paper's features), ignoring the colour image")
     evaluate.set_defaults(func=run_evaluate)
 
     bench = subparsers.add_parser("bench", help="time the whole chain from file to both narratives")
@@ -236,14 +238,17 @@ def run_synth(args: argparse.Namespace) -> int:
     if layout["objects"] and all(isinstance(o, dict) and "centre" in o for o in layout["objects"]):
         layout = synth.layout_from_scene(layout, walls=layout.get("walls", True))
     try:
-        points, truth = synth.render_layout(layout, args.seed)
+        rendered = synth.render_scene(layout, args.seed)
     except (KeyError, TypeError) as error:
         raise DescribeError(f"{path}: bad layout ({type(error).__name__}: {error})") from None
-    write_pcd(args.output, points, width=synth.WIDTH, height=synth.HEIGHT)
+    except ValueError as error:  # e.g. a bad "colour"
+        raise DescribeError(f"{path}: bad layout ({error})") from None
+    truth = rendered.objects
+    write_pcd(args.output, rendered.points, width=synth.WIDTH, height=synth.HEIGHT, colours=rendered.colours)
     scene = {"id": path.name.split(".")[0], "objects": truth}
     if args.truth:
         Path(args.truth).write_text(json.dumps(scene, indent=1) + "\n", encoding="utf-8")
-    print(f"{args.output}: {synth.WIDTH}x{synth.HEIGHT} organised cloud, {len(truth)} objects"
+    print(f"{args.output}: {synth.WIDTH}x{synth.HEIGHT} organised cloud with colour, {len(truth)} objects"
           + (f"; ground truth in {args.truth}" if args.truth else ""))
     return 0
 
@@ -254,7 +259,7 @@ def run_synth(args: argparse.Namespace) -> int:
 def run_evaluate(args: argparse.Namespace) -> int:
     from perception.evaluate import evaluate, report
 
-    result = evaluate(args.scenes, args.seed, args.model, progress=True)
+    result = evaluate(args.scenes, args.seed, args.model, progress=True, colour=args.colour)
     if args.json:
         json.dump(result, sys.stdout, indent=1)
         sys.stdout.write("\n")

@@ -9,7 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from perception.classifier import DESCRIPTOR_LENGTH, CategoryClassifier, ModelFormatError, shape_descriptor
+from perception.classifier import (
+    COLOUR_LENGTH,
+    DESCRIPTOR_LENGTH,
+    GEOMETRY_LENGTH,
+    CategoryClassifier,
+    ModelFormatError,
+    colour_descriptor,
+    shape_descriptor,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 BUNDLED = ROOT / "models" / "qsn3d-synthetic.npz"
@@ -54,7 +62,8 @@ def test_save_load_roundtrip_without_pickle(tmp_path: Path, toy: tuple[np.ndarra
     with np.load(path, allow_pickle=False) as archive:  # no object arrays anywhere
         settings = json.loads(str(archive["settings"][()]))
         assert archive["features"].dtype == np.float32 and archive["features"].shape == X.shape
-    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 1
+    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 2
+    assert settings["colour"] is True and settings["descriptor"]["colour"] == COLOUR_LENGTH
     assert settings["C"] == model.C_ and settings["threshold"] == 0.4
     assert "normal_radius" in settings["feature_settings"]
     loaded = CategoryClassifier.load(path)
@@ -121,3 +130,98 @@ def test_clutter_class_is_rejected(toy: tuple[np.ndarray, np.ndarray]) -> None:
     predicted, _ = model.predict_with_confidence(X)
     assert all(p is None for p in predicted[20:]) and list(predicted[:20]) == ["stool"] * 20
     assert model.predict(X[20:21])[0] == "clutter"
+
+
+def _colourless(X: np.ndarray) -> np.ndarray:
+    out = np.array(X, dtype=float)
+    out[:, GEOMETRY_LENGTH:] = np.nan
+    return out
+
+
+def test_colour_descriptor_tells_white_from_wood_and_is_nan_without_colour() -> None:
+    rng = np.random.default_rng(1)
+    white = np.clip(rng.normal(235, 6, size=(500, 3)), 0, 255).astype(np.uint8)
+    wood = np.clip(rng.normal([150, 100, 55], 6, size=(500, 3)), 0, 255).astype(np.uint8)
+    w, b = colour_descriptor(white), colour_descriptor(wood)
+    hues, saturations, values = slice(0, 12), slice(12, 17), slice(17, 22)
+    assert w[hues].sum() < 0.05 and b[hues][:2].sum() > 0.5  # wood: hue about 28 degrees, saturated
+    assert w[saturations][0] == pytest.approx(1.0) and b[saturations][:2].sum() == 0.0
+    assert w[values][-1] == pytest.approx(1.0) and b[values][-1] == 0.0
+    assert w[saturations].sum() == pytest.approx(1.0) and b[values].sum() == pytest.approx(1.0)
+    assert np.isnan(colour_descriptor(None)).all() and np.isnan(colour_descriptor(np.zeros((0, 3)))).all()
+
+
+def test_colourless_rows_go_to_the_geometry_svc(toy: tuple[np.ndarray, np.ndarray]) -> None:
+    """A model trained with colour answers clusters without colour from geometry alone, and a model
+    trained on colourless views has no colour SVC at all."""
+    X, y = toy
+    coloured = small().fit(X, y)
+    assert coloured.uses_colour
+    assert list(coloured.predict(_colourless(X))) == list(y)
+    assert list(coloured.predict(X[:, :GEOMETRY_LENGTH])) == list(y)  # geometry-only vectors too
+    # Two categories that only colour tells apart: the colour SVC does, the geometry SVC cannot.
+    def same_shape(seed: int) -> np.ndarray:
+        views = np.abs(np.random.default_rng(seed).normal(1.0, 0.2, size=(40, DESCRIPTOR_LENGTH)))
+        views[20:, GEOMETRY_LENGTH:] += 2.0
+        return views
+
+    by_colour = small().fit(same_shape(3), y)
+    unseen = same_shape(4)
+    assert (by_colour.predict(unseen) == y).mean() == 1.0
+    assert (by_colour.predict(_colourless(unseen)) == y).mean() < 0.8
+    plain = small().fit(_colourless(X), y)
+    assert not plain.uses_colour and list(plain.predict(X)) == list(y)
+
+
+def test_partly_coloured_views_train_both_svcs_and_bad_colour_is_refused(toy: tuple[np.ndarray, np.ndarray],
+                                                                        ) -> None:
+    X, y = toy
+    mixed = X.copy()
+    mixed[::2, GEOMETRY_LENGTH:] = np.nan  # half of the views without colour
+    model = small().fit(mixed, y)
+    assert model.uses_colour and list(model.predict(mixed)) == list(y)
+    broken = X.copy()
+    broken[0, GEOMETRY_LENGTH] = np.nan  # one colour column missing: neither coloured nor colourless
+    with pytest.raises(ValueError, match="partly NaN"):
+        small().fit(broken, y)
+    only_one = _colourless(X)
+    only_one[:3, GEOMETRY_LENGTH:] = X[:3, GEOMETRY_LENGTH:]  # colour for 3 stools, no rubbish bin: no colour SVC
+    assert not small().fit(only_one, y).uses_colour
+
+
+def test_version_1_model_files_load_without_colour(tmp_path: Path, toy: tuple[np.ndarray, np.ndarray]) -> None:
+    X, y = toy
+    path = tmp_path / "new.npz"
+    small().fit(_colourless(X), y).save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        settings = json.loads(str(archive["settings"][()]))
+        features, labels = archive["features"][:, :GEOMETRY_LENGTH], archive["labels"]
+    for key in ("geometry_C", "geometry_gamma", "colour", "colour_weight", "geometry_cv_accuracy"):
+        settings.pop(key)
+    settings["format_version"] = 1
+    old = tmp_path / "old.npz"
+    with open(old, "wb") as out:
+        np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
+    loaded = CategoryClassifier.load(old)
+    assert not loaded.uses_colour and list(loaded.predict(X)) == list(y)
+    settings["format_version"] = 3
+    with open(old, "wb") as out:
+        np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
+    with pytest.raises(ModelFormatError, match="version 3"):
+        CategoryClassifier.load(old)
+
+
+def test_bundled_model_uses_colour_and_tells_the_chairs_apart() -> None:
+    """The two chairs the paper names by their material: rendered views with colour (seeds evaluation
+    uses, never training's) are told apart."""
+    from perception import synth
+
+    model = CategoryClassifier.load(BUNDLED)
+    assert model.uses_colour
+    right = 0
+    for index, category in enumerate(["white-chair", "wooden-chair"] * 5):
+        (view,) = synth.render_training_views(category, 1, seed=2**31 + 100 + index)
+        points = view.points @ view.camera.camera_to_floor[:3, :3].T
+        answer = model.classify_cluster(points, colours=view.colours)
+        right += answer is not None and answer[0] == category
+    assert right >= 9

@@ -167,3 +167,30 @@ def test_ply_input(tmp_path: Path) -> None:
     path = tmp_path / "scene.ply"
     write_ply(path, read_cloud(ROOT / "scenes" / "living-room.pcd").points)
     assert len(perceive_file(path)["objects"]) == 4
+
+
+def test_captures_bring_their_colours() -> None:
+    """A rendered layout, the bundled cloud and a depth image beside its colour image all come with colours;
+    a depth image alone comes without."""
+    from perception.describe import read_capture
+
+    points, colours = read_capture(LAYOUT)
+    assert colours is not None and colours.shape == points.shape and colours.dtype == np.uint8
+    points, colours = read_capture(ROOT / "scenes" / "living-room.pcd")
+    assert colours is not None and len(colours) == len(points) and colours.max() > 0
+
+
+def test_depth_image_beside_its_colour_image(tmp_path: Path) -> None:
+    from PIL import Image
+
+    from perception.describe import read_capture
+
+    depth = np.full((480, 640), 2000, dtype=np.uint16)  # Kinect v1 intrinsics by default
+    Image.fromarray(depth).save(tmp_path / "room_depth.png")
+    alone, no_colour = read_capture(tmp_path / "room_depth.png")
+    assert no_colour is None and len(alone) == 480 * 640
+    colour = np.zeros((480, 640, 3), dtype=np.uint8)
+    colour[..., 0] = 200
+    Image.fromarray(colour).save(tmp_path / "room_color.png")
+    _, colours = read_capture(tmp_path / "room_depth.png")
+    assert colours is not None and (colours == [200, 0, 0]).all()

@@ -35,6 +35,7 @@ def test_synth_then_describe(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert status == 0, err
     read = read_cloud(cloud)
     assert (read.width, read.height) == (640, 480)
+    assert read.colours is not None and read.colours.max() > 0  # the RGB half of the frame
     assert len(json.loads(truth.read_text())["objects"]) == 4
     status, out, _ = run(capsys, "describe", str(cloud), "--format", "json")
     assert status == 0 and json.loads(out)["objects"]
@@ -84,7 +85,10 @@ def test_evaluate_tiny(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, _ = run(capsys, "evaluate", "--scenes", "2", "--seed", "5", "--json")
     assert status == 0
     result = json.loads(out)
-    assert result["scenes"] == 2 and 0.0 <= result["category_accuracy"] <= 1.0
+    assert result["scenes"] == 2 and 0.0 <= result["category_accuracy"] <= 1.0 and result["colour"] is True
+    assert result["objects"] + result["hidden_objects"] >= 4
+    status, out, _ = run(capsys, "evaluate", "--scenes", "1", "--seed", "5", "--json", "--no-colour")
+    assert status == 0 and json.loads(out)["colour"] is False
 
 
 def test_render_scene_views(tmp_path: Path) -> None:

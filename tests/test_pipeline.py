@@ -244,3 +244,20 @@ def test_real_captures_get_their_floor(name: str, height: float, pitch: float) -
     optical_axis_down = math.degrees(math.asin(segmentation.camera_to_floor[1, 2]))
     assert optical_axis_down == pytest.approx(pitch, abs=5)
     assert segmentation.clusters
+
+
+def test_colours_follow_the_points_to_their_clusters() -> None:
+    rendered = synth.render_scene(FOUR_OBJECTS, 0)
+    segmentation = segment(rendered.points, colours=rendered.colours)
+    plain = segment(rendered.points)
+    assert [len(c.points) for c in segmentation.clusters] == [len(c.points) for c in plain.clusters]
+    for cluster in segmentation.clusters:
+        assert cluster.colours is not None and cluster.colours.shape == cluster.points.shape
+        # The cluster's colour is the colour of the object it stands on: compare with that object's pixels.
+        nearest = int(np.argmin([np.hypot(*(np.array(t["centre"]) - cluster.geometry.centre)[[0, 2]])
+                                 for t in rendered.objects]))
+        expected = rendered.colours[rendered.labels == nearest].astype(float).mean(axis=0)
+        assert np.abs(cluster.colours.astype(float).mean(axis=0) - expected).max() < 25
+    assert all(c.colours is None for c in plain.clusters)
+    with pytest.raises(ValueError, match="colours"):
+        segment(rendered.points, colours=rendered.colours[:10])

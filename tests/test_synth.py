@@ -195,3 +195,54 @@ def test_in_view_checks_the_whole_box() -> None:
     near = synth.layout_truth({"camera": {"height": 1.0}, "objects": [{"category": "stool", "x": 0, "z": 2}]})[0]
     aside = synth.layout_truth({"camera": {"height": 1.0}, "objects": [{"category": "stool", "x": 3, "z": 2}]})[0]
     assert synth.in_view(near, camera) and not synth.in_view(aside, camera)
+
+
+def test_colour_image_is_registered_and_shaded(rendered: synth.RenderedScene) -> None:
+    colours = rendered.colours
+    assert colours is not None and colours.shape == (synth.WIDTH * synth.HEIGHT, 3) and colours.dtype == np.uint8
+    assert (colours[rendered.labels == synth.LABEL_NONE] == 0).all()  # no return, no colour
+    for index, item in enumerate(LAYOUT["objects"]):
+        albedo = synth.object_colour(item["category"], item["seed"])[0] * 255
+        seen = colours[rendered.labels == index].astype(float)
+        # Lambert shading under ambient light: every pixel between the ambient share and full light.
+        ratio = seen.sum(axis=1) / max(1.0, albedo.sum())
+        assert np.median(ratio) > synth.AMBIENT and np.percentile(ratio, 95) < 1.25
+    again = synth.render_scene(LAYOUT, seed=0)
+    assert np.array_equal(again.colours, colours)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_colour_families_follow_the_category_names(seed: int) -> None:
+    import colorsys
+
+    for category in synth.CATEGORIES:
+        rgb = synth.object_colour(category, seed)[0]
+        hue, saturation, value = colorsys.rgb_to_hsv(*rgb)
+        if category.startswith("white-"):
+            assert saturation <= 0.08 and value >= 0.82
+        if category == "wooden-chair":
+            assert 18 <= 360 * hue <= 42 and saturation >= 0.3
+        assert np.array_equal(rgb, synth.object_colour(category, seed)[0])  # the same instance, the same colour
+    given = synth.object_colour("armChair", seed, [0, 128, 255])[0]
+    assert np.allclose(given * 255, [0, 128, 255])
+    with pytest.raises(ValueError, match="0-255"):
+        synth.object_colour("armChair", seed, [0, 300, 0])
+
+
+def test_training_views_carry_their_colours() -> None:
+    (view,) = synth.render_training_views("white-table", 1, seed=9)
+    assert view.colours is not None and view.colours.shape == view.points.shape
+    assert view.colours.astype(float).mean() > 120  # a white table, lit
+
+
+def test_object_visibility_measures_occlusion_not_the_frame() -> None:
+    camera = {"height": 1.0, "pitch_deg": 15, "roll_deg": 0}
+    behind = {"category": "stool", "x": 0.0, "z": 3.0, "seed": 1}
+    alone = synth.object_visibility({"camera": camera, "objects": [behind]})
+    assert alone == [1.0]
+    hidden = synth.object_visibility(
+        {"camera": camera, "objects": [behind, {"category": "armChair", "x": 0.0, "z": 2.0, "seed": 2}]})
+    assert hidden[0] < 0.5 and hidden[1] == 1.0
+    outside = synth.object_visibility({"camera": camera, "objects": [{"category": "stool", "x": 6.0, "z": 1.0}]})
+    assert outside == [0.0]
+    assert synth.object_visibility({"camera": camera, "objects": []}) == []

@@ -1,5 +1,5 @@
-"""Benchmark: a 640x480 synthetic Kinect frame with four objects and two walls, from the PCD file to both
-narratives. Prints per-stage medians, the total (target < 150 ms median) and peak memory (< 1 GB)."""
+"""Benchmark: a 640x480 synthetic Kinect frame (depth and colour) with four objects and two walls, from the
+PCD file to both narratives. Prints per-stage medians, the total (target < 150 ms median) and peak memory (< 1 GB)."""
 
 from __future__ import annotations
 
@@ -22,8 +22,8 @@ LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"  # four objects
 def main(repeat: int = 7) -> int:
     with tempfile.TemporaryDirectory() as directory:
         frame = Path(directory) / "frame.pcd"
-        points, _ = synth.render_layout(json.loads(LAYOUT.read_text()), 0)
-        write_pcd(frame, points, width=synth.WIDTH, height=synth.HEIGHT)
+        rendered = synth.render_scene(json.loads(LAYOUT.read_text()), 0)
+        write_pcd(frame, rendered.points, width=synth.WIDTH, height=synth.HEIGHT, colours=rendered.colours)
         result = bench_describe(str(frame), repeat=repeat)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"bench_perception: {result['points']} points, {repeat} runs, file to narratives A and B")

@@ -11,23 +11,38 @@ The feature vector
 ------------------
 :func:`descriptor` is the paper's VFH + GRSD (329 values, :func:`perception.features.features`) followed by
 a small shape descriptor (:data:`SHAPE_LENGTH` values: the cluster's height, its footprint's two extents,
-and, in 10 cm bands from its top down, the share of its points and the width of the band). This is a
-deliberate addition to the paper: VFH is scale invariant and, on single partial views from 1-4 m, VFH +
-GRSD alone separate the seven categories only about 60 % of the time in cross-validation (a stool and a
-table, or the three small chairs, have similar normal distributions); with the shape descriptor, which
-needs the observer floor frame's "up" (y down), it is about 90 %. ``shape_weight=0`` gives the paper's
-features only. Histogram values are square-rooted (the Hellinger map, usual for histograms under an RBF
-kernel) and every column is standardised; the shape columns are then multiplied by ``shape_weight`` so
-that 23 values are not drowned by 329.
+and, in 10 cm bands from its top down, the share of its points and the width of the band) and a colour
+descriptor (:data:`COLOUR_LENGTH` values, :func:`colour_descriptor`: saturation-weighted hue sectors,
+saturation and brightness bands; NaN when the cloud has no colour). Both are deliberate additions to the
+paper. VFH is scale invariant and, on single partial views from 1-4 m, VFH + GRSD alone separate the seven
+categories only about 60 % of the time in cross-validation (a stool and a table, or the three small chairs,
+have similar normal distributions); with the shape descriptor, which needs the observer floor frame's "up"
+(y down), it is about 90 %. What geometry still confuses most is the two chairs the paper names by their
+material, the white chair and the wooden chair: at 3-4 m a Kinect's depth steps are 3-5 cm, and a
+ladder back and a solid back look alike. The RGB half of the RGB-D frame tells them apart (cross-validated
+accuracy 93.4 % with colour, 90.9 % without, on the bundled model's views). ``shape_weight=0`` gives the
+paper's features only. Histogram values are square-rooted (the Hellinger map, usual for histograms under
+an RBF kernel) and every column is standardised; the shape and colour columns are then multiplied by
+``shape_weight`` and ``colour_weight`` so that 23 and 22 values are not drowned by 329.
+
+Two SVCs
+--------
+A model holds one SVC over geometry and colour, for clusters with colour, and one over geometry alone, for
+clouds without colour (a depth image without its colour image, a colourless PCD or PLY) and for models
+trained on colourless views. Both are fitted on the same training set (the colourless views only train
+the second); each has its own grid-searched C and gamma. Loading fits the colour SVC; the geometry SVC is
+fitted the first time a colourless cluster comes (a second or two).
 
 A trained model is a file with its settings, not a pickle
 ------------------------------------------------------------
 :meth:`CategoryClassifier.save` writes one ``.npz`` (read with ``allow_pickle=False``) holding
 
-- ``features`` (n, 352) float32 and ``labels`` (n,) unicode: the training set itself (raw descriptors);
-- ``settings``: a JSON document with the format version, the chosen ``C`` and ``gamma``, the grid, the
-  threshold, the :class:`~perception.features.FeatureSettings` the features were computed with, the
-  cross-validated accuracy and confusion matrix, and the library versions that fitted it.
+- ``features`` (n, 374) float32 and ``labels`` (n,) unicode: the training set itself (raw descriptors,
+  NaN colour columns for colourless views);
+- ``settings``: a JSON document with the format version (2; version 1 files, from before colour, are read
+  as colourless models), the chosen ``C`` and ``gamma`` of each SVC, the grid, the threshold, the weights,
+  the :class:`~perception.features.FeatureSettings` the features were computed with, the cross-validated
+  accuracy and confusion matrix, and the library versions that fitted it.
 
 :meth:`CategoryClassifier.load` refits the scaler and the SVC on that training set with the stored C and
 gamma (no grid search). LIBSVM with a fixed ``random_state`` is deterministic, and a fit on a few hundred

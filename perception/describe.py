@@ -4,18 +4,21 @@
 :mod:`kb.scene_format`, observer floor frame). It accepts
 
 - point clouds: PCD (ascii, binary, binary_compressed) and PLY, in the camera optical frame (x right, y
-  down, z forward, metres), organised or not;
+  down, z forward, metres), organised or not, with their colours when they have them (``rgb``/``rgba``,
+  ``red green blue``);
 - depth images: 16-bit PNG or PGM (NYU style), 32-bit TIFF or ``.npy``, back-projected with pinhole
   intrinsics: ``options={"intrinsics": PATH}``, else an ``*_intrinsics*.json`` beside the image whose name
   starts the image's name (``nyu_diningroom_intrinsics.json`` for ``nyu_diningroom_f5_depth.pgm``), else
   Kinect v1's; the depth scale (units per metre) comes from ``options["depth_scale"]``, the intrinsics
-  file, or 1000 (millimetres);
+  file, or 1000 (millimetres); the colour image registered to it, when there is one beside it
+  (``X_depth.png`` -> ``X_color.png``, NYU Depth v2's naming), gives the colours;
 - layouts (``*.layout.json``, see :mod:`perception.synth`): rendered on the fly as a synthetic Kinect v1
   frame (seed ``options["seed"]``, default 0), then perceived like a capture. This is how ``make demo``
   describes a bundled scene without a multi-megabyte cloud in the repository.
 
 Each cluster of the segmentation (:func:`perception.pipeline.segment`) is classified by a
-:class:`~perception.classifier.CategoryClassifier` on its floor-frame points; a cluster the classifier
+:class:`~perception.classifier.CategoryClassifier` on its floor-frame points and, when the capture has them,
+its colours (geometry alone otherwise); a cluster the classifier
 rejects (confidence below its threshold) is not further processed, as in the paper (section 4.1), and
 only counted. Facing comes from the geometry (section 4.3: seat and back planes), with two documented
 refinements (options ``background_facing`` and ``orientation_by_category``, see DEFAULT_OPTIONS): an object

@@ -36,9 +36,14 @@ oriented bounding box, ``size`` is ``[width, height, depth]`` with width across 
 object's own front direction (``height`` from the floor to its top), and ``facing`` is the front
 direction for the four chair categories and ``None`` for stools, bins and tables.
 
+An object may carry ``"colour": [r, g, b]`` (0-255); otherwise its colour is drawn, with its seed, from
+its category's family (:data:`COLOUR_FAMILIES`: the white chair and the white table are white, the
+wooden chair is wood, most stools are wood, the rest any colour).
+
 Entry points: :func:`render_layout` (points and ground truth), :func:`render_scene` (also the
-per-pixel labels: object index, ``LABEL_FLOOR``, ``LABEL_WALL`` or ``LABEL_NONE``, and a noiseless
-option), :func:`render_training_views` (segmented-cluster-like single-object views),
+per-pixel labels: object index, ``LABEL_FLOOR``, ``LABEL_WALL`` or ``LABEL_NONE``, the registered colour
+image, and a noiseless option), :func:`object_visibility` (how much of each object is not hidden by
+others), :func:`render_training_views` (segmented-cluster-like single-object views),
 :func:`layout_from_scene`, :func:`layout_truth` (ground truth without rendering), :func:`random_view`
 and :func:`in_view`.
 
@@ -48,7 +53,9 @@ Sensor model (Kinect v1)
 standard deviation of 1.425e-3·z² m (Khoshelham and Elberink, 2012), then quantised to 1/8 pixel of
 disparity (baseline × focal length = 0.075 m × 580 px, a step of about 2.9e-3·z² m).  Returns are
 missing (NaN) nearer than 0.5 m, beyond 4.5 m and at grazing incidence (dropped with a probability
-rising from 0 at 70° to 1 at 85°), plus 0.5 % random dropouts.
+rising from 0 at 70° to 1 at 85°), plus 0.5 % random dropouts.  The colour image is registered to the
+depth image (one colour per pixel): each surface's albedo lit by ambient light (35 %) and a light at the
+camera (Lambert), an exposure per frame (±15 %) and Gaussian noise (σ = 0.02).
 """
 
 from __future__ import annotations

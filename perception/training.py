@@ -144,9 +144,15 @@ def training_report(model: CategoryClassifier) -> str:
     """Cross-validated accuracy, the chosen C and gamma and the confusion matrix, as text."""
     summary = model.describe()
     views = ", ".join(f"{name} {count}" for name, count in summary["views"].items())
+    which = "geometry and colour" if model.uses_colour else "geometry only (the views have no colour)"
     lines = [f"views: {sum(summary['views'].values())} ({views})",
-             f"grid search: C = {model.C_:g}, gamma = {model.gamma_:g} ({model.cv}-fold stratified)",
-             f"cross-validated accuracy: {100 * model.cv_accuracy_:.1f} %",
+             f"SVC over {which}: grid search C = {model.C_:g}, gamma = {model.gamma_:g} ({model.cv}-fold "
+             f"stratified), cross-validated accuracy {100 * model.cv_accuracy_:.1f} %"]
+    if model.uses_colour:
+        lines.append(f"SVC over geometry only (for clouds without colour): C = {model.geometry_C_:g}, "
+                     f"gamma = {model.geometry_gamma_:g}, cross-validated accuracy "
+                     f"{100 * model.geometry_cv_accuracy_:.1f} %")
+    lines += [f"cross-validated accuracy: {100 * model.cv_accuracy_:.1f} %",
              "confusion matrix (cross-validated; rows: truth, columns: prediction):",
              format_confusion(model.cv_confusion_, list(model.classes_))]
     return "\n".join(lines)

@@ -73,13 +73,13 @@ def perceived_scene(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     deterministic, and cheap beside classification) and each accepted cluster is found by its centre.
     """
     try:
-        from perception.describe import DEFAULT_OPTIONS, perceive_points, read_points
+        from perception.describe import DEFAULT_OPTIONS, perceive_points, read_capture
         from perception.pipeline import segment
     except ImportError as error:
         raise ValueError(f"{path}: perception is not installed ({error}); render a scene JSON instead") from None
-    points = read_points(path)
+    points, colours = read_capture(path)
     name = path.name[: -len(LAYOUT_SUFFIX)] if path.name.lower().endswith(LAYOUT_SUFFIX) else path.stem
-    scene = perceive_points(points, scene_id=name or "scene").scene
+    scene = perceive_points(points, scene_id=name or "scene", colours=colours).scene
     segmentation = segment(points, seed=int(DEFAULT_OPTIONS["seed"]),
                            background_facing=DEFAULT_OPTIONS["background_facing"])
     centres = np.array([obj["centre"] for obj in scene["objects"]], dtype=float).reshape(-1, 3)

@@ -15,10 +15,12 @@ Both follow PCL 1.13's ``VFHEstimation`` (``vfh.hpp``, ``pcl::computePairFeature
 float32; the steps where rounding decides a bin (the pair features, centroids, radius tests, the histogram
 sums) are done in float32 here too, in the same order, so that the histograms agree with PCL's bin for bin.
 RSD takes as reference the first neighbour that PCL's unsorted FLANN search returns, so that search order is
-rebuilt too (:class:`_FlannTraversal`). One thing cannot be reproduced: PCL sums a voxel's points in the
-order of an unstable sort, and when a voxel centroid then sits exactly on a tie (a kd-tree split, the search
-radius) the last bit decides; on real crops about one GRSD in five then differs by a few counts (normalised
-L1 ~0.002, at most ~0.02 seen). Everything is whole-array numpy: no Python loop over points.
+rebuilt too (:class:`_FlannTraversal`); ``grsd_reference="nearest"`` instead takes the neighbour nearest to
+the voxel centroid, in less than half the time, where bit-exactness with PCL does not matter. One thing cannot
+be reproduced: PCL sums a voxel's points in the order of an unstable sort, and when a voxel centroid then sits
+exactly on a tie (a kd-tree split, the search radius) the last bit decides; on real crops about one GRSD in
+five then differs by a few counts (normalised L1 ~0.002, at most ~0.02 seen). Everything is whole-array numpy:
+no Python loop over points.
 """
 
 from __future__ import annotations
@@ -28,11 +30,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from perception.normals import within_radius_float32
+from perception.floor import finite_rows
 
 __all__ = [
     "FEATURE_LENGTH",
     "GRSD_LENGTH",
+    "GRSD_REFERENCES",
     "SURFACE_CLASSES",
     "VFH_LENGTH",
     "FeatureSettings",
@@ -61,6 +64,19 @@ _F32 = np.float32
 _INVERSE_TWO_PI = float(_F32(1.0) / (_F32(2.0) * _F32(np.pi)))
 
 
+# How RSD chooses a voxel's reference normal: "pcl", the first neighbour that PCL's unsorted FLANN search
+# returns (bit-exact with PCL, but rebuilding FLANN's tree costs about half of GRSD's time), or "nearest",
+# the radius neighbour nearest to the voxel centroid (float32 squared distance as the radius test sums it;
+# ties to the lowest point index).
+GRSD_REFERENCES = ("pcl", "nearest")
+
+
+def _check_reference(reference: object) -> None:
+    if not isinstance(reference, str) or reference not in GRSD_REFERENCES:
+        raise ValueError(f"GRSD reference must be one of {', '.join(map(repr, GRSD_REFERENCES))}, "
+                         f"got {reference!r}")
+
+
 @dataclass(frozen=True)
 class FeatureSettings:
     """The parameters features were computed with, stored alongside a trained model.
@@ -68,20 +84,28 @@ class FeatureSettings:
     ``normal_radius`` is the radius the normals were estimated with (:func:`perception.normals.
     estimate_normals`), ``grsd_radius`` the GRSD voxel size and RSD search radius, ``viewpoint`` the sensor
     origin in the cloud's frame, ``legacy_binning`` selects the (x + 1) / 2 binning of f2 and f3 used by
-    PCL before 1.10.1 (the paper's era) instead of 1.13's (x + pi) / 2pi.
+    PCL before 1.10.1 (the paper's era) instead of 1.13's (x + pi) / 2pi, and ``grsd_reference`` how RSD
+    picks each voxel's reference normal (:data:`GRSD_REFERENCES`): ``"pcl"``, the first neighbour PCL's
+    search returns (exact, as PCL), or ``"nearest"``, the neighbour nearest to the voxel centroid (quicker;
+    the histograms then differ from PCL's a little). Settings stored without it (older models) mean ``"pcl"``.
     """
 
     normal_radius: float = 0.03
     grsd_radius: float = 0.05
     viewpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     legacy_binning: bool = False
+    grsd_reference: str = "pcl"
+
+    def __post_init__(self) -> None:
+        _check_reference(self.grsd_reference)
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self) | {"viewpoint": list(self.viewpoint)}
 
     @classmethod
     def from_dict(cls, values: dict[str, object]) -> FeatureSettings:
-        known = {key: values[key] for key in ("normal_radius", "grsd_radius", "legacy_binning") if key in values}
+        known = {key: values[key] for key in ("normal_radius", "grsd_radius", "legacy_binning", "grsd_reference")
+                 if key in values}
         if "viewpoint" in values:
             known["viewpoint"] = tuple(float(v) for v in values["viewpoint"])  # type: ignore[union-attr]
         return cls(**known)  # type: ignore[arg-type]
@@ -92,7 +116,7 @@ def features(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings 
     settings = settings or FeatureSettings()
     return np.concatenate([
         vfh(points, normals, viewpoint=settings.viewpoint, legacy_binning=settings.legacy_binning),
-        grsd(points, normals, radius=settings.grsd_radius),
+        grsd(points, normals, radius=settings.grsd_radius, reference=settings.grsd_reference),
     ])
 
 
@@ -102,7 +126,9 @@ def _finite_cloud(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, 
     normals = np.asarray(normals)
     if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape:
         raise ValueError(f"points and normals must both be (N, 3), got {points.shape} and {normals.shape}")
-    keep = np.isfinite(points).all(axis=1) & np.isfinite(normals).all(axis=1)
+    keep = finite_rows(points) & finite_rows(normals)
+    if keep.all():
+        return points.astype(_F32), normals.astype(_F32)
     return points[keep].astype(_F32), normals[keep].astype(_F32)
 
 
@@ -237,9 +263,11 @@ def _voxel_grid(points: np.ndarray, leaf: float) -> tuple[np.ndarray, np.ndarray
     # unstable sort; the cloud's own order is the closest reproducible choice.
     # np.add.at adds unbuffered, one point after the other in the cloud's order, in float32.
     sizes = np.bincount(voxel_of_point, minlength=len(occupied))
-    sums = np.zeros((len(occupied), 3), dtype=_F32)
-    np.add.at(sums, voxel_of_point, points)
-    centroids = sums / sizes[:, None].astype(_F32)
+    # Axis by axis, np.add.at on 1-D arrays is several times quicker than on (V, 3) rows; same sums.
+    sums = np.zeros((3, len(occupied)), dtype=_F32)
+    for axis in range(3):
+        np.add.at(sums[axis], voxel_of_point, points[:, axis])
+    centroids = np.ascontiguousarray((sums / sizes.astype(_F32)).T)
     return centroids, occupied, lower, upper, multipliers
 
 
@@ -439,11 +467,24 @@ class _FlannTraversal:
         return first
 
 
+def _nearest_neighbour(voxel: np.ndarray, point: np.ndarray, squared: np.ndarray, voxels: int, count: int,
+                       ) -> np.ndarray:
+    """For each voxel, the point of its pairs (``voxel``, ``point``) with the smallest float32 ``squared``
+    distance, the lowest point index among equals; -1 for a voxel without pairs."""
+    # A non-negative float32's bits, read as an integer, sort as the float does: one int64 key per pair
+    # orders by distance, then by point, and a single minimum per voxel finds the nearest.
+    key = squared.view(np.int32).astype(np.int64) * np.int64(count) + point
+    least = np.full(voxels, np.iinfo(np.int64).max, dtype=np.int64)
+    np.minimum.at(least, voxel, key)
+    return np.where(least == np.iinfo(np.int64).max, -1, least % np.int64(count))
+
+
 def _principal_radii(centroids: np.ndarray, points: np.ndarray, normals: np.ndarray, search_radius: float,
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     reference: str = "pcl") -> tuple[np.ndarray, np.ndarray]:
     """pcl::RSDEstimation at each voxel centroid over the whole cloud: (r_min, r_max) per voxel, float32.
 
-    As in ``pcl::computeRSD``, the reference normal is that of the first neighbour PCL's search returns;
+    As in ``pcl::computeRSD``, the reference normal is that of the first neighbour PCL's search returns
+    (``reference="pcl"``; ``"nearest"``: of the neighbour nearest to the centroid, see GRSD_REFERENCES);
     the other neighbours within ``search_radius`` are binned by their distance to the centroid, and the
     radius of the circle that best fits the smallest (largest) normal angle per distance bin is r_min
     (r_max).
@@ -455,20 +496,24 @@ def _principal_radii(centroids: np.ndarray, points: np.ndarray, normals: np.ndar
         cKDTree(points.astype(np.float64), balanced_tree=False, compact_nodes=False),
         search_radius * (1 + 1e-6), output_type="ndarray")
     voxel, point = pairs["i"].astype(np.intp), pairs["j"].astype(np.intp)
-    offsets = [centroids[voxel, axis] - points[point, axis] for axis in range(3)]
-    inside = within_radius_float32(offsets, search_radius)
-    voxel, point = voxel[inside], point[inside]
-    dx, dy, dz = (offset[inside] for offset in offsets)
+    # Gathers from single columns are about three times quicker than from (N, 3) rows.
+    dx, dy, dz = (centroids[:, axis][voxel] - points[:, axis][point] for axis in range(3))
     squared = (dx * dx + dy * dy) + dz * dz  # float32, as FLANN sums it
+    inside = squared < _F32(search_radius * search_radius)  # as perception.normals.within_radius_float32
+    voxel, point, squared = voxel[inside], point[inside], squared[inside]
 
-    reference = _FlannTraversal(points).first_found(centroids[voxel], voxel, point, voxels)
+    if reference == "pcl":
+        reference_point = _FlannTraversal(points).first_found(centroids[voxel], voxel, point, voxels)
+    else:
+        reference_point = _nearest_neighbour(voxel, point, squared, voxels, len(points))
     neighbourhood_sizes = np.bincount(voxel, minlength=voxels)
-    others = point != reference[voxel]
+    others = point != reference_point[voxel]
     voxel, point, squared = voxel[others], point[others], squared[others]
 
-    reference_normals = normals[reference[voxel]]
-    cosine = ((normals[point, 0] * reference_normals[:, 0] + normals[point, 1] * reference_normals[:, 1])
-              + normals[point, 2] * reference_normals[:, 2]).astype(np.float64)
+    nx, ny, nz = (normals[:, axis] for axis in range(3))
+    reference_of_pair = reference_point[voxel]
+    cosine = ((nx[point] * nx[reference_of_pair] + ny[point] * ny[reference_of_pair])
+              + nz[point] * nz[reference_of_pair]).astype(np.float64)
     angle = np.arccos(np.clip(cosine, -1.0, 1.0))
     angle = np.where(angle > np.pi / 2, np.pi - angle, angle)  # the orientation of a normal is ignored
     distance = np.sqrt(squared.astype(np.float64))
@@ -530,8 +575,9 @@ _NEIGHBOUR_CELLS = np.array([(i, j, k) for k in (-1, 0, 1) for j in (-1, 0, 1) f
                              if (i, j, k) != (0, 0, 0)], dtype=np.int64)
 
 
-def _voxel_radii(points: np.ndarray, normals: np.ndarray, radius: float,
+def _voxel_radii(points: np.ndarray, normals: np.ndarray, radius: float, reference: str,
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+    _check_reference(reference)
     points, normals = _finite_cloud(points, normals)
     if len(points) == 0:
         raise ValueError("GRSD needs at least one point with a finite normal")
@@ -539,27 +585,33 @@ def _voxel_radii(points: np.ndarray, normals: np.ndarray, radius: float,
         raise ValueError(f"GRSD radius must be positive, got {radius}")
     centroids, occupied, lower, upper, multipliers = _voxel_grid(points, radius)
     search_radius = max(radius, np.sqrt(3.0) * radius / 2)
-    r_min, r_max = _principal_radii(centroids, points, normals, search_radius)
+    r_min, r_max = _principal_radii(centroids, points, normals, search_radius, reference)
     return centroids, r_min, r_max, (occupied, lower, upper, multipliers)
 
 
-def rsd_radii(points: np.ndarray, normals: np.ndarray, radius: float = 0.05,
+def rsd_radii(points: np.ndarray, normals: np.ndarray, radius: float = 0.05, reference: str = "pcl",
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The per-voxel step of GRSD: the centroids (V, 3) of the cloud's voxels of size ``radius`` and PCL's
-    RSD minimum and maximum radii (V,) there (``surface_classes`` turns them into surface classes)."""
-    centroids, r_min, r_max, _ = _voxel_radii(points, normals, radius)
+    RSD minimum and maximum radii (V,) there (``surface_classes`` turns them into surface classes);
+    ``reference`` as for :func:`grsd`."""
+    centroids, r_min, r_max, _ = _voxel_radii(points, normals, radius, reference)
     return centroids.astype(np.float64), r_min.astype(np.float64), r_max.astype(np.float64)
 
 
-def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05) -> np.ndarray:
+def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05, reference: str = "pcl") -> np.ndarray:
     """PCL 1.13's GRSD (``GRSDEstimation`` with ``setRadiusSearch(radius)``) of a cluster, shape (21,).
 
     The cloud is voxelised at ``radius``; each voxel gets a surface class from its RSD radii; the result
     counts, for every pair of classes {a, b} (a <= b, in SURFACE_CLASSES order, "empty" last), how often a
     voxel of one class has a voxel of the other among its 26 neighbours (a pair of the same class counts
     twice, once from each side, as in PCL). Points without a finite normal are left out.
+
+    ``reference`` (GRSD_REFERENCES) picks RSD's reference normal per voxel: ``"pcl"`` the first neighbour
+    PCL's search returns (bit for bit PCL's histogram), ``"nearest"`` the neighbour nearest to the voxel
+    centroid (no emulation of FLANN's search order, so quicker; otherwise computed the same way).
     """
-    centroids, r_min, r_max, (occupied, lower, upper, multipliers) = _voxel_radii(points, normals, radius)
+    centroids, r_min, r_max, (occupied, lower, upper, multipliers) = _voxel_radii(points, normals, radius,
+                                                                                   reference)
     classes = surface_classes(r_min, r_max)
 
     inverse = _F32(1.0) / _F32(radius)

@@ -16,10 +16,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from perception import features as features_module
 from perception.cloud_io import read_cloud
 from perception.features import (
     FEATURE_LENGTH,
     GRSD_LENGTH,
+    GRSD_REFERENCES,
     SURFACE_CLASSES,
     VFH_LENGTH,
     FeatureSettings,
@@ -335,6 +337,70 @@ def test_grsd_of_a_single_point_is_noise_next_to_empty() -> None:
     np.testing.assert_array_equal(histogram, expected)
 
 
+# GRSD with reference="nearest": the reference normal is the nearest neighbour's, nothing else changes.
+
+# Measured normalised L1 between "pcl" and "nearest": chair 0.089, stool 0.066, bin 0.027, table 0.064; the
+# real crop (0.05 m) 0.181. RSD is that sensitive to the reference: PCL's own GRSD of a cluster moves by
+# ~0.06-0.13 when its points are merely reordered (another first neighbour), "nearest" by < 0.02.
+NEAREST_L1_BOUND = {"chair": 0.1, "stool": 0.08, "bin": 0.04, "table": 0.08, "office-crop": 0.2}
+
+
+@pytest.mark.parametrize("name", (*OBJECTS, "office-crop"))
+def test_nearest_reference_is_close_to_pcl(name: str) -> None:
+    points, normals, _ = reference(name)
+    exact = grsd(points, normals, radius=0.05)
+    nearest = grsd(points, normals, radius=0.05, reference="nearest")
+    assert nearest.shape == (GRSD_LENGTH,)
+    assert 0 < normalised_l1(exact, nearest) <= NEAREST_L1_BOUND[name]
+    # The same voxels and neighbours: only their classes can change.
+    diagonal = [0, 6, 11, 15, 18, 20]
+    assert (exact.sum() - exact[diagonal].sum() / 2) == (nearest.sum() - nearest[diagonal].sum() / 2)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(1, 2000), curvature=st.floats(-4, 4))
+def test_nearest_reference_equals_pcl_when_all_normals_agree(seed: int, count: int, curvature: float) -> None:
+    points, _ = curved_patch(np.random.default_rng(seed), count, curvature)
+    normals = np.tile([0.3, -0.4, -np.sqrt(0.75)], (count, 1))  # any reference gives the same angles
+    np.testing.assert_array_equal(grsd(points, normals, reference="nearest"), grsd(points, normals))
+
+
+def _brute_force_nearest(queries: np.ndarray, group: np.ndarray, points: np.ndarray, cloud: np.ndarray,
+                         groups: int) -> np.ndarray:
+    """Per group, the point nearest to the query (float32 squared distance summed x, y, z), lowest index first."""
+    offsets = queries - cloud[points]
+    squared = (offsets[:, 0] * offsets[:, 0] + offsets[:, 1] * offsets[:, 1]) + offsets[:, 2] * offsets[:, 2]
+    nearest = np.full(groups, -1)
+    for index in np.unique(group):
+        members = np.flatnonzero(group == index)
+        closest = members[squared[members] == squared[members].min()]
+        nearest[index] = points[closest].min()
+    return nearest
+
+
+@pytest.mark.parametrize("name", ("stool", "office-crop"))
+def test_nearest_reference_only_replaces_the_reference(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    points, normals, _ = reference(name)
+    # Duplicated points (a tie at every distance) must go to the lowest index.
+    points = np.vstack([points, points[::7]])
+    normals = np.vstack([normals, normals[::7][:, [1, 2, 0]]])  # another normal: the tie matters
+    nearest = rsd_radii(points, normals, reference="nearest")
+
+    def first_found(self: object, queries: np.ndarray, group: np.ndarray, pairs: np.ndarray, groups: int,
+                    ) -> np.ndarray:
+        return _brute_force_nearest(queries, group, pairs, self.points, groups)  # type: ignore[attr-defined]
+
+    monkeypatch.setattr(features_module._FlannTraversal, "first_found", first_found)
+    for got, want in zip(nearest, rsd_radii(points, normals, reference="pcl"), strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_features_pass_the_grsd_reference_on() -> None:
+    points, normals, _ = reference("bin")
+    vector = features(points, normals, FeatureSettings(grsd_reference="nearest"))
+    np.testing.assert_array_equal(vector[308:], grsd(points, normals, reference="nearest"))
+
+
 # ---------------------------------------------------------------------------------------------------------
 # The feature vector
 
@@ -352,9 +418,28 @@ def test_features_concatenate_vfh_and_grsd() -> None:
 
 def test_feature_settings_round_trip_through_json() -> None:
     chosen = FeatureSettings(normal_radius=0.025, grsd_radius=0.06, viewpoint=(0.0, -1.2, 0.5),
-                             legacy_binning=True)
+                             legacy_binning=True, grsd_reference="nearest")
     assert FeatureSettings.from_dict(json.loads(json.dumps(chosen.to_dict()))) == chosen
+    assert chosen.to_dict()["grsd_reference"] == "nearest"
     assert FeatureSettings.from_dict({}) == FeatureSettings()
+    assert FeatureSettings().grsd_reference == "pcl"
+    # Models saved before grsd_reference existed store the other four settings only: they meant PCL's.
+    old = {"normal_radius": 0.04, "grsd_radius": 0.05, "viewpoint": [0.0, 0.0, 0.0], "legacy_binning": False}
+    assert FeatureSettings.from_dict(old).grsd_reference == "pcl"
+
+
+@pytest.mark.parametrize("bad", ["PCL", "first", "", None, 1])
+def test_an_unknown_grsd_reference_is_refused(bad: object) -> None:
+    assert GRSD_REFERENCES == ("pcl", "nearest")
+    with pytest.raises(ValueError, match="GRSD reference must be one of 'pcl', 'nearest'"):
+        FeatureSettings(grsd_reference=bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="GRSD reference"):
+        FeatureSettings.from_dict({"grsd_reference": bad})
+    points, normals = curved_patch(np.random.default_rng(0), 50, 1.0)
+    with pytest.raises(ValueError, match="GRSD reference"):
+        grsd(points, normals, reference=bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="GRSD reference"):
+        rsd_radii(points, normals, reference=bad)  # type: ignore[arg-type]
 
 
 def test_chair_features_are_fast() -> None:

@@ -20,7 +20,7 @@ have similar normal distributions); with the shape descriptor, which needs the o
 (y down), it is about 90 %. What geometry still confuses most is the two chairs the paper names by their
 material, the white chair and the wooden chair: at 3-4 m a Kinect's depth steps are 3-5 cm, and a
 ladder back and a solid back look alike. The RGB half of the RGB-D frame tells them apart (cross-validated
-accuracy 93.4 % with colour, 90.9 % without, on the bundled model's views). ``shape_weight=0`` gives the
+accuracy 93.4 % with colour, 90.2 % without, on the bundled model's views). ``shape_weight=0`` gives the
 paper's features only. Histogram values are square-rooted (the Hellinger map, usual for histograms under
 an RBF kernel) and every column is standardised; the shape and colour columns are then multiplied by
 ``shape_weight`` and ``colour_weight`` so that 23 and 22 values are not drowned by 329.
@@ -73,7 +73,10 @@ FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)  # version 1: no colour columns (read as colourless training views)
 
 # Normals on a 2 cm grid need a wider radius than PCL's 3 cm on a 1 cm grid to have enough neighbours.
-DEFAULT_FEATURE_SETTINGS = FeatureSettings(normal_radius=0.04, grsd_radius=0.05)
+# GRSD's reference normal is the nearest neighbour's, not the one PCL's search happens to find first: the
+# histograms are as informative (evaluate: category 96.4 % against 97.0 % with PCL's, seed 2) and GRSD
+# costs 10 ms a frame instead of 24 (`qsn3d features` keeps PCL's exact choice).
+DEFAULT_FEATURE_SETTINGS = FeatureSettings(normal_radius=0.04, grsd_radius=0.05, grsd_reference="nearest")
 
 DEFAULT_C_GRID = (1.0, 10.0, 100.0)
 # gamma for standardised ~350-dimensional vectors: 1/350 ~ 3e-3 is scikit-learn's "scale".

@@ -102,6 +102,7 @@ class Perceived:
     rejected: list[dict[str, Any]] = field(default_factory=list)  # clusters not recognised: centre, size, best
     camera_height: float | None = None
     timings: dict[str, float] = field(default_factory=dict)  # stage -> milliseconds
+    coloured: bool = False  # whether the capture had colours (else categories come from geometry alone)
 
 
 @contextmanager
@@ -280,7 +281,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
                 unknown = perceived_object(cluster, len(rejected), best or "unknown", confidence)
                 rejected.append({key: unknown[key] for key in ("category", "confidence", "centre", "size")})
     scene = {"id": scene_id, "objects": objects}
-    return Perceived(scene, len(points), rejected, segmentation.camera_height, timings)
+    return Perceived(scene, len(points), rejected, segmentation.camera_height, timings, colours is not None)
 
 
 def perceive_file(path: str | os.PathLike[str], model: CategoryClassifier | str | os.PathLike[str] | None = None,
@@ -353,6 +354,9 @@ def describe(path: str | os.PathLike[str], model: CategoryClassifier | str | os.
             texts, note = {"A": None, "B": None}, "no object recognised: nothing to narrate"
     if note:
         notes.append(note)
+    if not perceived.coloured and scene["objects"]:
+        notes.append("the capture has no colour: categories come from geometry alone (less sure of the "
+                     "white chair against the wooden chair)")
     if perceived.rejected:
         notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (unsure, or clutter) "
                      f"were not further processed")

@@ -194,3 +194,17 @@ def test_depth_image_beside_its_colour_image(tmp_path: Path) -> None:
     Image.fromarray(colour).save(tmp_path / "room_color.png")
     _, colours = read_capture(tmp_path / "room_depth.png")
     assert colours is not None and (colours == [200, 0, 0]).all()
+
+
+def test_describe_says_when_a_capture_has_no_colour(tmp_path: Path) -> None:
+    from perception.cloud_io import read_cloud
+    from perception.describe import describe
+
+    bundled = read_cloud(ROOT / "scenes" / "living-room.pcd")
+    write_pcd(tmp_path / "depth-only.pcd", bundled.points)
+    plain = describe(tmp_path / "depth-only.pcd", details=True)
+    coloured = describe(ROOT / "scenes" / "living-room.pcd", details=True)
+    assert any("no colour" in note for note in plain["notes"])
+    assert not any("no colour" in note for note in coloured["notes"])
+    # Geometry alone still finds the same four pieces of furniture in this frame.
+    assert sorted(o["category"] for o in plain["objects"]) == sorted(o["category"] for o in coloured["objects"])

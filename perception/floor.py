@@ -71,6 +71,50 @@ def ranges_of(points: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("ij,ij->i", points, points))
 
 
+def percentile(values: np.ndarray, q: float | tuple[float, ...] | list[float]) -> np.floating | np.ndarray:
+    """``np.percentile(values, q)`` (linear method) of a 1-D float64 array, bit for bit, without numpy's
+    per-call overhead (~0.1 ms, most of it for arrays of a few thousand values): the same partition
+    and the same interpolation (numpy's ``_lerp``).  Other arrays go to np.percentile."""
+    values = np.asarray(values)
+    n = len(values) if values.ndim == 1 else 0
+    if n == 0 or values.dtype != np.float64:
+        return np.percentile(values, q)
+    scalar = np.ndim(q) == 0
+    virtual = [(n - 1) * (float(p) / 100) for p in ((q,) if scalar else q)]
+    bounds = []
+    for v in virtual:
+        if not 0.0 <= v <= n - 1:  # q outside [0, 100] (or NaN): numpy's own error or answer
+            return np.percentile(values, q)
+        previous = n - 1 if v >= n - 1 else int(v)
+        bounds.append((previous, min(previous + 1, n - 1), v - previous))
+    kth = sorted({0, n - 1, *(index for b in bounds for index in b[:2])})
+    ordered = np.partition(values, kth)
+    if np.isnan(ordered[-1]):
+        result = [np.float64(np.nan)] * len(bounds)
+    else:
+        result = []
+        for previous, following, gamma in bounds:
+            a, b = ordered[previous], ordered[following]
+            difference = b - a
+            result.append(b - difference * (1 - gamma) if gamma >= 0.5 else a + difference * gamma)
+    return result[0] if scalar else np.array(result)
+
+
+def percentile_columns(values: np.ndarray, q: tuple[float, ...] | list[float]) -> np.ndarray:
+    """``np.percentile(values, q, axis=0)`` of an (M, K) float64 array, bit for bit (see ``percentile``)."""
+    values = np.asarray(values)
+    if values.ndim != 2 or len(values) == 0 or values.dtype != np.float64:
+        return np.percentile(values, q, axis=0)
+    return np.stack([percentile(values[:, k], q) for k in range(values.shape[1])], axis=1)
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, bit for bit (the same products and differences), ~10x quicker."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def noise_thresholds(
     ranges: np.ndarray, distance: float | np.ndarray, threshold: float, noise_sigmas: float
 ) -> np.ndarray:
@@ -141,9 +185,9 @@ def _hypotheses(
 def _basis_across(axis: np.ndarray) -> np.ndarray:
     """(2,3) orthonormal rows spanning the plane perpendicular to the unit vector ``axis``."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
-    first = np.cross(axis, helper)
+    first = cross3(axis, helper)
     first /= np.linalg.norm(first)
-    return np.stack([first, np.cross(axis, first)])
+    return np.stack([first, cross3(axis, first)])
 
 
 def _within(normal: np.ndarray, constraint: PlaneConstraint, axis: np.ndarray | None, max_angle_deg: float) -> bool:
@@ -226,16 +270,24 @@ def ransac_plane(
     if len(normals) == 0:
         return None
     scored = points if len(points) <= score_size else points[rng.integers(0, len(points), score_size)]
-    residuals = np.abs(normals @ scored.T + offsets[:, None])  # (H, M)
-    scores = np.count_nonzero(
-        residuals < noise_thresholds(ranges_of(scored), offsets, threshold, noise_sigmas), axis=1
-    )
+    residuals = normals @ scored.T  # (H, M); in place below: the same values without temporaries
+    residuals += offsets[:, None]
+    np.abs(residuals, out=residuals)
+    if noise_sigmas > 0:
+        scores = np.count_nonzero(
+            residuals < noise_thresholds(ranges_of(scored), offsets, threshold, noise_sigmas), axis=1
+        )
+    else:  # every threshold is ``threshold``
+        scores = np.count_nonzero(residuals < threshold, axis=1)
     best = int(np.argmax(scores))
     plane = np.append(normals[best], offsets[best])
-    ranges = ranges_of(points)
+    ranges = ranges_of(points) if noise_sigmas > 0 else None
 
     def inliers_of(plane: np.ndarray) -> np.ndarray:
-        return np.abs(points @ plane[:3] + plane[3]) < noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
+        distances = np.abs(points @ plane[:3] + plane[3])
+        if ranges is None:
+            return distances < threshold
+        return distances < noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
 
     inliers = inliers_of(plane)
     for _ in range(refine_iterations):
@@ -283,7 +335,7 @@ def _principal_extents(points: np.ndarray, normal: np.ndarray) -> tuple[float, f
     flat = centred - np.outer(centred @ normal, normal)
     _, vectors = np.linalg.eigh(flat.T @ flat)
     coords = flat @ vectors[:, 1:]
-    low, high = np.percentile(coords, [2, 98], axis=0)
+    low, high = percentile_columns(coords, [2, 98])
     return float(high[0] - low[0]), float(high[1] - low[1])
 
 
@@ -305,9 +357,9 @@ def _centre_of_view(points: np.ndarray, plane: np.ndarray, viewing: np.ndarray) 
     if np.linalg.norm(forward) < 1e-6:
         return viewing
     forward /= np.linalg.norm(forward)
-    right = np.cross(down, forward)
+    right = cross3(down, forward)
     bearings = np.arctan2(points @ right, points @ forward)
-    low, high = np.percentile(bearings, [2, 98])
+    low, high = percentile(bearings, [2, 98])
     middle = 0.5 * (low + high)
     return np.cos(middle) * forward + np.sin(middle) * right
 
@@ -538,7 +590,7 @@ def find_walls(
     sample = _sample(points_floor, sample_size, rng)
     sample_ranges = ranges_of(sample)
     sample_heights = camera_height - sample[:, 1]
-    top_seen = float(np.percentile(sample_heights, 99))
+    top_seen = float(percentile(sample_heights, 99))
     if camera_to_floor is not None and top_of_view_deg is not None:
         camera_points = sample @ camera_to_floor[:3, :3]  # floor → camera (the inverse rotation)
         elevation = np.degrees(np.arctan2(-camera_points[:, 1], camera_points[:, 2]))  # above the optical axis
@@ -550,7 +602,7 @@ def find_walls(
     ) -> np.ndarray:
         """Points on the wall (within its noise band) or behind it, within its extent along the floor;
         with ``beyond``, only those behind its noise band."""
-        along = points @ np.cross(plane[:3], up)
+        along = points @ cross3(plane[:3], up)
         within = (along >= low - threshold) & (along <= high + threshold)
         band = noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
         return within & (points @ plane[:3] + plane[3] < (-band if beyond else band))
@@ -572,17 +624,17 @@ def find_walls(
         plane = fit.plane
         members = np.flatnonzero(remaining)[fit.inliers]
         remaining[members] = False
-        along = sample[members] @ np.cross(plane[:3], up)
-        low, high = np.percentile(along, [1, 99])
+        along = sample[members] @ cross3(plane[:3], up)
+        low, high = percentile(along, [1, 99])
         n_bins = max(1, int(np.ceil((high - low) / 0.1)))
         occupied = np.unique(np.clip(((along - low) / 0.1).astype(int), 0, n_bins - 1))
-        foot, top = np.percentile(sample_heights[members], [5, 95])
+        foot, top = percentile(sample_heights[members], [5, 95])
         long_wall = high - low >= min_length and len(occupied) / n_bins >= min_coverage
         # Narrower: taller than furniture, or from the floor up out of the view.
         out_of_view = (
             camera_to_floor is not None
             and top_of_view_deg is not None
-            and float(np.percentile(elevation[members], 99)) >= top_of_view_deg - view_margin_deg
+            and float(percentile(elevation[members], 99)) >= top_of_view_deg - view_margin_deg
         )
         tall_wall = high - low >= 0.3 and (top >= tall_top or (foot <= 0.1 and out_of_view))
         if not ((long_wall or tall_wall) and (top >= min_top or top >= top_seen - 0.1)):

@@ -45,7 +45,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from perception.clusters import cell_keys
-from perception.floor import DEPTH_NOISE_PER_M2, ranges_of, ransac_plane
+from perception.floor import DEPTH_NOISE_PER_M2, cross3, percentile, percentile_columns, ranges_of, ransac_plane
 
 UP = np.array([0.0, -1.0, 0.0])  # in the observer floor frame (y down)
 BACKGROUND = np.array([0.0, 0.0, 1.0])
@@ -104,7 +104,7 @@ def footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     if abs(axes[1, 0]) > abs(axes[0, 0]):
         axes = axes[::-1]
     coords = xz @ axes.T
-    low, high = np.percentile(coords, [1, 99], axis=0)
+    low, high = percentile_columns(coords, [1, 99])
     return axes, high - low, ((low + high) / 2) @ axes
 
 
@@ -114,7 +114,7 @@ def _box_along(xz: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.nd
     along = np.array([direction[0], direction[2]])
     along /= np.linalg.norm(along)
     axes = np.stack([np.array([-along[1], along[0]]), along])
-    low, high = np.percentile(xz @ axes.T, [1, 99], axis=0)
+    low, high = percentile_columns(xz @ axes.T, [1, 99])
     return high - low, ((low + high) / 2) @ axes
 
 
@@ -124,7 +124,7 @@ def _spread(xz: np.ndarray) -> tuple[float, float]:
         return 0.0, 0.0
     centred = xz - xz.mean(axis=0)
     _, vectors = np.linalg.eigh(centred.T @ centred)
-    low, high = np.percentile(centred @ vectors[:, ::-1], [5, 95], axis=0)
+    low, high = percentile_columns(centred @ vectors[:, ::-1], [5, 95])
     return float(high[0] - low[0]), float(high[1] - low[1])
 
 
@@ -197,7 +197,7 @@ def find_seats(
 
 def _across_plane(points: np.ndarray, plane: np.ndarray) -> np.ndarray:
     """Coordinate of points along the horizontal direction of a near-vertical plane, centred."""
-    across = np.cross(plane[:3], UP)
+    across = cross3(plane[:3], UP)
     norm = np.linalg.norm(across)
     s = points @ (across / norm) if norm > 1e-6 else points[:, 0]
     return s - s.mean()
@@ -212,7 +212,7 @@ def _is_flat(points: np.ndarray, plane: np.ndarray, limit: float) -> bool:
     e = points @ plane[:3] + plane[3]
     design = np.stack([np.ones_like(s), s, s * s], axis=1)
     coefficients = np.linalg.lstsq(design, e, rcond=None)[0]
-    half = (np.percentile(s, 95) - np.percentile(s, 5)) / 2
+    half = (percentile(s, 95) - percentile(s, 5)) / 2
     return abs(coefficients[2]) * half * half <= limit
 
 
@@ -221,7 +221,7 @@ def _lateral_coverage(points: np.ndarray, plane: np.ndarray, cell: float) -> tup
     the fraction of ``cell``-wide strips of it that hold points.  A back (solid, slatted or spindled
     between rails) covers its width; two legs of a stool in one plane leave a gap."""
     s = _across_plane(points, plane)
-    low, high = np.percentile(s, [2, 98])
+    low, high = percentile(s, [2, 98])
     n_cells = max(1, int(np.ceil((high - low) / cell)))
     inside = s[(s >= low) & (s <= high)]
     occupied = np.unique(np.minimum(((inside - low) / cell).astype(int), n_cells - 1))
@@ -232,7 +232,7 @@ def _surface_coverage(points: np.ndarray, heights: np.ndarray, plane: np.ndarray
     """Fraction of the (across × height) rectangle of a near-vertical plane's points (2nd–98th
     percentiles) that ``cell``-sized squares holding points cover."""
     s = _across_plane(points, plane)
-    (low, bottom), (high, top) = np.percentile(np.stack([s, heights], axis=1), [2, 98], axis=0)
+    (low, bottom), (high, top) = percentile_columns(np.stack([s, heights], axis=1), [2, 98])
     keep = (s >= low) & (s <= high) & (heights >= bottom) & (heights <= top)
     n_across = max(1, int(np.ceil((high - low) / cell)))
     n_up = max(1, int(np.ceil((top - bottom) / cell)))
@@ -276,7 +276,7 @@ def find_back(
     a seat, the back must be a surface (``min_solid`` of its extent covered in ``solid_cell`` squares),
     not the frame of a stool's legs under the edge of its seat.
     """
-    top = float(np.percentile(heights, 99.5)) if len(heights) else 0.0
+    top = float(percentile(heights, 99.5)) if len(heights) else 0.0
     if seat is not None and top < seat.height + min_rise:
         return None  # nothing rises above the seat: a stool, a table
     bottom = min(seat.height + 0.05, top - 0.3) if seat is not None else min_bottom
@@ -301,7 +301,7 @@ def find_back(
         members = candidates[fit.inliers]
         candidates = candidates[~fit.inliers]
         plane_points = points[members]
-        low, high = np.percentile(heights[members], [5, 95])
+        low, high = percentile(heights[members], [5, 95])
         width, coverage = _lateral_coverage(plane_points, fit.plane, coverage_cell)
         if not (
             width >= min_width
@@ -343,7 +343,7 @@ def back_seen_edge_on(
     fits, yet something rises above one end of the seat.  The back is the vertical plane through that
     upper part (the top ``upper_fraction`` of what rises above the seat: above any armrests), square
     to the side of the seat's minimum-area rectangle that faces it."""
-    top = float(np.percentile(heights, 99.5))
+    top = float(percentile(heights, 99.5))
     if top < seat.height + min_rise:
         return None
     upper = heights > top - upper_fraction * (top - seat.height)
@@ -379,7 +379,7 @@ def object_geometry(
     rng = np.random.default_rng(seed)
     centroid = points.mean(axis=0)
     heights = camera_height - points[:, 1]
-    height = max(0.0, float(np.percentile(heights, 99.5)))
+    height = max(0.0, float(percentile(heights, 99.5)))
     # A back above the lowest seat candidate that has one (a cushion below two armrests' tops); with
     # no horizontal plane, a back alone.
     seats = find_seats(points, heights, camera_height)

@@ -83,6 +83,8 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     # Categories that have no front (the paper's stool, bin and table) are never oriented, whatever planes
     # the geometry found in their cluster; False keeps the geometry's answer.
     "orientation_by_category": True,
+    # False: the capture's colours are ignored and categories come from geometry alone (the paper's features).
+    "colour": True,
 }
 
 # The paper's non-oriented categories (is_oriented(no, O, none) for every one of them in Tables 2-9).
@@ -298,6 +300,8 @@ def perceive_file(path: str | os.PathLike[str], model: CategoryClassifier | str 
     checked_params = validate_params(params)
     start = time.perf_counter()
     points, colours = read_capture(path, options)
+    if options is not None and options.get("colour") is False:
+        colours = None
     read_ms = 1000.0 * (time.perf_counter() - start)
     perceived = perceive_points(points, model, options, scene_id=_scene_id(path), colours=colours)
     perceived.timings = {"read": read_ms, **perceived.timings}
@@ -355,8 +359,8 @@ def describe(path: str | os.PathLike[str], model: CategoryClassifier | str | os.
     if note:
         notes.append(note)
     if not perceived.coloured and scene["objects"]:
-        notes.append("the capture has no colour: categories come from geometry alone (less sure of the "
-                     "white chair against the wooden chair)")
+        notes.append("no colour used (the capture has none, or it was turned off): categories come from "
+                     "geometry alone, less sure of the white chair against the wooden chair")
     if perceived.rejected:
         notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (unsure, or clutter) "
                      f"were not further processed")

@@ -96,6 +96,8 @@ def _model_options(parser: argparse.ArgumentParser) -> None:
                         "model in models/)")
     parser.add_argument("--threshold", type=float, default=None,
                         help="override the model's rejection threshold (confidence in [0, 1])")
+    parser.add_argument("--no-colour", dest="colour", action="store_false",
+                        help="ignore the capture's colours: categories from geometry alone (the paper's features)")
 
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
@@ -105,6 +107,8 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
             options[name] = getattr(args, name)
     if getattr(args, "facing", None) is not None:
         options["background_facing"] = args.facing
+    if getattr(args, "colour", True) is False:
+        options["colour"] = False
     return options
 
 

@@ -208,3 +208,6 @@ def test_describe_says_when_a_capture_has_no_colour(tmp_path: Path) -> None:
     assert not any("no colour" in note for note in coloured["notes"])
     # Geometry alone still finds the same four pieces of furniture in this frame.
     assert sorted(o["category"] for o in plain["objects"]) == sorted(o["category"] for o in coloured["objects"])
+    ignored = describe(ROOT / "scenes" / "living-room.pcd", options={"colour": False}, details=True)
+    assert any("no colour" in note for note in ignored["notes"])
+    assert [o["confidence"] for o in ignored["objects"]] == [o["confidence"] for o in plain["objects"]]

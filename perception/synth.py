@@ -430,7 +430,10 @@ def object_colour(category: str, seed: int, given: Sequence[float] | None = None
     0-255) or drawn from its category's families with the instance's seed (the same instance always has
     the same colour)."""
     if given is not None:
-        rgb = np.asarray(given, dtype=float)
+        try:
+            rgb = np.asarray(given, dtype=float)
+        except (TypeError, ValueError):
+            rgb = np.full(0, np.nan)
         if rgb.shape != (3,) or not np.isfinite(rgb).all() or (rgb < 0).any() or (rgb > 255).any():
             raise ValueError(f"an object's colour is [r, g, b] with values 0-255, got {given!r}")
         return (rgb / 255.0)[None, :]

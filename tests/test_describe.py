@@ -91,6 +91,10 @@ def test_bad_layout_and_bad_parameter(tmp_path: Path, capsys: pytest.CaptureFixt
     assert status == 2 and "invalid JSON" in err
     status, _, err = run(capsys, "describe", str(LAYOUT), "--set", "nonsense=1")
     assert status == 2 and "unknown parameter" in err
+    for colour in ([0, 300, 0], [1, 2], "red"):
+        layout.write_text(json.dumps({"objects": [{"category": "stool", "x": 0, "z": 2, "colour": colour}]}))
+        status, out, err = run(capsys, "describe", str(layout))
+        assert status == 2 and "colour" in err and err.count("\n") == 1 and "Traceback" not in err, err
 
 
 def test_no_traceback_in_a_real_process(tmp_path: Path) -> None:

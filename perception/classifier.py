@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -206,6 +207,8 @@ def _hellinger(matrix: np.ndarray) -> np.ndarray:
     return out
 
 
+_LAZY_FIT = threading.Lock()  # guards the first fit of a model's geometry-only SVC
+
 # The background class: clusters that are no piece of furniture (wall remnants, fragments, clutter). A model
 # trained with views labelled so rejects such clusters like unsure ones.
 CLUTTER = "clutter"
@@ -304,12 +307,14 @@ class CategoryClassifier:
             self.pipeline_ = self.geometry_pipeline()
 
     def geometry_pipeline(self) -> Any:
-        """The fitted geometry-only SVC pipeline (fitted on first use)."""
-        if self._geometry_pipeline is None:
-            pipeline = self._pipeline(self.geometry_C_, self.geometry_gamma_, probability=True, colour=False,
-                                      labels=self.training_labels_)
-            pipeline.fit(self.training_features_[:, :GEOMETRY_LENGTH], self.training_labels_)
-            self._geometry_pipeline = pipeline
+        """The fitted geometry-only SVC pipeline (fitted on first use; once, when the service's threads ask
+        for it together)."""
+        with _LAZY_FIT:
+            if self._geometry_pipeline is None:
+                pipeline = self._pipeline(self.geometry_C_, self.geometry_gamma_, probability=True, colour=False,
+                                          labels=self.training_labels_)
+                pipeline.fit(self.training_features_[:, :GEOMETRY_LENGTH], self.training_labels_)
+                self._geometry_pipeline = pipeline
         return self._geometry_pipeline
 
     def _pipeline(self, C: float, gamma: float, probability: bool, colour: bool,

@@ -225,3 +225,23 @@ def test_bundled_model_uses_colour_and_tells_the_chairs_apart() -> None:
         answer = model.classify_cluster(points, colours=view.colours)
         right += answer is not None and answer[0] == category
     assert right >= 9
+
+
+def test_the_geometry_svc_is_fitted_once_when_threads_ask_together(toy: tuple[np.ndarray, np.ndarray],
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    X, y = toy
+    model = small().fit(X, y)
+    model._geometry_pipeline = None  # as after load(): not fitted yet
+    built = []
+    original = model._pipeline
+
+    def counting(*args: object, **kwargs: object) -> object:
+        built.append(kwargs.get("colour"))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(model, "_pipeline", counting)
+    with ThreadPoolExecutor(4) as pool:
+        answers = list(pool.map(lambda _: list(model.predict(_colourless(X))), range(8)))
+    assert built == [False] and all(answer == list(y) for answer in answers)

@@ -65,16 +65,6 @@ SIZES = {
 # table: with one box per category no layout gives both, so scene 8's chair is seen a little bigger.
 SCENE_SIZES = {8: {"wooden-chair": (0.5, 0.9, 0.5)}}
 
-SALIENT_NAMES = {
-    "an armchair": "armChair",
-    "an office chair": "officeChair",
-    "a stool": "stool",
-    "a rubbish bin": "rubbishBin",
-    "a white-table": "white-table",
-    "a wooden-chair": "wooden-chair",
-    "a white-chair": "white-chair",
-}
-
 # Facing angle (degrees, 0 towards the observer, positive towards the observer's right) at the
 # middle of each sector of is_oriented/4.
 SECTOR_ANGLES = {
@@ -156,8 +146,9 @@ class Problem:
                 self.objects.append((match[1], match[2], sectors.get(match[1])))
         sizes = {**SIZES, **SCENE_SIZES.get(number, {})}
         self.sizes = [sizes[category] for _, category, _ in self.objects]
-        self.biggest = SALIENT_NAMES[published["salient_A"]]
-        self.closest = SALIENT_NAMES[published["salient_B"]]
+        salient = published_test().SALIENT_CATEGORIES  # the published salient object's name -> category
+        self.biggest = salient[published["salient_A"]]
+        self.closest = salient[published["salient_B"]]
         self.params = None
 
     # A layout is a list of [x, z, facing angle or None] per object.

@@ -21,6 +21,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -273,39 +274,47 @@ class HiddenBase:
     looked at.  The base is hidden when, in most of its columns, a point there is ``nearer`` metres nearer
     than the cluster (another object in front of it), or when the cluster reaches within ``edge_bins`` of
     the lowest ray of the frame (the image's bottom edge, estimated from the points themselves so that
-    any camera works).  Only clusters that seem to float are asked about, so the work is done per call."""
+    any camera works).  Only clusters that seem to float are asked about, so the rays are binned on the
+    first question, and most frames (where nothing floats) never pay for it."""
 
     def __init__(self, points_camera: np.ndarray, *, bin_slope: float = 0.0087, below_bins: int = 3,
                  nearer: float = 0.15, edge_bins: float = 1.0) -> None:
-        z = np.maximum(points_camera[:, 2], 1e-6)
-        self.column = points_camera[:, 0] / z / bin_slope
-        self.row = points_camera[:, 1] / z / bin_slope
-        self.ranges = np.sqrt(np.einsum("ij,ij->i", points_camera, points_camera))
-        self.bottom = float(self.row.max()) if len(self.row) else 0.0
-        self.below_bins, self.nearer, self.edge_bins = below_bins, nearer, edge_bins
+        self.points_camera = points_camera
+        self.bin_slope, self.below_bins, self.nearer, self.edge_bins = bin_slope, below_bins, nearer, edge_bins
+
+    @cached_property
+    def _rays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(column, row, range) of every point, and the row of the lowest ray."""
+        points = self.points_camera
+        z = np.maximum(points[:, 2], 1e-6)
+        column = points[:, 0] / z / self.bin_slope
+        row = points[:, 1] / z / self.bin_slope
+        ranges = np.sqrt(np.einsum("ij,ij->i", points, points))
+        return column, row, ranges, float(row.max()) if len(row) else 0.0
 
     def __call__(self, members: np.ndarray) -> bool:
         """``members``: indices into the cloud given to the constructor."""
         if len(members) == 0:
             return False
-        rows = self.row[members]
-        if rows.max() >= self.bottom - self.edge_bins:
+        column, row, ranges, bottom = self._rays
+        rows = row[members]
+        if rows.max() >= bottom - self.edge_bins:
             return True  # the bottom of the image cuts it off
-        columns = np.floor(self.column[members]).astype(np.int64)
+        columns = np.floor(column[members]).astype(np.int64)
         first = int(columns.min())
         lowest = np.full(int(columns.max()) - first + 1, -np.inf)
         np.maximum.at(lowest, columns - first, rows)
         # The points of the cloud just under the cluster: its columns, from its top to below its lowest row.
-        window = np.flatnonzero((self.column >= first) & (self.column < first + len(lowest))
-                                & (self.row >= rows.min()) & (self.row < rows.max() + self.below_bins))
-        window = window[self.ranges[window] < np.median(self.ranges[members]) - self.nearer]
-        used = np.isfinite(lowest)
+        window = np.flatnonzero((column >= first) & (column < first + len(lowest))
+                                & (row >= rows.min()) & (row < rows.max() + self.below_bins))
+        window = window[ranges[window] < np.median(ranges[members]) - self.nearer]
         if len(window) == 0:
             return False
-        under = np.floor(self.column[window]).astype(np.int64) - first
-        depth = self.row[window] - lowest[under]  # bins under the cluster's lowest point in that column
+        under = np.floor(column[window]).astype(np.int64) - first
+        depth = row[window] - lowest[under]  # bins under the cluster's lowest point in that column
         occluded = np.zeros(len(lowest), dtype=bool)
         occluded[under[(depth > 0) & (depth <= self.below_bins)]] = True
+        used = np.isfinite(lowest)
         return bool(occluded[used].mean() > 0.5)
 
 

@@ -152,8 +152,7 @@ def training_report(model: CategoryClassifier) -> str:
         lines.append(f"SVC over geometry only (for clouds without colour): C = {model.geometry_C_:g}, "
                      f"gamma = {model.geometry_gamma_:g}, cross-validated accuracy "
                      f"{100 * model.geometry_cv_accuracy_:.1f} %")
-    lines += [f"cross-validated accuracy: {100 * model.cv_accuracy_:.1f} %",
-             "confusion matrix (cross-validated; rows: truth, columns: prediction):",
+    lines += ["confusion matrix (cross-validated; rows: truth, columns: prediction):",
              format_confusion(model.cv_confusion_, list(model.classes_))]
     return "\n".join(lines)
 

@@ -618,25 +618,37 @@ def _sensor_model(
     return np.where(missing, np.nan, measured)
 
 
+def _ray_scene(meshes: Sequence[Mesh]) -> tuple[o3d.t.geometry.RaycastingScene, np.ndarray]:
+    """A ray-casting scene of ``meshes``, and the table from Open3D's geometry ids to mesh indices (its
+    last entry, -1, is where a missing hit's id is clipped to)."""
+    scene = o3d.t.geometry.RaycastingScene()
+    ids = [scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh)) for mesh in meshes]
+    lookup = np.full(max(ids) + 2, -1, dtype=np.int64)
+    lookup[np.asarray(ids)] = np.arange(len(meshes))
+    return scene, lookup
+
+
+def _camera_rays(directions_camera: np.ndarray, camera: Camera) -> tuple[np.ndarray, o3d.core.Tensor]:
+    """Camera-frame ray directions turned into the floor frame, and the rays (from the camera at the
+    origin) as Open3D wants them."""
+    rotation = camera_to_floor_rotation(camera.pitch_deg, camera.roll_deg)
+    directions_floor = directions_camera @ np.ascontiguousarray(rotation.T)
+    rays = np.concatenate([np.zeros_like(directions_floor), directions_floor], axis=1).astype(np.float32)
+    return directions_floor, o3d.core.Tensor(rays)
+
+
 def _raycast(
     meshes: Sequence[Mesh], camera: Camera, rng: np.random.Generator, noise: bool = True
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cast one ray per pixel into ``meshes`` (floor frame); returns camera points, mesh index and the
     cosine of each ray's incidence on the surface it hit."""
-    scene = o3d.t.geometry.RaycastingScene()
-    geometry_ids = [
-        scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh)) for mesh in meshes
-    ]
-    rotation = camera_to_floor_rotation(camera.pitch_deg, camera.roll_deg)
+    scene, lookup = _ray_scene(meshes)
     directions_camera = pixel_rays()
-    directions_floor = directions_camera @ np.ascontiguousarray(rotation.T)
-    rays = np.concatenate([np.zeros_like(directions_floor), directions_floor], axis=1).astype(np.float32)
-    hits = scene.cast_rays(o3d.core.Tensor(rays))
+    directions_floor, rays = _camera_rays(directions_camera, camera)
+    hits = scene.cast_rays(rays)
     depth = hits["t_hit"].numpy().astype(np.float64)
     hit_ids = hits["geometry_ids"].numpy().astype(np.int64)
     normals = hits["primitive_normals"].numpy().astype(np.float64)
-    lookup = np.full(max(geometry_ids) + 2, -1, dtype=np.int64)
-    lookup[np.asarray(geometry_ids)] = np.arange(len(meshes))
     hit = np.isfinite(depth)
     mesh_index = np.full(depth.shape, -1, dtype=np.int64)
     mesh_index[hit] = lookup[hit_ids[hit]]
@@ -676,13 +688,8 @@ def object_visibility(layout: Mapping[str, Any], step: int = 2) -> list[float]:
     meshes, _ = _placed_objects(layout, camera)
     if not meshes:
         return []
-    scene = o3d.t.geometry.RaycastingScene()
-    ids = [scene.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(mesh)) for mesh in meshes]
-    lookup = np.full(max(ids) + 2, -1, dtype=np.int64)
-    lookup[np.asarray(ids)] = np.arange(len(meshes))
-    grid = pixel_rays().reshape(HEIGHT, WIDTH, 3)[::step, ::step].reshape(-1, 3)
-    directions = grid @ np.ascontiguousarray(camera_to_floor_rotation(camera.pitch_deg, camera.roll_deg).T)
-    rays = o3d.core.Tensor(np.concatenate([np.zeros_like(directions), directions], axis=1).astype(np.float32))
+    scene, lookup = _ray_scene(meshes)
+    _, rays = _camera_rays(pixel_rays().reshape(HEIGHT, WIDTH, 3)[::step, ::step].reshape(-1, 3), camera)
     first = scene.cast_rays(rays)["geometry_ids"].numpy().astype(np.int64)
     seen = np.bincount(lookup[np.minimum(first, len(lookup) - 1)] + 1, minlength=len(meshes) + 1)[1:]
     crossings = scene.list_intersections(rays)

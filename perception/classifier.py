@@ -378,7 +378,7 @@ class CategoryClassifier:
         self._check_fitted()
         features_matrix = np.atleast_2d(np.asarray(X, dtype=np.float64))
         if features_matrix.shape[1] == GEOMETRY_LENGTH:  # geometry only
-            features_matrix = np.hstack([features_matrix, np.full((len(features_matrix), COLOUR_LENGTH), np.nan)])
+            features_matrix = _colourless(features_matrix)
         coloured = _has_colour(features_matrix) if self.colour_ else np.zeros(len(features_matrix), dtype=bool)
         probabilities = np.zeros((len(features_matrix), len(self.classes_)))
         if coloured.any():
@@ -504,7 +504,7 @@ class CategoryClassifier:
                                    f"reads versions {', '.join(map(str, READABLE_VERSIONS))})")
         try:
             if version == 1 and features_matrix.ndim == 2 and features_matrix.shape[1] == GEOMETRY_LENGTH:
-                features_matrix = np.hstack([features_matrix, np.full((len(features_matrix), COLOUR_LENGTH), np.nan)])
+                features_matrix = _colourless(features_matrix)
             model = cls(C_grid=tuple(settings["C_grid"]), gamma_grid=tuple(settings["gamma_grid"]),
                         cv=int(settings["cv"]),
                         threshold=float(settings["threshold"] if threshold is None else threshold),
@@ -536,6 +536,11 @@ class CategoryClassifier:
         return {"classes": [str(c) for c in self.classes_], "C": self.C_, "gamma": self.gamma_,
                 "threshold": self.threshold, "views": {str(k): int(v) for k, v in counts.items()},
                 "cv_accuracy": getattr(self, "cv_accuracy_", None)}
+
+
+def _colourless(geometry: np.ndarray) -> np.ndarray:
+    """(n, GEOMETRY_LENGTH) descriptors as full descriptors whose colour columns are NaN (no colour)."""
+    return np.hstack([geometry, np.full((len(geometry), COLOUR_LENGTH), np.nan)])
 
 
 def _has_colour(features_matrix: np.ndarray) -> np.ndarray:

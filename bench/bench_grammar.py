@@ -22,7 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from kb import narrative, prolog  # noqa: E402
+from qsn3d.kb import narrative, prolog  # noqa: E402
 
 # Scene 1 B of the paper: five sentences.
 FIVE_SENTENCES = (

@@ -12,9 +12,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from perception import synth  # noqa: E402
-from perception.cloud_io import write_pcd  # noqa: E402
-from server.perception_cli import bench_describe  # noqa: E402
+from qsn3d.perception import synth  # noqa: E402
+from qsn3d.perception.cloud_io import write_pcd  # noqa: E402
+from qsn3d.server.perception_cli import bench_describe  # noqa: E402
 
 LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"  # four objects, back and left walls
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from kb import reasoning  # noqa: E402
+from qsn3d.kb import reasoning  # noqa: E402
 
 CATEGORIES = ["armChair", "officeChair", "stool", "rubbishBin", "stool", "white-table", "wooden-chair", "stool"]
 BEFORE = {"id": "before", "objects": [

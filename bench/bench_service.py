@@ -101,8 +101,8 @@ def main() -> int:
     scene = json.loads((ROOT / "scenes" / "living-room.json").read_text())
     with tempfile.TemporaryDirectory(prefix="qsn3d-bench-service-") as data:
         port = free_port()
-        server = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--host", HOST, "--port", str(port),
-                                   "--data", data], cwd=ROOT)
+        server = subprocess.Popen([sys.executable, "-m", "qsn3d.server.cli", "serve", "--host", HOST,
+                                   "--port", str(port), "--data", data], cwd=ROOT)
         try:
             deadline = time.monotonic() + 60
             while True:

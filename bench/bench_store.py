@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from server.store import SceneStore  # noqa: E402
+from qsn3d.server.store import SceneStore  # noqa: E402
 
 
 def main() -> int:

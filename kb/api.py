@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from kb import prolog
-from kb.scene_format import SceneError, validate_params, validate_scene
+from qsn3d.kb import prolog
+from qsn3d.kb.scene_format import SceneError, validate_params, validate_scene
 
 
 def _prolog_params(params: dict[str, Any] | None) -> dict[str, Any]:

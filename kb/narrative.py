@@ -18,8 +18,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from kb import prolog
-from kb.scene_format import validate_params, validate_scene
+from qsn3d.kb import prolog
+from qsn3d.kb.scene_format import validate_params, validate_scene
 
 SALIENCIES = ("both", "size", "proximity")
 STYLES = ("paper", "extended")

@@ -13,8 +13,8 @@ import threading
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from kb import prolog
-from kb.scene_format import validate_scene
+from qsn3d.kb import prolog
+from qsn3d.kb.scene_format import validate_scene
 
 
 @dataclass(frozen=True)

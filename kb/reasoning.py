@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from kb import prolog
-from kb.scene_format import SceneError, validate_params, validate_scene
+from qsn3d.kb import prolog
+from qsn3d.kb.scene_format import SceneError, validate_params, validate_scene
 
 # Options of the diff itself (kb/diff.pl), accepted in ``params`` beside the model's parameters.
 DIFF_OPTIONS = {

@@ -62,8 +62,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from perception.features import FEATURE_LENGTH, FeatureSettings, features
+from qsn3d.perception.features import FEATURE_LENGTH, FeatureSettings, features
 
 __all__ = ["CLUTTER", "COLOUR_LENGTH", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "GEOMETRY_LENGTH",
            "SHAPE_LENGTH", "CategoryClassifier", "ModelFormatError", "colour_descriptor", "descriptor",
@@ -184,7 +183,7 @@ def cluster_descriptor(points: np.ndarray, normals: np.ndarray | None, settings:
                        voxel: float | None, colours: np.ndarray | None = None) -> np.ndarray:
     """Thin a floor-frame cluster to ``voxel``, estimate its normals unless given, and describe it (colour:
     from all of its points' ``colours``, when given)."""
-    from perception.normals import estimate_normals
+    from qsn3d.perception.normals import estimate_normals
 
     thin_points, normals = thinned(points, normals, voxel)
     if normals is None:

@@ -43,9 +43,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from perception.classifier import CLUTTER, GEOMETRY_LENGTH, CategoryClassifier
-from perception.cloud_io import (
+from qsn3d.perception.classifier import CLUTTER, GEOMETRY_LENGTH, CategoryClassifier
+from qsn3d.perception.cloud_io import (
     DEFAULT_MAX_POINTS,
     CameraIntrinsics,
     CloudFormatError,
@@ -129,11 +128,11 @@ def load_model(model: CategoryClassifier | str | os.PathLike[str] | None = None)
     if isinstance(model, CategoryClassifier):
         return model
     if model is None:
-        from perception.training import default_model_path
+        from qsn3d.perception.training import default_model_path
 
         path = default_model_path()
         if not path.exists():
-            from perception.training import default_model
+            from qsn3d.perception.training import default_model
 
             default_model()
     else:
@@ -209,7 +208,7 @@ def _sibling_colour(path: Path) -> Path | None:
 
 
 def _render_layout_file(path: Path, seed: int) -> tuple[np.ndarray, np.ndarray | None]:
-    from perception import synth
+    from qsn3d.perception import synth
 
     try:
         layout = json.loads(path.read_text(encoding="utf-8"))
@@ -247,7 +246,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
                     colours: np.ndarray | None = None) -> Perceived:
     """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, then
     the category of each cluster."""
-    from perception.pipeline import perceived_object, segment
+    from qsn3d.perception.pipeline import perceived_object, segment
 
     options = {**DEFAULT_OPTIONS, **(options or {})}
     timings: dict[str, float] = {}
@@ -294,7 +293,7 @@ def perceive_file(path: str | os.PathLike[str], model: CategoryClassifier | str 
     overrides, names as in kb/params.pl) are validated and stored as the scene's ``params``; ``options``
     are perception options (see DEFAULT_OPTIONS). With ``details`` the whole :class:`Perceived` is
     returned (rejected clusters, camera height, per-stage timings)."""
-    from kb.scene_format import validate_params
+    from qsn3d.kb.scene_format import validate_params
 
     path = Path(path)
     checked_params = validate_params(params)
@@ -326,7 +325,7 @@ def narratives_of(scene: dict[str, Any], params: dict[str, Any] | None = None,
                   ) -> tuple[dict[str, str | None], str | None]:
     """Narratives A and B of a scene, and a note when they cannot be produced (no kb.narrative yet)."""
     try:
-        from kb import narrative
+        from qsn3d.kb import narrative
     except ImportError:
         return {"A": None, "B": None}, "narratives omitted: kb/narrative.py is not available yet"
     texts = narrative.narratives(scene, params=params or None)
@@ -342,7 +341,7 @@ def describe(path: str | os.PathLike[str], model: CategoryClassifier | str | os.
     With ``details`` the answer also has ``"rejected"`` (clusters not recognised), ``"camera_height"``,
     ``"points"``, ``"notes"`` and ``"timings"`` (milliseconds per stage, from reading the file to the
     narratives)."""
-    from kb import api
+    from qsn3d.kb import api
 
     perceived = perceive_file(path, model, params, options=options, details=True)
     assert isinstance(perceived, Perceived)

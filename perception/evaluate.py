@@ -34,8 +34,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-
-from perception.classifier import CategoryClassifier, confusion_matrix, format_confusion
+from qsn3d.perception.classifier import CategoryClassifier, confusion_matrix, format_confusion
 
 __all__ = ["evaluate", "match", "random_layout", "report"]
 
@@ -46,7 +45,7 @@ def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: i
                   instance_seeds: tuple[int, int] = (TRAINING_SEED_LIMIT, 2**32)) -> dict[str, Any]:
     """A random room layout: 2-5 objects at least 1 m apart, 1.4-3.9 m ahead, within the field of view;
     furniture instances drawn with seeds in ``instance_seeds`` (evaluation: at or above 2**31)."""
-    from perception import synth
+    from qsn3d.perception import synth
 
     count = int(rng.integers(min_objects, max_objects + 1))
     objects: list[dict[str, Any]] = []
@@ -67,7 +66,7 @@ def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: i
 
 def _facts_by_object(scene: dict[str, Any]) -> dict[str, dict[str, str]]:
     """object id -> {"location": label, "distance": label, "oriented": sector or "none"} from kb.api."""
-    from kb import api
+    from qsn3d.kb import api
 
     out: dict[str, dict[str, str]] = {obj["id"]: {} for obj in scene["objects"]}
     if not scene["objects"]:
@@ -103,9 +102,9 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
              colour: bool = True) -> dict[str, Any]:
     """Render ``scenes`` random scenes, perceive them, compare with ground truth (see the module docstring).
     Without ``colour`` the frames are perceived as depth only (the paper's features, no colour image)."""
-    from perception import synth
-    from perception.describe import load_model, perceive_points
-    from perception.training import ProgressBar
+    from qsn3d.perception import synth
+    from qsn3d.perception.describe import load_model, perceive_points
+    from qsn3d.perception.training import ProgressBar
 
     if scenes < 1:
         raise ValueError("--scenes must be at least 1")

@@ -28,9 +28,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from qsn3d.perception.floor import finite_rows
 from scipy.spatial import cKDTree
-
-from perception.floor import finite_rows
 
 __all__ = [
     "FEATURE_LENGTH",

@@ -42,10 +42,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from qsn3d.perception.clusters import cell_keys
+from qsn3d.perception.floor import DEPTH_NOISE_PER_M2, cross3, percentile, percentile_columns, ranges_of, ransac_plane
 from scipy.spatial import ConvexHull, QhullError
-
-from perception.clusters import cell_keys
-from perception.floor import DEPTH_NOISE_PER_M2, cross3, percentile, percentile_columns, ranges_of, ransac_plane
 
 UP = np.array([0.0, -1.0, 0.0])  # in the observer floor frame (y down)
 BACKGROUND = np.array([0.0, 0.0, 1.0])

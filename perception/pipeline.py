@@ -25,12 +25,20 @@ from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
+from qsn3d.perception.clusters import cell_keys, euclidean_clusters
+from qsn3d.perception.floor import (
+    EmptyCloudError,
+    Floor,
+    NoFloorError,
+    Walls,
+    find_floor,
+    find_walls,
+    finite_rows,
+    to_frame,
+)
+from qsn3d.perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
 from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
-
-from perception.clusters import cell_keys, euclidean_clusters
-from perception.floor import EmptyCloudError, Floor, NoFloorError, Walls, find_floor, find_walls, finite_rows, to_frame
-from perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
 
 __all__ = [
     "Classifier",
@@ -474,7 +482,7 @@ def perceive(
         for cluster in segmentation.clusters:
             answer: tuple[str, float] | None = ("unknown", 0.0)
             if classifier is not None:
-                from perception.normals import estimate_normals
+                from qsn3d.perception.normals import estimate_normals
 
                 normals, _ = estimate_normals(cluster.points_camera, normal_radius)
                 answer = classifier(cluster.points_camera, normals)

@@ -846,7 +846,7 @@ def render_training_views(
         heights = camera.height - points @ camera.camera_to_floor[1, :3]
         points, colours = points[heights > floor_margin], colours[heights > floor_margin]
         if voxel:
-            from perception.pipeline import voxel_grid
+            from qsn3d.perception.pipeline import voxel_grid
 
             points, _, one = voxel_grid(points, voxel)
             colours = colours[one]

@@ -24,9 +24,8 @@ from pathlib import Path
 from typing import TextIO
 
 import numpy as np
-
-from perception.classifier import CLUTTER, CategoryClassifier, format_confusion
-from perception.cloud_io import read_cloud, write_pcd
+from qsn3d.perception.classifier import CLUTTER, CategoryClassifier, format_confusion
+from qsn3d.perception.cloud_io import read_cloud, write_pcd
 
 __all__ = [
     "DEFAULT_TRAINING_SEED",
@@ -170,7 +169,7 @@ def render_views(directory: str | os.PathLike[str], per_category: int = DEFAULT_
     """Render labelled single-object views into ``directory/<category>/view_XXX.pcd`` (binary PCD in the
     observer floor frame, points and colours: :func:`train_directory` estimates their normals as for a
     capture)."""
-    from perception import synth
+    from qsn3d.perception import synth
 
     if per_category < 1:
         raise ValueError("--per-category must be at least 1")
@@ -192,7 +191,7 @@ def _views(category: str, count: int, seed: int, step: Callable[[], None],
            ) -> Iterable[tuple[np.ndarray, np.ndarray | None]]:
     """Rendered views one at a time, ``(floor-frame points, colours)`` (each ``render_training_views`` call
     renders one view, its own seed)."""
-    from perception import synth
+    from qsn3d.perception import synth
 
     rng = np.random.default_rng(seed)
     for _ in range(count):
@@ -213,10 +212,10 @@ def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int
     ``directory/clutter/``: the classifier learns a background class whose clusters describe rejects like
     unsure ones. Instances use seeds below 2**31, poses a generator of their own: evaluation
     never sees them."""
-    from perception import synth
-    from perception.evaluate import TRAINING_SEED_LIMIT, match, random_layout
-    from perception.floor import NoFloorError
-    from perception.pipeline import segment
+    from qsn3d.perception import synth
+    from qsn3d.perception.evaluate import TRAINING_SEED_LIMIT, match, random_layout
+    from qsn3d.perception.floor import NoFloorError
+    from qsn3d.perception.pipeline import segment
 
     if scenes < 1:
         raise ValueError("--scenes must be at least 1")
@@ -255,7 +254,7 @@ def synthetic_training_set(per_category: int = DEFAULT_VIEWS_PER_CATEGORY, seed:
                            categories: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Features and labels of rendered views, without writing files (the same views as :func:`render_views`
     up to the float32 rounding of a PCD file)."""
-    from perception import synth
+    from qsn3d.perception import synth
 
     model = model or CategoryClassifier()
     categories = list(categories or synth.CATEGORIES)

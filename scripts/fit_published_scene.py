@@ -37,7 +37,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from kb.prolog import query_once  # noqa: E402
+from qsn3d.kb.prolog import query_once  # noqa: E402
 
 SCENES = ROOT / "scenes" / "published"
 TEST_FILE = ROOT / "tests" / "test_published_model.py"

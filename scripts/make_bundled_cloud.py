@@ -10,10 +10,9 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from perception import synth
-from perception.cloud_io import write_pcd
-from perception.pipeline import voxel_grid
+from qsn3d.perception import synth
+from qsn3d.perception.cloud_io import write_pcd
+from qsn3d.perception.pipeline import voxel_grid
 
 ROOT = Path(__file__).resolve().parent.parent
 LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"

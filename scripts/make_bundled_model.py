@@ -16,7 +16,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from perception.training import (
+from qsn3d.perception.training import (
     DEFAULT_TRAINING_SEED,
     render_scene_views,
     render_views,

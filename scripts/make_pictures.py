@@ -17,8 +17,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from kb.scene_format import load_scene  # noqa: E402
-from server.render import render_scene  # noqa: E402
+from qsn3d.kb.scene_format import load_scene  # noqa: E402
+from qsn3d.server.render import render_scene  # noqa: E402
 
 SCENE = ROOT / "scenes" / "living-room.json"
 OUT = ROOT / "docs" / "pictures"
@@ -27,7 +27,7 @@ SYNTH_SEED = 1
 
 def synthetic_cloud(scene: dict) -> dict:
     """A Kinect frame of the scene's furniture: points in the camera frame, labels by object."""
-    from perception import synth
+    from qsn3d.perception import synth
 
     frame = synth.render_scene(synth.layout_from_scene(scene, walls=True), seed=SYNTH_SEED)
     return {"points": frame.points, "labels": frame.labels}

@@ -28,11 +28,10 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, PlainTextResponse, Response
 from fastapi.staticfiles import StaticFiles
-
-from kb import api, query
-from kb.scene_format import SceneError, validate_scene
-from server.facts_cli import prolog_text
-from server.schemas import (
+from qsn3d.kb import api, query
+from qsn3d.kb.scene_format import SceneError, validate_scene
+from qsn3d.server.facts_cli import prolog_text
+from qsn3d.server.schemas import (
     Answer,
     AskRequest,
     Deleted,
@@ -50,7 +49,7 @@ from server.schemas import (
     StoredSceneOut,
     Style,
 )
-from server.store import SceneStore, StoredScene, StoreError
+from qsn3d.server.store import SceneStore, StoredScene, StoreError
 
 DEFAULT_MAX_BODY = 64 * 1024 * 1024
 MAX_OBJECTS = 500
@@ -194,10 +193,10 @@ class SceneService:
         self._pictures = _LRU(min(cache_size, PICTURE_CACHE_SIZE))
         # matplotlib's rc settings, which render_scene sets while it saves, are process-global.
         self._render_lock = threading.Lock()
-        self._narrate = _optional("kb.narrative", "narratives")
-        self._diff = _optional("kb.reasoning", "diff")
-        self._ask = _optional("kb.reasoning", "ask")
-        self._perceive = _optional("perception.describe", "perceive_file")
+        self._narrate = _optional("qsn3d.kb.narrative", "narratives")
+        self._diff = _optional("qsn3d.kb.reasoning", "diff")
+        self._ask = _optional("qsn3d.kb.reasoning", "ask")
+        self._perceive = _optional("qsn3d.perception.describe", "perceive_file")
 
     def available(self) -> dict[str, bool]:
         return {"narrative": self._narrate is not None, "reasoning": self._ask is not None,
@@ -311,7 +310,7 @@ class SceneService:
         cached = self._pictures.get(key)
         if cached is None:
             stored = self.scene(identifier)
-            from server.render import render_scene  # matplotlib: only when a picture is asked for
+            from qsn3d.server.render import render_scene  # matplotlib: only when a picture is asked for
 
             with self._render_lock, tempfile.TemporaryDirectory(prefix="qsn3d-picture-") as directory:
                 path = render_scene(stored.scene, Path(directory) / f"picture.{picture_format}", view=view)

@@ -17,12 +17,12 @@ from collections.abc import Sequence
 
 # Modules that register sub-commands, in the order ``qsn3d --help`` lists them.
 COMMAND_MODULES = [
-    "server.facts_cli",        # facts
-    "server.narrate_cli",      # narrate, parse
-    "server.perception_cli",   # describe, features, train, synth, render-views, evaluate, bench
-    "server.serve_cli",        # serve
-    "server.repl_cli",         # repl
-    "server.render_cli",       # render
+    "qsn3d.server.facts_cli",        # facts
+    "qsn3d.server.narrate_cli",      # narrate, parse
+    "qsn3d.server.perception_cli",   # describe, features, train, synth, render-views, evaluate, bench
+    "qsn3d.server.serve_cli",        # serve
+    "qsn3d.server.repl_cli",         # repl
+    "qsn3d.server.render_cli",       # render
 ]
 
 

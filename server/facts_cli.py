@@ -7,8 +7,8 @@ import json
 import sys
 from typing import Any
 
-from kb import api
-from kb.scene_format import load_scene, parse_param_assignment
+from qsn3d.kb import api
+from qsn3d.kb.scene_format import load_scene, parse_param_assignment
 
 # The paper prints facts object by object, so a predicate's clauses are not together.
 PROLOG_HEADER = (

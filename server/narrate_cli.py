@@ -14,9 +14,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from kb import narrative
-from kb.scene_format import SceneError, validate_scene
-from server.facts_cli import add_parameter_option, parameters, prolog_text
+from qsn3d.kb import narrative
+from qsn3d.kb.scene_format import SceneError, validate_scene
+from qsn3d.server.facts_cli import add_parameter_option, parameters, prolog_text
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

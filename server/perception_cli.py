@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from server.facts_cli import add_parameter_option, parameters, prolog_text
+from qsn3d.server.facts_cli import add_parameter_option, parameters, prolog_text
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -116,7 +116,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run_describe(args: argparse.Namespace) -> int:
-    from perception.describe import describe
+    from qsn3d.perception.describe import describe
 
     params = parameters(args.set)
     result = describe(args.scene, args.model, params, options=_options(args), details=True)
@@ -165,10 +165,9 @@ def _describe_text(result: dict[str, Any]) -> str:
 
 def run_features(args: argparse.Namespace) -> int:
     import numpy as np
-
-    from perception.cloud_io import read_cloud
-    from perception.features import grsd, vfh
-    from perception.normals import estimate_normals
+    from qsn3d.perception.cloud_io import read_cloud
+    from qsn3d.perception.features import grsd, vfh
+    from qsn3d.perception.normals import estimate_normals
 
     cloud = read_cloud(args.cluster)
     points = cloud.points
@@ -190,8 +189,8 @@ def run_features(args: argparse.Namespace) -> int:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    from perception.classifier import CategoryClassifier
-    from perception.training import train_directory, training_report
+    from qsn3d.perception.classifier import CategoryClassifier
+    from qsn3d.perception.training import train_directory, training_report
 
     if not 0.0 <= args.threshold <= 1.0:
         raise ValueError("--threshold must be in [0, 1]")
@@ -210,14 +209,14 @@ def run_train(args: argparse.Namespace) -> int:
 
 
 def run_render_views(args: argparse.Namespace) -> int:
-    from perception.training import DEFAULT_TRAINING_SEED, render_views
+    from qsn3d.perception.training import DEFAULT_TRAINING_SEED, render_views
 
     seed = DEFAULT_TRAINING_SEED if args.seed is None else args.seed
     written = render_views(args.directory, args.per_category, seed, progress=True)
     for category, count in written.items():
         print(f"{count} views of {category} in {Path(args.directory) / category}")
     if args.scenes:
-        from perception.training import render_scene_views
+        from qsn3d.perception.training import render_scene_views
 
         clusters = render_scene_views(args.directory, args.scenes, seed, progress=True)
         for category, count in sorted(clusters.items()):
@@ -226,9 +225,9 @@ def run_render_views(args: argparse.Namespace) -> int:
 
 
 def run_synth(args: argparse.Namespace) -> int:
-    from perception import synth
-    from perception.cloud_io import write_pcd
-    from perception.describe import DescribeError
+    from qsn3d.perception import synth
+    from qsn3d.perception.cloud_io import write_pcd
+    from qsn3d.perception.describe import DescribeError
 
     path = Path(args.layout)
     try:
@@ -261,7 +260,7 @@ def run_synth(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    from perception.evaluate import evaluate, report
+    from qsn3d.perception.evaluate import evaluate, report
 
     result = evaluate(args.scenes, args.seed, args.model, progress=True, colour=args.colour)
     if args.json:
@@ -278,7 +277,7 @@ def bench_describe(scene: str, model: str | None = None, repeat: int = 5, option
 
     The model is loaded (and the knowledge base started) once before timing, as a long-running service would.
     """
-    from perception.describe import describe, load_model
+    from qsn3d.perception.describe import describe, load_model
 
     if repeat < 1:
         raise ValueError("--repeat must be at least 1")

@@ -39,9 +39,8 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Polygon, Wedge  # noqa: E402
 from matplotlib.text import Text  # noqa: E402
 from matplotlib.transforms import Bbox  # noqa: E402
-
-from kb import api, prolog  # noqa: E402
-from kb.scene_format import validate_params, validate_scene  # noqa: E402
+from qsn3d.kb import api, prolog  # noqa: E402
+from qsn3d.kb.scene_format import validate_params, validate_scene  # noqa: E402
 
 VIEWS = ("top", "camera", "both")
 FORMATS = (".png", ".svg")

@@ -15,11 +15,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from kb.scene_format import load_scene
-from server.facts_cli import add_parameter_option, parameters
-from server.render import FORMATS, VIEWS, render_scene
-from server.store import DATABASE_NAME, SceneStore, default_data_dir
+from qsn3d.kb.scene_format import load_scene
+from qsn3d.server.facts_cli import add_parameter_option, parameters
+from qsn3d.server.render import FORMATS, VIEWS, render_scene
+from qsn3d.server.store import DATABASE_NAME, SceneStore, default_data_dir
 
 CLOUD_SUFFIXES = (".pcd", ".ply")
 LAYOUT_SUFFIX = ".layout.json"
@@ -73,8 +72,8 @@ def perceived_scene(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     deterministic, and cheap beside classification) and each accepted cluster is found by its centre.
     """
     try:
-        from perception.describe import DEFAULT_OPTIONS, perceive_points, read_capture
-        from perception.pipeline import segment
+        from qsn3d.perception.describe import DEFAULT_OPTIONS, perceive_points, read_capture
+        from qsn3d.perception.pipeline import segment
     except ImportError as error:
         raise ValueError(f"{path}: perception is not installed ({error}); render a scene JSON instead") from None
     points, colours = read_capture(path)

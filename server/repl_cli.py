@@ -13,8 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from kb import prolog
-from server.store import SceneStore, default_data_dir
+from qsn3d.kb import prolog
+from qsn3d.server.store import SceneStore, default_data_dir
 
 REPL_FILE = prolog.KB_DIR / "repl.pl"
 

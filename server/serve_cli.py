@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from server.store import default_data_dir
+from qsn3d.server.store import default_data_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -21,8 +21,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import uvicorn
-
-    from server.app import DEFAULT_MAX_BODY, create_app
+    from qsn3d.server.app import DEFAULT_MAX_BODY, create_app
 
     if not 0 < args.port < 65536:
         raise ValueError(f"--port must be in 1..65535, got {args.port}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import signal
 import socket
 import subprocess
@@ -11,9 +12,24 @@ import time
 from pathlib import Path
 
 import httpx
+import pytest
 from hypothesis import strategies as st
 
 ROOT = Path(__file__).resolve().parent.parent
+SHARED_REFERENCE = ROOT.parent / "shared" / "reference"  # reference material from outside the project (its README)
+
+
+def needs_reference(path: Path) -> pytest.MarkDecorator:
+    """Skip a test whose reference data (under ``../shared/reference``) is missing, except under CI.
+
+    CI (``CI=true``) always has the reference copy beside the clone; there a missing copy is a broken
+    set-up, so the test runs and fails on the missing file instead of being skipped in silence.
+    """
+    missing = not path.exists()
+    if os.environ.get("CI", "").lower() == "true":
+        return pytest.mark.usefixtures()  # no skip: the test reads the file and fails saying which
+    return pytest.mark.skipif(missing, reason=f"no reference data at {path}")
+
 CATEGORIES = ["armChair", "officeChair", "stool", "rubbishBin", "white-table", "wooden-chair", "white-chair"]
 
 
@@ -51,7 +67,8 @@ class Server:
         self.log = data.parent / f"server-{self.port}.log"
         with open(self.log, "w") as log:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "server.cli", "serve", "--port", str(self.port), "--data", str(data), *args],
+                [sys.executable, "-m", "qsn3d.server.cli", "serve", "--port", str(self.port), "--data", str(data),
+                 *args],
                 cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 60
         while True:

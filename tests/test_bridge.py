@@ -9,8 +9,7 @@ import threading
 from pathlib import Path
 
 import pytest
-
-from kb import prolog
+from qsn3d.kb import prolog
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from perception.classifier import (
+from qsn3d.perception.classifier import (
     COLOUR_LENGTH,
     DESCRIPTOR_LENGTH,
     GEOMETRY_LENGTH,
@@ -107,14 +106,14 @@ def test_bundled_model_is_small_and_loads() -> None:
     assert BUNDLED.stat().st_size < 2_000_000
     assert zipfile.is_zipfile(BUNDLED)
     model = CategoryClassifier.load(BUNDLED)
-    from perception.synth import CATEGORIES
+    from qsn3d.perception.synth import CATEGORIES
 
     assert set(CATEGORIES) <= set(model.classes_) <= set(CATEGORIES) | {"clutter"}
     assert model.cv_accuracy_ > 0.8
 
 
 def test_classify_a_rendered_cluster() -> None:
-    from perception import synth
+    from qsn3d.perception import synth
 
     model = CategoryClassifier.load(BUNDLED)
     (view,) = synth.render_training_views("rubbishBin", 1, seed=2**31 + 5)  # not a training seed
@@ -214,7 +213,7 @@ def test_version_1_model_files_load_without_colour(tmp_path: Path, toy: tuple[np
 def test_bundled_model_uses_colour_and_tells_the_chairs_apart() -> None:
     """The two chairs the paper names by their material: rendered views with colour (seeds evaluation
     uses, never training's) are told apart."""
-    from perception import synth
+    from qsn3d.perception import synth
 
     model = CategoryClassifier.load(BUNDLED)
     assert model.uses_colour

@@ -14,8 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from PIL import Image
-
-from perception.cloud_io import (
+from qsn3d.perception.cloud_io import (
     KINECT_V1,
     CameraIntrinsics,
     Cloud,

@@ -10,10 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
-from perception import synth
-from perception.clusters import cell_keys, euclidean_clusters, range_compressed
-from perception.pipeline import drop_invalid, voxel_downsample
+from qsn3d.perception import synth
+from qsn3d.perception.clusters import cell_keys, euclidean_clusters, range_compressed
+from qsn3d.perception.pipeline import drop_invalid, voxel_downsample
 
 
 def _blob(rng: np.random.Generator, centre: tuple[float, float, float], n: int, side: float = 0.1) -> np.ndarray:

@@ -29,7 +29,7 @@ is_oriented(yes, object_1z, front_right). location_wrt_close_object(object_1z, o
 
 
 def qsn3d(*args: str, stdin: str | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "qsn3d.server.cli", *args], capture_output=True, text=True,
                           cwd=ROOT, input=stdin, timeout=120)
 
 

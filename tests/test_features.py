@@ -15,10 +15,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from perception import features as features_module
-from perception.cloud_io import read_cloud
-from perception.features import (
+from qsn3d.perception import features as features_module
+from qsn3d.perception.cloud_io import read_cloud
+from qsn3d.perception.features import (
     FEATURE_LENGTH,
     GRSD_LENGTH,
     GRSD_REFERENCES,
@@ -32,7 +31,7 @@ from perception.features import (
     surface_classes,
     vfh,
 )
-from perception.normals import estimate_normals, smallest_eigenpairs
+from qsn3d.perception.normals import estimate_normals, smallest_eigenpairs
 
 FIXTURES = Path(__file__).parent / "fixtures" / "pcl"
 OBJECTS = ("chair", "stool", "bin", "table")

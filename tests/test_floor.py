@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from perception import synth
-from perception.floor import (
+from qsn3d.perception import synth
+from qsn3d.perception.floor import (
     EmptyCloudError,
     NoFloorError,
     find_floor,
@@ -22,7 +21,7 @@ from perception.floor import (
     ransac_plane,
     to_frame,
 )
-from perception.pipeline import drop_invalid, voxel_downsample
+from qsn3d.perception.pipeline import drop_invalid, voxel_downsample
 
 
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:

@@ -11,11 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-
-from perception import synth
-from perception.floor import to_frame
-from perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
-from perception.pipeline import voxel_downsample
+from qsn3d.perception import synth
+from qsn3d.perception.floor import to_frame
+from qsn3d.perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
+from qsn3d.perception.pipeline import voxel_downsample
 
 CHAIRS = ("armChair", "officeChair", "wooden-chair", "white-chair")
 NOT_ORIENTED = ("stool", "rubbishBin", "white-table")

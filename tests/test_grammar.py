@@ -10,9 +10,8 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from kb import narrative, prolog
-from kb.scene_format import SceneError
+from qsn3d.kb import narrative, prolog
+from qsn3d.kb.scene_format import SceneError
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "tests" / "fixtures" / "published"

@@ -7,9 +7,9 @@ from collections import Counter
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from qsn3d.kb import api, prolog
+from qsn3d.kb.scene_format import SceneError, validate_scene
 
-from kb import api, prolog
-from kb.scene_format import SceneError, validate_scene
 from tests.support import scenes
 
 

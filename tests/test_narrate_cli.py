@@ -7,8 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
-
-from server.cli import main
+from qsn3d.server.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 LIVING_ROOM = ROOT / "scenes" / "living-room.json"

@@ -6,8 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
+from qsn3d.server.cli import main
 
-from server.cli import main
+from tests.support import needs_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"
@@ -21,14 +22,14 @@ def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
 
 
 def test_all_commands_registered() -> None:
-    from server.cli import build_parser
+    from qsn3d.server.cli import build_parser
 
     commands = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
     assert {"describe", "features", "train", "render-views", "synth", "evaluate", "bench"} <= set(commands)
 
 
 def test_synth_then_describe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from perception.cloud_io import read_cloud
+    from qsn3d.perception.cloud_io import read_cloud
 
     cloud, truth = tmp_path / "scene.pcd", tmp_path / "truth.json"
     status, _, err = run(capsys, "synth", str(LAYOUT), "-o", str(cloud), "--truth", str(truth))
@@ -41,7 +42,7 @@ def test_synth_then_describe(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert status == 0 and json.loads(out)["objects"]
 
 
-@pytest.mark.skipif(not PCL.is_dir(), reason="no PCL reference clusters")
+@needs_reference(PCL)
 def test_features_uses_file_normals(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, _ = run(capsys, "features", str(PCL / "chair-pcl-normals.pcd"), "--json")
     assert status == 0
@@ -56,7 +57,7 @@ def test_features_uses_file_normals(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_render_views_and_train(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     views, model = tmp_path / "views", tmp_path / "model.npz"
-    from perception.training import render_views
+    from qsn3d.perception.training import render_views
 
     render_views(views, 3, seed=3, categories=["stool", "rubbishBin"], progress=False)
     assert len(list((views / "stool").glob("view_*.pcd"))) == 3
@@ -92,8 +93,8 @@ def test_evaluate_tiny(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_render_scene_views(tmp_path: Path) -> None:
-    from perception.cloud_io import read_cloud
-    from perception.training import render_scene_views
+    from qsn3d.perception.cloud_io import read_cloud
+    from qsn3d.perception.training import render_scene_views
 
     written = render_scene_views(tmp_path, 2, seed=4, progress=False)
     assert sum(written.values()) >= 2

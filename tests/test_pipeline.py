@@ -7,10 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from kb.scene_format import validate_object
-from perception import synth
-from perception.pipeline import (
+from qsn3d.kb.scene_format import validate_object
+from qsn3d.perception import synth
+from qsn3d.perception.pipeline import (
     EmptyCloudError,
     HiddenBase,
     NoFloorError,
@@ -20,6 +19,8 @@ from perception.pipeline import (
     segment,
     voxel_downsample,
 )
+
+from tests.support import needs_reference
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "reference" / "real"
 
@@ -226,7 +227,7 @@ def test_seeded_and_repeatable(four_objects: tuple[np.ndarray, list[dict]]) -> N
     assert first == second
 
 
-@pytest.mark.skipif(not REAL.exists(), reason="shared reference data not present")
+@needs_reference(REAL)
 @pytest.mark.parametrize(
     ("name", "height", "pitch"),
     [
@@ -237,7 +238,7 @@ def test_seeded_and_repeatable(four_objects: tuple[np.ndarray, list[dict]]) -> N
     ],
 )
 def test_real_captures_get_their_floor(name: str, height: float, pitch: float) -> None:
-    from perception.cloud_io import read_cloud
+    from qsn3d.perception.cloud_io import read_cloud
 
     segmentation = segment(read_cloud(REAL / name).points)
     assert segmentation.camera_height == pytest.approx(height, abs=0.1)

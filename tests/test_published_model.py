@@ -22,8 +22,9 @@ import re
 from pathlib import Path
 
 import pytest
+from qsn3d.kb.prolog import query_once
 
-from kb.prolog import query_once
+from tests.support import needs_reference
 
 TESTS = Path(__file__).resolve().parent
 FIXTURES = TESTS / "fixtures" / "published"
@@ -134,7 +135,7 @@ def test_twelve_published_scenes() -> None:
     assert sorted(PUBLISHED) == list(NUMBERS)
 
 
-@pytest.mark.skipif(not REFERENCE.is_dir(), reason="no shared reference copy here")
+@needs_reference(REFERENCE)
 @pytest.mark.parametrize("name", ["published-home-scenes.json", "published-office-facts.json"])
 def test_fixtures_are_the_reference(name: str) -> None:
     assert json.loads((FIXTURES / name).read_text()) == json.loads((REFERENCE / name).read_text())
@@ -187,7 +188,7 @@ def test_scene_file(number: int) -> None:
 
 
 def test_scene_files_pass_the_scene_format() -> None:
-    scene_format = pytest.importorskip("kb.scene_format")
+    scene_format = pytest.importorskip("qsn3d.kb.scene_format")
     for number in NUMBERS:
         scene_format.validate_scene(layout(number))
 
@@ -249,7 +250,7 @@ def test_layout_is_not_on_a_boundary(number: int) -> None:
 @pytest.mark.parametrize("number", NUMBERS)
 def test_the_api_gives_the_same_facts(number: int) -> None:
     """kb.api (scene validation, then Prolog) agrees with the rules called directly."""
-    api = pytest.importorskip("kb.api")
+    api = pytest.importorskip("qsn3d.kb.api")
     if not hasattr(api, "fact_clauses"):
         pytest.skip("kb.api has no fact_clauses")
     scene = layout(number)

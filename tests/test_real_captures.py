@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.support import needs_reference
+
 REAL = Path(__file__).resolve().parent.parent.parent / "shared" / "reference" / "real"
 CAPTURES = [
     # The camera is level, 1.33 m up, and the floor is a small, far patch: the noise-robust floor
@@ -23,10 +25,10 @@ CAPTURES = [
 ]
 
 
-@pytest.mark.skipif(not REAL.is_dir(), reason="no real captures in ../shared/reference/real")
+@needs_reference(REAL)
 @pytest.mark.parametrize("name", CAPTURES)
 def test_describe_real_capture(name: str) -> None:
-    from perception.describe import describe
+    from qsn3d.perception.describe import describe
 
     result = describe(REAL / name, details=True)
     assert result["camera_height"] is not None and 0.3 < result["camera_height"] < 2.5  # the floor was found

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from qsn3d.kb import reasoning
+from qsn3d.kb.scene_format import SceneError
 
-from kb import reasoning
-from kb.scene_format import SceneError
 from tests.support import scenes
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -19,9 +19,8 @@ from hypothesis import strategies as st
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Text
-
-from kb import api
-from server import render
+from qsn3d.kb import api
+from qsn3d.server import render
 
 ROOT = Path(__file__).resolve().parent.parent
 LIVING_ROOM = json.loads((ROOT / "scenes" / "living-room.json").read_text())
@@ -70,7 +69,7 @@ def label_extent(text, renderer):
 
 
 def qsn3d(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, cwd=ROOT,
+    return subprocess.run([sys.executable, "-m", "qsn3d.server.cli", *args], capture_output=True, text=True, cwd=ROOT,
                           timeout=180)
 
 

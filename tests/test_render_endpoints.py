@@ -18,10 +18,9 @@ from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
-
-from server.app import create_app
-from server.render import DPI, FIGURE_SIZES
-from server.store import SceneStore
+from qsn3d.server.app import create_app
+from qsn3d.server.render import DPI, FIGURE_SIZES
+from qsn3d.server.store import SceneStore
 
 ROOT = Path(__file__).resolve().parent.parent
 PUBLISHED = sorted((ROOT / "scenes" / "published").glob("*.json"))
@@ -148,7 +147,7 @@ def test_the_page_and_its_files_are_served(client: TestClient) -> None:
 
 
 def qsn3d(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "server.cli", *args], capture_output=True, text=True, cwd=ROOT,
+    return subprocess.run([sys.executable, "-m", "qsn3d.server.cli", *args], capture_output=True, text=True, cwd=ROOT,
                           timeout=300)
 
 
@@ -169,7 +168,7 @@ def test_cli_renders_a_stored_scene(tmp_path: Path) -> None:
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "none").exists()
 
 
-@pytest.mark.skipif(importlib.util.find_spec("perception.describe") is None, reason="perception is not installed")
+@pytest.mark.skipif(importlib.util.find_spec("qsn3d.perception.describe") is None, reason="perception is not installed")
 def test_cli_renders_a_point_cloud_coloured_by_cluster(tmp_path: Path) -> None:
     out = tmp_path / "cloud.svg"
     result = qsn3d("render", str(ROOT / "scenes" / "living-room.pcd"), "-o", str(out), "--view", "camera")

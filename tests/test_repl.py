@@ -13,8 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-
-from server.store import SceneStore
+from qsn3d.server.store import SceneStore
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = json.loads((ROOT / "scenes" / "living-room.json").read_text())
@@ -33,7 +32,7 @@ def data(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def repl_piped(data: Path, text: str, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "server.cli", "repl", "--data", str(data), *args], input=text,
+    return subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "repl", "--data", str(data), *args], input=text,
                           capture_output=True, text=True, timeout=60, cwd=ROOT)
 
 
@@ -62,7 +61,7 @@ def test_scene_option_and_errors(data: Path) -> None:
     assert "S = s1." in result.stdout
     assert "stored_scene" in result.stderr and "Syntax error" in result.stderr
     assert "?- true.\ntrue." in result.stdout      # it goes on after an error
-    bad = subprocess.run([sys.executable, "-m", "server.cli", "repl", "--data", str(data), "--scene", "nope"],
+    bad = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "repl", "--data", str(data), "--scene", "nope"],
                          capture_output=True, text=True, timeout=60, cwd=ROOT, stdin=subprocess.DEVNULL)
     assert bad.returncode == 2 and "no stored scene 'nope'" in bad.stderr
 
@@ -72,7 +71,7 @@ class Terminal:
 
     def __init__(self, data: Path) -> None:
         self.master, slave = pty.openpty()
-        self.process = subprocess.Popen([sys.executable, "-m", "server.cli", "repl", "--data", str(data)],
+        self.process = subprocess.Popen([sys.executable, "-m", "qsn3d.server.cli", "repl", "--data", str(data)],
                                         stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
         os.close(slave)
 

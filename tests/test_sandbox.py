@@ -8,8 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
-
-from kb import prolog, query
+from qsn3d.kb import prolog, query
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = json.loads((ROOT / "scenes" / "living-room.json").read_text())

@@ -9,7 +9,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from server.store import SceneStore, inspect_wal
+from qsn3d.server.store import SceneStore, inspect_wal
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -51,7 +51,7 @@ def _write_then_die(data: Path, count: int) -> list[str]:
     program = textwrap.dedent(f"""
         import os, signal, sys
         sys.path.insert(0, {str(ROOT)!r})
-        from server.store import SceneStore
+        from qsn3d.server.store import SceneStore
         store = SceneStore.open({str(data)!r})
         for n in range({count}):
             s = store.add({{"objects": [{{"id": "o", "category": "stool", "centre": [n, 0, 2], "size": [1, 1, 1],

@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
-from perception import synth
-from perception.floor import to_frame
+from qsn3d.perception import synth
+from qsn3d.perception.floor import to_frame
 
 LAYOUT = {
     "camera": {"height": 1.0, "pitch_deg": 15, "roll_deg": 0},

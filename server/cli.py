@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import os
 import sys
 from collections.abc import Sequence
@@ -40,8 +39,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="qsn3d", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMAND_MODULES:
-        if importlib.util.find_spec(name) is None:  # a command not built yet
-            continue
         importlib.import_module(name).add_parser(subparsers)
     return parser
 

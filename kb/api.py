@@ -42,3 +42,16 @@ def derive(scene: dict[str, Any], params: dict[str, Any] | None = None) -> dict[
     if answer is None:
         raise SceneError("the knowledge base could not derive facts for this scene")
     return {"clauses": list(answer["Clauses"]), "terms": [list(t) for t in answer["Terms"]]}
+
+
+def category_table() -> dict[str, dict[str, Any]]:
+    """The knowledge base's category model (``kb/categories.pl``), keyed by category name.
+
+    Each entry has ``parent`` (``str`` or ``None`` at the top of the hierarchy), ``oriented``
+    (``bool``: whether objects of the category have a front), ``noun``, ``plural`` and
+    ``article`` (text) and ``size_rank`` (``int``, 1 the biggest).
+    """
+    answer = prolog.query_once("qsn3d_categories:category_table(Rows)")
+    if answer is None:  # category_table/1 is det; a failure means the knowledge base is broken
+        raise RuntimeError("the knowledge base has no category table")
+    return {row.pop("category"): row for row in (dict(r) for r in answer["Rows"])}

@@ -2,7 +2,6 @@
           [ scene_from_dict/2,              % +Dict, -Scene
             scene_object/2,                 % +Scene, ?Object
             scene_param/3,                  % +Scene, +Name, -Value
-            category_parent/2,              % ?Category, ?Parent
             is_categorized/3,               % +Scene, ?Object, ?Category
             location_wrt_observer/3,        % +Scene, ?Object, ?Label
             location_degree/4,              % +Scene, ?Object, ?Label, -Degree
@@ -24,6 +23,7 @@
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 :- use_module(params).
+:- reexport(categories, [category_parent/2]).
 
 /** <module> The QSn3D qualitative model: perceived objects to qualitative facts
 
@@ -94,13 +94,6 @@ object(scene(_, Objects, _), Id, Category, Centre, Size, Facing) :-
 
 scene_param(scene(_, _, Params), Name, Value) :-
     param(Params, Name, Value).
-
-%!  category_parent(?Category, ?Parent) is nondet.
-%
-%   The category hierarchy of the paper: armchairs and office chairs are chairs.
-
-category_parent(armChair, chair).
-category_parent(officeChair, chair).
 
 %!  is_categorized(+Scene, ?Object, ?Category) is nondet.
 %

@@ -98,3 +98,17 @@ def test_a_fresh_process_starts_the_engine_even_with_a_misleading_environment(tm
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert Path(out.stdout.strip()).resolve() == Path(prolog.swi_home()).resolve()
+
+
+def test_category_table_is_the_knowledge_base_s_category_model() -> None:
+    from qsn3d.kb.api import category_table
+
+    table = category_table()
+    assert table["armChair"] == {"parent": "chair", "oriented": True, "noun": "armchair",
+                                 "plural": "armchairs", "article": "an", "size_rank": 1}
+    # The paper's hierarchy: only armchairs and office chairs have a parent.
+    assert {name for name, row in table.items() if row["parent"]} == {"armChair", "officeChair"}
+    # The categories that are never oriented (is_oriented(no, O, none) in Tables 2-9).
+    paper = {"armChair", "officeChair", "white-chair", "wooden-chair", "white-table", "stool", "rubbishBin"}
+    assert {name for name in paper if not table[name]["oriented"]} == {"stool", "rubbishBin", "white-table"}
+    assert table["officeChair"]["noun"] == "office chair" and table["officeChair"]["plural"] == "office chairs"

@@ -1,0 +1,165 @@
+:- module(qsn3d_categories,
+          [ category/1,                 % ?Category
+            category_parent/2,          % ?Category, ?Parent
+            category_is_a/2,            % +Category, ?Kind
+            category_oriented/2,        % ?Category, ?Oriented
+            category_article/2,         % ?Category, ?Article
+            category_noun/2,            % ?Category, ?Words
+            category_plural/2,          % ?Category, ?Words
+            category_size_rank/2,       % ?Category, ?Rank
+            category_name/2,            % ?Category, ?Words
+            category_word/1,            % ?Word
+            category_table/1            % -Rows
+          ]).
+:- use_module(library(apply)).
+:- use_module(library(lists)).
+
+/** <module> The category model of QSn3D: one table, read by every other module
+
+Everything the knowledge base knows about a category is stated here, once: its parent in the
+hierarchy (`none` at the top), whether objects of the category have a front (the paper's
+`is_oriented(no, O, none)` holds for every stool, bin and table of Tables 2-9), the indefinite
+article, the noun phrase and its plural (the terminal ⟨Name⟩ of the grammar of section 5.2; a
+list of lower-case word tokens, a hyphenated name such as `white-table` is one token) and a size
+rank (1 is the biggest).
+
+The hierarchy is the paper's: `is_categorized(armChair, chair)` and
+`is_categorized(officeChair, chair)` are its only parent facts.  The published office facts
+categorise objects as `white-chair`, `wooden-chair` and `white-table` and state no parent, so
+those categories have none here either: the facts (qsn3d_model), the groups of a narrative
+("two chairs", qsn3d_saliency and qsn3d_grammar), the questions and the tidy plans all read
+this one hierarchy.
+
+The size rank stands in for the objects' volumes when only the paper's facts are known (a
+published fact file): it orders the saliency by size and decides which of two oriented
+objects is the biggest (section 5.1).  It agrees with the published starting objects of
+scenes 1-6 and 9-12; scenes 7 and 8 contradict each other (the white table is the biggest
+object in scene 7, the wooden chair in scene 8), so no ranking can give both.
+
+Adding a category is one category/7 line.  noun_variant/2 lists other spellings that the
+parsers accept (the grammar of section 5.2 writes "wooden chair", the published tables
+"wooden-chair").
+
+category_table/1 hands the table to Python (`qsn3d.kb.api.category_table()`), so that
+perception reads, for instance, the categories that are never oriented from here.
+*/
+
+%       Category        Parent  Oriented Article Noun              Plural             Size rank
+category(armChair,      chair,  yes,     an,     [armchair],       [armchairs],       1).
+category(officeChair,   chair,  yes,     an,     [office, chair],  [office, chairs],  2).
+category('white-chair', none,   yes,     a,      ['white-chair'],  ['white-chairs'],  3).
+category('white-table', none,   no,      a,      ['white-table'],  ['white-tables'],  4).
+category('wooden-chair', none,  yes,     a,      ['wooden-chair'], ['wooden-chairs'], 5).
+category(stool,         none,   no,      a,      [stool],          [stools],          6).
+category(rubbishBin,    none,   no,      a,      [rubbish, bin],   [rubbish, bins],   7).
+% Parent categories: the nouns of groups ("two chairs"), and categories in their own right.
+category(chair,         none,   yes,     a,      [chair],          [chairs],          3).
+category(table,         none,   no,      a,      [table],          [tables],          4).
+
+%   noun_variant(?Category, ?Words): other spellings, accepted when parsing only.
+noun_variant(armChair,       [arm, chair]).
+noun_variant(armChair,       ['arm-chair']).
+noun_variant(officeChair,    ['office-chair']).
+noun_variant(rubbishBin,     ['rubbish-bin']).
+noun_variant('wooden-chair', [wooden, chair]).
+noun_variant('white-chair',  [white, chair]).
+noun_variant('white-table',  [white, table]).
+
+%!  category(?Category) is nondet.
+%
+%   Category is a category of the model, in the table's order.
+
+category(Category) :-
+    category(Category, _, _, _, _, _, _).
+
+%!  category_parent(?Category, ?Parent) is nondet.
+%
+%   Parent is the parent category of Category (armchairs and office chairs are chairs).
+
+category_parent(Category, Parent) :-
+    category(Category, Parent, _, _, _, _, _),
+    Parent \== none.
+
+%!  category_is_a(+Category, ?Kind) is nondet.
+%
+%   Kind is Category or one of its ancestors (an armchair is a chair).  Groups ("two
+%   chairs") are made, and read back, with this relation.
+
+category_is_a(Category, Category).
+category_is_a(Category, Kind) :-
+    category_parent(Category, Parent),
+    category_is_a(Parent, Kind).
+
+%!  category_oriented(?Category, ?Oriented) is nondet.
+%
+%   Oriented is `yes` when objects of Category have a front, `no` when they never do.
+
+category_oriented(Category, Oriented) :-
+    category(Category, _, Oriented, _, _, _, _).
+
+%!  category_article(?Category, ?Article) is nondet.
+%
+%   Article (`a` or `an`) is the indefinite article of Category's noun.
+
+category_article(Category, Article) :-
+    category(Category, _, _, Article, _, _, _).
+
+%!  category_noun(?Category, ?Words) is nondet.
+%
+%   Words is the noun phrase (list of tokens) that generation uses for Category.
+
+category_noun(Category, Words) :-
+    category(Category, _, _, _, Words, _, _).
+
+%!  category_plural(?Category, ?Words) is nondet.
+%
+%   Words is the plural noun phrase of Category ("two chairs").
+
+category_plural(Category, Words) :-
+    category(Category, _, _, _, _, Words, _).
+
+%!  category_size_rank(?Category, ?Rank) is nondet.
+%
+%   Rank orders categories by their usual size, 1 the biggest.
+
+category_size_rank(Category, Rank) :-
+    category(Category, _, _, _, _, _, Rank).
+
+%!  category_name(?Category, ?Words) is nondet.
+%
+%   Words name Category when parsing: its noun phrase first, then the other spellings.
+
+category_name(Category, Words) :-
+    category_noun(Category, Words).
+category_name(Category, Words) :-
+    noun_variant(Category, Words).
+
+%!  category_word(?Word) is nondet.
+%
+%   Word is a token of some noun phrase of the table (singular, plural, variant or article).
+
+category_word(Word) :-
+    (   category_name(_, Words)
+    ;   category_plural(_, Words)
+    ;   category_article(_, Article), Words = [Article]
+    ),
+    member(Word, Words).
+
+%!  category_table(-Rows) is det.
+%
+%   Rows is the table as a list of dicts, one per category, as janus hands them to Python:
+%   category, parent (`@(none)` at the top), oriented (`@(true)` or `@(false)`), noun,
+%   plural and article (strings) and size_rank (an integer).
+
+category_table(Rows) :-
+    findall(Row, category_row(Row), Rows).
+
+category_row(_{category: Name, parent: ParentValue, oriented: OrientedValue,
+               noun: Noun, plural: Plural, article: ArticleText, size_rank: Rank}) :-
+    category(Category, Parent, Oriented, Article, NounWords, PluralWords, Rank),
+    atom_string(Category, Name),
+    (   Parent == none -> ParentValue = @(none) ; atom_string(Parent, ParentValue) ),
+    (   Oriented == yes -> OrientedValue = @(true) ; OrientedValue = @(false) ),
+    atom_string(Article, ArticleText),
+    atomic_list_concat(NounWords, ' ', NounAtom), atom_string(NounAtom, Noun),
+    atomic_list_concat(PluralWords, ' ', PluralAtom), atom_string(PluralAtom, Plural).

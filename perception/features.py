@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from qsn3d.perception.floor import finite_rows
+from qsn3d.perception.numeric import finite_rows
 from scipy.spatial import cKDTree
 
 __all__ = [

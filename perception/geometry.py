@@ -43,7 +43,8 @@ from typing import Literal
 
 import numpy as np
 from qsn3d.perception.clusters import cell_keys
-from qsn3d.perception.floor import DEPTH_NOISE_PER_M2, cross3, percentile, percentile_columns, ranges_of, ransac_plane
+from qsn3d.perception.floor import DEPTH_NOISE_PER_M2, ransac_plane
+from qsn3d.perception.numeric import cross3, percentile, percentile_columns, ranges_of
 from scipy.spatial import ConvexHull, QhullError
 
 UP = np.array([0.0, -1.0, 0.0])  # in the observer floor frame (y down)

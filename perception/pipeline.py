@@ -33,10 +33,10 @@ from qsn3d.perception.floor import (
     Walls,
     find_floor,
     find_walls,
-    finite_rows,
     to_frame,
 )
 from qsn3d.perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
+from qsn3d.perception.numeric import finite_rows
 from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
 

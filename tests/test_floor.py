@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import itertools
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -16,7 +14,6 @@ from qsn3d.perception.floor import (
     NoFloorError,
     find_floor,
     find_walls,
-    finite_rows,
     floor_frame_transform,
     ransac_plane,
     to_frame,
@@ -205,31 +202,3 @@ def test_floor_of_a_z_up_cloud(layout: dict) -> None:
     assert np.allclose(estimate @ estimate.T, np.eye(3), atol=1e-9) and np.linalg.det(estimate) == pytest.approx(1)
     floor_points = to_frame(floor.camera_to_floor, points[floor.mask])
     assert np.median(floor_points[:, 1]) == pytest.approx(layout["camera"]["height"], abs=0.02)
-
-
-@pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_finite_rows_is_exactly_isfinite_all(dtype: type) -> None:
-    info = np.finfo(dtype)
-    specials = np.array([0.0, -0.0, 1.0, -2.5, info.max, -info.max, info.max / 2, -info.max / 3, info.tiny,
-                         info.smallest_subnormal, -info.smallest_subnormal, np.inf, -np.inf, np.nan], dtype=dtype)
-    every_row = np.array(list(itertools.product(specials, repeat=3)), dtype=dtype)  # 14³ combinations
-    rng = np.random.default_rng(3)
-    for count in (len(every_row), 100_003):  # small and large (BLAS kernels, their tails)
-        points = (rng.normal(size=(count, 3)) * 1e3).astype(dtype)
-        points[rng.choice(count, len(every_row), replace=False)] = every_row
-        for view in (points, points[1:], points[::3], np.asfortranarray(points), points[::-1]):
-            with warnings.catch_warnings():
-                warnings.simplefilter("error")  # inf - inf inside must not warn
-                mask = finite_rows(view)
-            np.testing.assert_array_equal(mask, np.isfinite(view).all(axis=1))
-    # Huge finite values whose plain sum overflows are finite rows.
-    assert finite_rows(np.full((2, 3), info.max, dtype=dtype)).all()
-    assert finite_rows(np.zeros((0, 3), dtype=dtype)).shape == (0,)
-
-
-def test_finite_rows_of_other_dtypes_and_shapes() -> None:
-    np.testing.assert_array_equal(finite_rows(np.arange(12).reshape(4, 3)), np.ones(4, dtype=bool))
-    halves = np.array([[1, np.inf, 0], [65504, 65504, 65504]], dtype=np.float16)
-    np.testing.assert_array_equal(finite_rows(halves), [False, True])
-    with pytest.raises(ValueError, match=r"\(N, 3\)"):
-        finite_rows(np.zeros((4, 2)))

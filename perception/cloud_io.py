@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from qsn3d.perception.camera import KINECT_V1, CameraIntrinsics
 
 __all__ = [
     "DEFAULT_MAX_POINTS",
@@ -76,23 +77,6 @@ class Cloud:
 
     def __len__(self) -> int:
         return int(self.points.shape[0])
-
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Pinhole intrinsics of a depth camera; ``depth_scale`` is depth units per metre when known."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    depth_scale: float | None = None
-
-
-# Open3D's PrimeSense default, used by the paper's Kinect v1.
-KINECT_V1 = CameraIntrinsics(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5)
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
+from qsn3d.perception.camera import KINECT_V1
 from qsn3d.perception.clusters import cell_keys, euclidean_clusters
 from qsn3d.perception.floor import (
     EmptyCloudError,
@@ -55,9 +56,10 @@ __all__ = [
     "voxel_grid",
 ]
 
-# Elevation of a Kinect v1 image's top row above the optical axis (cy = 239.5 px, fy = 525 px); pass
+# Elevation of a Kinect v1 image's top row above the optical axis, to the tenth of a degree the wall rule was
+# tuned with (24.52° exactly; find_walls allows a degree's margin); pass
 # wall_options={"top_of_view_deg": ...} for another camera, or None when it is unknown.
-KINECT_TOP_OF_VIEW_DEG = 24.5
+KINECT_TOP_OF_VIEW_DEG = round(KINECT_V1.top_of_view_deg, 1)
 
 # (cluster_points, cluster_normals), camera frame, → (category, confidence) or None (not recognised).
 Classifier = Callable[[np.ndarray, np.ndarray], "tuple[str, float] | None"]

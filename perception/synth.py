@@ -67,6 +67,7 @@ from typing import Any
 
 import numpy as np
 import open3d as o3d
+from qsn3d.perception.camera import KINECT_V1
 
 CATEGORIES: tuple[str, ...] = (
     "armChair",
@@ -79,9 +80,8 @@ CATEGORIES: tuple[str, ...] = (
 )
 ORIENTED_CATEGORIES: frozenset[str] = frozenset({"armChair", "officeChair", "wooden-chair", "white-chair"})
 
-WIDTH, HEIGHT = 640, 480
-FX = FY = 525.0
-CX, CY = 319.5, 239.5
+WIDTH, HEIGHT = KINECT_V1.width, KINECT_V1.height
+FX, FY, CX, CY = KINECT_V1.fx, KINECT_V1.fy, KINECT_V1.cx, KINECT_V1.cy
 MIN_RANGE, MAX_RANGE = 0.5, 4.5
 AXIAL_SIGMA_PER_Z2 = 1.425e-3  # m / m², Khoshelham and Elberink (2012)
 DISPARITY_FOCAL_BASELINE = 580.0 * 0.075  # px·m, IR camera focal length × projector baseline

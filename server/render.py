@@ -41,6 +41,7 @@ from matplotlib.text import Text  # noqa: E402
 from matplotlib.transforms import Bbox  # noqa: E402
 from qsn3d.kb import api, prolog  # noqa: E402
 from qsn3d.kb.scene_format import validate_params, validate_scene  # noqa: E402
+from qsn3d.perception.camera import KINECT_V1  # noqa: E402
 
 VIEWS = ("top", "camera", "both")
 FORMATS = (".png", ".svg")
@@ -48,10 +49,9 @@ DPI = 100
 # Figure sizes in inches; at DPI these are the pictures' sizes in pixels.
 FIGURE_SIZES = {"top": (10.0, 8.0), "camera": (10.0, 6.0), "both": (18.0, 7.6)}
 
-# Kinect v1 intrinsics (the paper's RGB-D camera), as in perception/synth.py.
-IMAGE_WIDTH, IMAGE_HEIGHT = 640, 480
-FX = FY = 525.0
-CX, CY = 319.5, 239.5
+# The paper's RGB-D camera (perception/camera.py holds its intrinsics).
+IMAGE_WIDTH, IMAGE_HEIGHT = KINECT_V1.width, KINECT_V1.height
+FX, FY, CX, CY = KINECT_V1.fx, KINECT_V1.fy, KINECT_V1.cx, KINECT_V1.cy
 NEAR = 0.1  # metres: box edges nearer than this to the camera plane are clipped
 
 RENDER_PARAMETERS = (

@@ -18,7 +18,7 @@
 :- use_module(library(pairs)).
 :- use_module(library(error)).
 :- use_module(library(solution_sequences)).
-:- use_module(lexicon).
+:- use_module(categories).
 :- use_module(saliency).
 
 /** <module> The grammar G(QSn3D) as a DCG: narratives from facts, facts from narratives
@@ -47,7 +47,7 @@ Sentence terms:
 A definite reference "the armchair" names the one armchair mentioned so far; when several
 have been mentioned it is "the second armchair", counting mentions in order.  After "there
 are two chairs" the next two chairs mentioned are those two (their distance is the
-group's).  Nouns, articles and plurals come from qsn3d_lexicon.
+group's).  Nouns, articles and plurals come from qsn3d_categories.
 
 Where a rule has spellings that the paper uses elsewhere (no comma after "In the
 background", "front-right", the grammar's "on its left", "at its back"), the first clause
@@ -335,7 +335,7 @@ indefinite(Category) -->
 
 definite(ref(Category, Ordinal)) --> [the], ordinal(Ordinal), noun(Category).
 
-noun(Category) --> { category_noun(Category, Words) }, words(Words).
+noun(Category) --> { category_name(Category, Words) }, words(Words).
 
 plural_noun(Category) --> { category_plural(Category, Words) }, words(Words).
 
@@ -386,7 +386,7 @@ grammar_word(Word) :-
                   'front-right', 'back-right', 'back-left', 'front-left',
                   'front-centre', 'back-centre',
                   ',', '.', '(', ')']).
-grammar_word(Word) :- lexicon_word(Word).
+grammar_word(Word) :- category_word(Word).
 grammar_word(Word) :- count_word(_, Word).
 grammar_word(Word) :- ordinal_word(_, Word).
 
@@ -472,7 +472,7 @@ capitalised(Word, Capital) :-
 %   Facts are the qualitative facts that the narrative Text states, in the paper's
 %   predicates, object by object (ids object_0, object_1, ... in order of mention).  Each
 %   object has is_categorized(Object, Category), followed by its category's parent from the
-%   lexicon (is_categorized(armChair, chair)) the first time; then what the narrative says:
+%   category model (is_categorized(armChair, chair)) the first time; then what the narrative says:
 %   location_wrt_observer/2, distance_wrt_observer/2, close_object/2 and
 %   location_wrt_close_object/3 (from "The X has ..."), is_oriented/3 (yes with its
 %   direction, or no for an object located by the observer without an orientation).  The
@@ -683,7 +683,7 @@ ordered_facts(Objects, Stated0, Facts) :-
     append(ObjectFacts, InBetween, Facts).
 
 object_block(Stated, O-Category, Block, Seen0, Seen) :-
-    (   \+ memberchk(Category, Seen0), lexicon_parent(Category, Parent)
+    (   \+ memberchk(Category, Seen0), category_parent(Category, Parent)
     ->  Hierarchy = [is_categorized(Category, Parent)], Seen = [Category|Seen0]
     ;   Hierarchy = [], Seen = Seen0
     ),
@@ -764,9 +764,9 @@ agreement_problem(Stated, Facts, Index, Objects, Stated1, SceneObjects) :-
     length(Objects, N),
     length(SceneObjects, N).
 
-%   A hierarchy fact (is_categorized(armChair, chair)) is the lexicon's, not the scene's.
+%   A hierarchy fact (is_categorized(armChair, chair)) is the category model's, not the scene's.
 hierarchy_fact(is_categorized(Category, _)) :-
-    lexicon_category(Category).
+    category(Category).
 
 %   checks_by_object(+Objects, +Stated, -Checks): Object-Facts, each stated fact with the
 %   last of its objects in the order of Objects, so that it is checked as soon as all its

@@ -13,7 +13,7 @@
 :- use_module(library(lists)).
 :- use_module(library(option)).
 :- use_module(library(pairs)).
-:- use_module(lexicon).
+:- use_module(categories).
 
 /** <module> Saliency and the description strategy of QSn3D (section 5.1, Algorithm 1)
 
@@ -48,12 +48,13 @@ The strategy, from the paper:
      describes it (section 5.1).  An object is described once.
 
 Saliency uses object_volume/2 and observer_range/2 when every object has them.  With the
-paper's facts alone, sizes come from the lexicon's size rank and proximity from the
+paper's facts alone, sizes come from the category model's size rank and proximity from the
 qualitative labels (foreground before background, the centre before the sides).
 
-Groups are made with the lexicon's hierarchy (category_is_a/2), the one the parser reads
-them back with; the facts' own is_categorized(Category, Parent) facts only help to find the
-most specific category of an object.
+Groups are made with the hierarchy of the category model (qsn3d_categories), the one that
+the facts of a scene state and the parser reads groups back with; the facts' own
+is_categorized(Category, Parent) facts only help to find the most specific category of an
+object.
 
 Bad input (an object without category or distance, a category or label without words) is
 reported as error(narrative_input(Message), _).
@@ -137,7 +138,7 @@ fact_subject(location_degree(O, _, _), O).
 fact_subject(distance_degree(O, _, _), O).
 
 %   hierarchy(+Categorized, +Subjects, -Pairs): Category-Parent from is_categorized/2 facts
-%   whose first argument is no object: one that the lexicon knows as a category, or that is
+%   whose first argument is no object: one that the category model knows, or that is
 %   the category of something else.
 hierarchy(Categorized, Subjects, Pairs) :-
     pairs_values(Categorized, Categories0),
@@ -146,7 +147,7 @@ hierarchy(Categorized, Subjects, Pairs) :-
 
 hierarchy_pair(Subjects, Categories, C-_) :-
     \+ ord_memberchk(C, Subjects),
-    (   lexicon_category(C) -> true ; ord_memberchk(C, Categories) ).
+    (   category(C) -> true ; ord_memberchk(C, Categories) ).
 
 object_candidate(Subjects, Hierarchy, X) :-
     (   ord_memberchk(X, Subjects) -> true
@@ -216,13 +217,13 @@ ancestor(Category, Hierarchy, Ancestor) :-
 
 parent(Category, Hierarchy, Parent) :-
     (   memberchk(Category-Parent0, Hierarchy) -> Parent = Parent0
-    ;   lexicon_parent(Category, Parent)
+    ;   category_parent(Category, Parent)
     ).
 
 check_record(O, Category, Location, Distance) :-
-    (   lexicon_category(Category) -> true
+    (   category(Category) -> true
     ;   input_error('category ~q of object ~w has no words in the lexicon \c
-                     (kb/lexicon.pl needs a category/5 line for it)', [Category, O])
+                     (kb/categories.pl needs a category/7 line for it)', [Category, O])
     ),
     (   Distance == none
     ->  input_error('object ~w has no distance_wrt_observer/2 fact', [O])
@@ -240,7 +241,7 @@ input_error(Format, Args) :-
     throw(error(narrative_input(Message), _)).
 
 %   saliency_keys(+Records0, -Records): keys(Size, Proximity), smaller is more salient.
-%   The volumes and ranges when every object has them; else the lexicon's size rank, and
+%   The volumes and ranges when every object has them; else the category model's size rank, and
 %   the qualitative distance and location.
 saliency_keys(Records0, Records) :-
     (   Records0 \== [], forall(member(_-R, Records0), ( arg(6, R, keys(V, _)), V \== none ))
@@ -419,7 +420,7 @@ groups(Index, Groups) :-
 %   group_kind(+Category, -Kind): the parent a group is made by (the category itself at the
 %   top of the hierarchy).
 group_kind(Category, Kind) :-
-    (   lexicon_parent(Category, Parent) -> Kind = Parent ; Kind = Category ).
+    (   category_parent(Category, Parent) -> Kind = Parent ; Kind = Category ).
 
 group_noun(Index, Members, Kind, Noun) :-
     maplist(object_category(Index), Members, Categories),

@@ -20,7 +20,7 @@
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 :- use_module(library(yall)).
-:- use_module(model, [category_parent/2]).
+:- use_module(categories).
 
 /** <module> English for scene changes and tidy plans (QSn3D future work, sections 8 and 9)
 
@@ -33,9 +33,8 @@ and for the actions that undo it:
     Turn the office chair to face the front.
     Bring back the stool to the centre of the foreground.
 
-Noun phrases come from the lexicon (module qsn3d_lexicon) when it is loaded and names the
-category; otherwise from a small fallback table, then from the category atom itself
-(`rubbishBin` -> "rubbish bin", `'white-table'` -> "white table").
+Noun phrases come from the category model (qsn3d_categories); a category it does not know is
+named by the category atom itself (`bookShelf` -> "book shelf").
 
 A *Lookup* is a list of Id-Category pairs, so that the grammar can name the objects that a
 change or an action refers to without knowing which scene they come from.  Tokens are atoms;
@@ -48,67 +47,29 @@ words_text/2 joins them into a sentence with the punctuation attached.
 
 %!  category_words(?Category, ?Words) is nondet.
 %
-%   Words is the noun phrase (without article) of Category, as a list of atoms.
+%   Words is the noun phrase (without article) of Category, as a list of atoms: the category
+%   model's noun (qsn3d_categories), or for a category the model does not know, the category
+%   atom itself in words (`bookShelf` -> "book shelf").
 
 category_words(Category, Words) :-
     atom(Category),
     !,
-    (   lexicon_words(Category, Words0)
-    ->  Words = Words0
-    ;   fallback_words(Category, Words0)
+    (   category_noun(Category, Words0)
     ->  Words = Words0
     ;   split_category(Category, Words)
     ).
 category_words(Category, Words) :-
-    fallback_words(Category, Words).
-
-% The paper's vocabulary (section 5.2, <Name>).
-fallback_words(armChair,       [armchair]).
-fallback_words(officeChair,    [office, chair]).
-fallback_words(rubbishBin,     [rubbish, bin]).
-fallback_words(stool,          [stool]).
-fallback_words('white-table',  [white, table]).
-fallback_words('wooden-chair', [wooden, chair]).
-fallback_words('white-chair',  [white, chair]).
-
-%   lexicon_words(+Category, -Words): the lexicon's noun phrase, when the lexicon is loaded.
-%   The lexicon is asked through its export list only: a module that does not exist would
-%   otherwise inherit user's predicates, this module's exports among them.
-lexicon_words(Category, Words) :-
-    lexicon_has(category_noun/2),
-    once(qsn3d_lexicon:category_noun(Category, Words0)),
-    phrase_atoms(Words0, Words).
-
-lexicon_has(Predicate) :-
-    current_module(qsn3d_lexicon),
-    module_property(qsn3d_lexicon, exports(Exports)),
-    memberchk(Predicate, Exports).
+    category_noun(Category, Words).
 
 %!  category_name_words(?Category, ?Words) is nondet.
 %
-%   Words name Category when reading a question: its noun phrase, and the lexicon's other
-%   spellings ("wooden chair" and "wooden-chair").
+%   Words name Category when reading a question: its noun phrase, and the category model's
+%   other spellings ("wooden chair" and "wooden-chair").
 
 category_name_words(Category, Words) :-
     category_words(Category, Words).
 category_name_words(Category, Words) :-
-    lexicon_has(category_noun/2),
-    qsn3d_lexicon:category_noun(Category, Words0),
-    phrase_atoms(Words0, Words).
-
-phrase_atoms(Words0, Words) :-
-    (   is_list(Words0), Words0 \== []
-    ->  maplist(word_atom, Words0, Words1),
-        append_split(Words1, Words)
-    ;   text_to_string(Words0, String),
-        split_string(String, " ", " ", Parts),
-        exclude(==(""), Parts, Parts1),
-        maplist(word_atom, Parts1, Words)
-    ).
-append_split(Words1, Words) :-
-    foldl([W, A0, A]>>( atomic_list_concat(Ps, ' ', W), exclude(==(''), Ps, Ps1),
-                        append(A0, Ps1, A) ), Words1, [], Words).
-word_atom(W, A) :- text_to_string(W, S), string_lower(S, L), atom_string(A, L).
+    category_name(Category, Words).
 
 %   split_category(+Category, -Words): camelCase and hyphens become separate lower-case words.
 split_category(Category, Words) :-
@@ -128,8 +89,14 @@ part_rest([]) --> [].
 
 %!  category_plural_words(?Category, ?Words) is nondet.
 %
-%   Words is the plural noun phrase of Category: its head noun in the plural.
+%   Words is the plural noun phrase of Category: the category model's plural, or for another
+%   category (or a bare noun, "bin") its head noun in the plural.
 
+category_plural_words(Category, Plural) :-
+    atom(Category),
+    category_plural(Category, Plural0),
+    !,
+    Plural = Plural0.
 category_plural_words(Category, Plural) :-
     category_words(Category, Words),
     append(Front, [Head], Words),
@@ -150,24 +117,24 @@ irregular_plural(person, people).
 
 %!  category_kind(?Category, ?Kind) is nondet.
 %
-%   Category counts as a Kind: itself, its parent in the model's hierarchy (armchairs and
-%   office chairs are chairs), and the head noun of its name (a wooden chair is a chair, a
-%   white table a table, a rubbish bin a bin).
+%   Category counts as a Kind when a question names it: itself, its ancestors in the category
+%   model's hierarchy (armchairs and office chairs are chairs), and the head noun of its name
+%   (a wooden-chair is a chair, a white-table a table, a rubbish bin a bin): the English
+%   reading of a noun, not a parent category, so narratives never group by it.
 
 category_kind(Category, Category).
-category_kind(Category, Parent) :-
-    category_parent(Category, Parent).
 category_kind(Category, Kind) :-
-    lexicon_has(category_is_a/2),
     atom(Category),
-    qsn3d_lexicon:category_is_a(Category, Kind),
+    category_is_a(Category, Kind),
     Kind \== Category.
 category_kind(Category, Head) :-
     atom(Category),
     category_words(Category, Words),
-    Words = [_, _|_],
-    last(Words, Head),
-    \+ category_parent(Category, Head),
+    last(Words, Last),
+    atomic_list_concat(Parts, '-', Last),
+    append(Front, [Head], Parts),
+    (   Words = [_, _|_] -> true ; Front = [_|_] ),
+    \+ category_is_a(Category, Head),
     Head \== Category.
 
 %!  article_words(+Article, +Words, -ArticledWords) is det.

@@ -19,7 +19,7 @@ Run: swipl -g run_tests -t halt tests/test_grammar.pl
 :- use_module('../kb/grammar').
 :- use_module('../kb/saliency').
 :- use_module('../kb/facts_file').
-:- use_module('../kb/lexicon').
+:- use_module('../kb/categories').
 
 		 /*******************************
 		 *           FIXTURES           *
@@ -270,17 +270,19 @@ test(parses, [forall(control_narrative(_, Text))]) :-
     parse_narrative(Text, Facts),
     assertion(memberchk(is_oriented(yes, _, back), Facts)).
 
+% The parsed facts state no parent for white-table and white-chair: the category model has
+% none for them, as the published office facts state none (it used to add
+% is_categorized('white-table', table) and is_categorized('white-chair', chair) from the
+% lexicon's own hierarchy, issue 10).
 test(control_a_facts) :-
     control_narrative(a, Text),
     parse_narrative(Text, Facts),
     assertion(Facts ==
         [ is_categorized(object_0, 'white-table'),
-          is_categorized('white-table', table),
           location_wrt_observer(object_0, left),
           distance_wrt_observer(object_0, background),
           is_oriented(no, object_0, none),
           is_categorized(object_1, 'white-chair'),
-          is_categorized('white-chair', chair),
           location_wrt_observer(object_1, right),
           distance_wrt_observer(object_1, background),
           is_oriented(yes, object_1, back)
@@ -314,8 +316,11 @@ test(generator_says_the_control_narratives) :-
 %!  office_narrative(?Scene, ?Which, ?Text)
 %
 %   What the rules say for the office scenes from their published facts and starting objects
-%   (the paper's Tables 8 and 9 are not in the reference copy).  White and wooden chairs are
-%   chairs (lexicon), so scenes 10 and 11 group them.
+%   (the paper's Tables 8 and 9 are not in the reference copy).  The published office facts
+%   state no parent for white-chair and wooden-chair, and neither does the category model
+%   (kb/categories.pl, the one hierarchy since issue 10), so scenes 10 and 11 no longer group
+%   them as "two chairs" (the paper's office narratives never do, issue 11): each chair is
+%   located on its own ("In the background, there is a white-chair in the centre ...").
 
 office_narrative(7, a, "In the foreground, there is a white-table on the left. There is a \c
     wooden-chair in the centre (oriented to the back).").
@@ -329,17 +334,16 @@ office_narrative(9, a, "In the background, there is a white-chair in the centre 
     front right). The white-chair has a white-table in the front.").
 office_narrative(9, b, "In the foreground, there is a white-table on the right. In the background, \c
     there is a white-chair in the centre (oriented to the front right).").
-office_narrative(10, a, "In the background there are two chairs. There is a white-chair (oriented \c
-    to the front). The white-chair has a wooden-chair on the left and a white-table on the right.").
-office_narrative(10, b, "In the background there are two chairs. There is a wooden-chair (oriented \c
-    to the front). The wooden-chair has a white-chair on the right. The white-chair has a \c
-    white-table on the right.").
-office_narrative(11, a, "In the foreground there are two chairs. There is a white-chair (oriented \c
-    to the front left). The white-chair has a white-table on the right and a wooden-chair on the \c
-    right.").
-office_narrative(11, b, "In the foreground there are two chairs. There is a wooden-chair (oriented \c
-    to the back). The wooden-chair has a white-chair on the right. The white-chair has a \c
-    white-table on the right.").
+office_narrative(10, a, "In the background, there is a white-chair in the centre (oriented to the \c
+    front). The white-chair has a wooden-chair on the left and a white-table on the right.").
+office_narrative(10, b, "In the background, there is a wooden-chair on the right (oriented to the \c
+    front). The wooden-chair has a white-chair on the right. The white-chair has a white-table on \c
+    the right.").
+office_narrative(11, a, "In the foreground, there is a white-chair on the right (oriented to the \c
+    front left). The white-chair has a white-table on the right and a wooden-chair on the right.").
+office_narrative(11, b, "In the foreground, there is a wooden-chair in the centre (oriented to the \c
+    back). The wooden-chair has a white-chair on the right. The white-chair has a white-table on \c
+    the right.").
 office_narrative(12, a, "In the background, there is a white-chair on the right (oriented to the \c
     front). The white-chair has a wooden-chair on the right and a white-table on the right.").
 office_narrative(12, b, "In the foreground, there is a wooden-chair on the left (oriented to the \c

@@ -60,26 +60,29 @@ test(same_category_groups_under_its_own_noun) :-
                        the right (oriented to the front)."),
     assertion(round_trip(Facts, [start(s1)])).
 
+% The third chair is a plain chair: a white-chair has no parent in the category model (nor in
+% the published office facts), so it is no member of a group of chairs since issue 10.
 test(three_chairs_members_follow_each_other) :-
     scene([ o(a, armChair, left, background, front), o(s, stool, centre, foreground, none),
-            o(o, officeChair, centre, background, front), o(w, 'white-chair', right, background, left) ],
+            o(o, officeChair, centre, background, front), o(w, chair, right, background, left) ],
           [ r(a, s, centre) ], Facts),
     say(Facts, [saliency(size)], Text),
     assertion(Text == "In the background there are three chairs. There is an armchair (oriented to \c
                        the front). The armchair has a stool in the front. There is an office chair \c
-                       (oriented to the front). There is a white-chair (oriented to the left)."),
+                       (oriented to the front). There is a chair (oriented to the left)."),
     assertion(round_trip(Facts, [saliency(size)])).
 
 % After "two chairs", the next chairs mentioned are taken to be those two: a chair at another
-% distance that the first member could describe waits, and is located by the observer.
+% distance that the first member could describe waits, and is located by the observer.  (A
+% plain chair: a white-chair is no chair in the category model since issue 10.)
 test(a_chair_outside_the_group_waits) :-
     scene([ o(a, armChair, centre, foreground, front), o(o, officeChair, right, foreground, front),
-            o(w, 'white-chair', left, background, front) ],
+            o(w, chair, left, background, front) ],
           [ r(a, w, left), r(a, o, right) ], Facts),
     say(Facts, [start(a)], Text),
     assertion(Text == "In the foreground there are two chairs. There is an armchair (oriented to \c
                        the front). The armchair has an office chair on the right. In the background, \c
-                       there is a white-chair on the left (oriented to the front)."),
+                       there is a chair on the left (oriented to the front)."),
     assertion(round_trip(Facts, [start(a)])).
 
 test(no_group_when_one_member_is_left) :-
@@ -98,7 +101,7 @@ test(different_parents_are_not_grouped) :-
     say(Facts, [start(s)], Text),
     assertion(\+ sub_string(Text, _, _, _, "there are")).
 
-test(groups_by_the_lexicon_hierarchy) :-
+test(groups_by_the_category_hierarchy) :-
     scene([ o(a, armChair, left, background, front), o(o, officeChair, centre, background, front) ],
           [], Facts),
     scene_index(Facts, Index),
@@ -143,8 +146,8 @@ test(close_objects_of_the_first_come_first) :-
     assertion(Text == "In the foreground, there is a rubbish bin in the centre. In the background, \c
                        there is a white-table on the right. There is a stool on the left.").
 
-% A new category needs one line in the lexicon: every category there narrates and parses back.
-test(every_lexicon_category_round_trips, [forall(qsn3d_lexicon:lexicon_category(C))]) :-
+% A new category needs one line in kb/categories.pl: every category there narrates and parses back.
+test(every_category_round_trips, [forall(qsn3d_categories:category(C))]) :-
     scene([ o(x, C, left, background, front), o(y, C, right, background, none) ], [r(x, y, left)],
           Facts),
     assertion(round_trip(Facts, [])),

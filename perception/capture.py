@@ -1,7 +1,13 @@
-"""Live mode end to end (paper, Fig. 5): a capture file in, perceived objects, facts and narratives out.
+"""Reading a capture and perceiving it (paper, Fig. 5, the perception half of live mode).
 
-:func:`perceive_file` reads a capture and returns the perceived objects as a scene (the format of
-:mod:`kb.scene_format`, observer floor frame). It accepts
+The data's path: a capture file -> :func:`read_capture` (camera-frame points and colours) ->
+:func:`perceive_points` (:func:`perception.pipeline.segment`: floor, walls, clusters in the observer floor
+frame; then the category of each cluster by a :class:`~perception.classifier.CategoryClassifier`) -> a
+scene in the format of :mod:`kb.scene_format`. :func:`perceive_capture` is the two in one. This module knows
+nothing of the knowledge base: the application layer (:mod:`server.capture`) validates parameters, hands in
+the categories the knowledge base says have no front, and adds facts and narratives.
+
+:func:`read_capture` accepts
 
 - point clouds: PCD (ascii, binary, binary_compressed) and PLY, in the camera optical frame (x right, y
   down, z forward, metres), organised or not, with their colours when they have them (``rgb``/``rgba``,
@@ -16,18 +22,14 @@
   frame (seed ``options["seed"]``, default 0), then perceived like a capture. This is how ``make demo``
   describes a bundled scene without a multi-megabyte cloud in the repository.
 
-Each cluster of the segmentation (:func:`perception.pipeline.segment`) is classified by a
-:class:`~perception.classifier.CategoryClassifier` on its floor-frame points and, when the capture has them,
-its colours (geometry alone otherwise); a cluster the classifier
-rejects (confidence below its threshold) is not further processed, as in the paper (section 4.1), and
-only counted. Facing comes from the geometry (section 4.3: seat and back planes), with two documented
-refinements (options ``background_facing`` and ``orientation_by_category``, see DEFAULT_OPTIONS): an object
-whose back alone was found faces along that back's normal, away from the observer, and a stool, bin or
-table is never oriented. On the evaluation scenes they raise the facing-sector agreement from about 78 %
-to about 86 %.
-
-:func:`describe` adds what the knowledge base derives (:func:`kb.api.derive`, facts as Prolog clauses) and
-narratives A and B (:func:`kb.narrative.narratives`, when that module exists).
+Each cluster of the segmentation is classified on its floor-frame points and, when the capture has them,
+its colours (geometry alone otherwise); a cluster the classifier rejects (confidence below its threshold)
+is not further processed, as in the paper (section 4.1), and only counted. Facing comes from the geometry
+(section 4.3: seat and back planes), with two documented refinements (options ``background_facing`` and
+``orientation_by_category``, see DEFAULT_OPTIONS): an object whose back alone was found faces along that
+back's normal, away from the observer, and an object of a category without a front (``non_oriented``: the
+knowledge base's stool, bin and table) is never oriented. On the evaluation scenes they raise the
+facing-sector agreement from about 78 % to about 86 %.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -52,23 +54,28 @@ from qsn3d.perception.cloud_io import (
     read_depth_image,
     read_intrinsics,
 )
+from qsn3d.perception.training import default_model, default_model_path
 
 __all__ = [
+    "DEFAULT_OPTIONS",
     "DEPTH_SUFFIXES",
     "LAYOUT_SUFFIX",
+    "DescribeError",
     "Perceived",
-    "describe",
     "load_model",
-    "perceive_file",
+    "perceive_capture",
     "perceive_points",
     "read_capture",
     "read_points",
+    "scene_id_of",
+    "timed",
 ]
 
 DEPTH_SUFFIXES = (".png", ".pgm", ".tif", ".tiff", ".npy")
 LAYOUT_SUFFIX = ".layout.json"
 
-# Perception options and their defaults (``options`` of perceive_file / describe).
+# Perception options and their defaults (``options`` of perceive_capture / perceive_points, and of
+# server.capture's perceive_file / describe).
 DEFAULT_OPTIONS: dict[str, Any] = {
     "intrinsics": None,  # depth images: a CameraIntrinsics or a path to an intrinsics JSON
     "depth_scale": None,  # depth images: units per metre
@@ -79,16 +86,13 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     # Only a back found (section 4.3, "oriented towards the background"): "plane" faces along the back's
     # normal away from the observer (back, back_left or back_right), "paper" straight away ([0, 0, 1]).
     "background_facing": "plane",
-    # Categories that have no front (the paper's stool, bin and table) are never oriented, whatever planes
-    # the geometry found in their cluster; False keeps the geometry's answer.
+    # Categories that have no front (``non_oriented`` of perceive_points: the paper's stool, bin and table,
+    # as the knowledge base states them) are never oriented, whatever planes the geometry found in their
+    # cluster; False keeps the geometry's answer.
     "orientation_by_category": True,
     # False: the capture's colours are ignored and categories come from geometry alone (the paper's features).
     "colour": True,
 }
-
-# The paper's non-oriented categories (is_oriented(no, O, none) for every one of them in Tables 2-9).
-NON_ORIENTED_CATEGORIES = frozenset({"stool", "rubbishBin", "white-table"})
-
 
 class DescribeError(ValueError):
     """Input that cannot be described (reported as one line, exit status 2, by the command line)."""
@@ -107,7 +111,7 @@ class Perceived:
 
 
 @contextmanager
-def _timed(timings: dict[str, float], stage: str) -> Iterator[None]:
+def timed(timings: dict[str, float], stage: str) -> Iterator[None]:
     start = time.perf_counter()
     yield
     timings[stage] = timings.get(stage, 0.0) + 1000.0 * (time.perf_counter() - start)
@@ -128,12 +132,8 @@ def load_model(model: CategoryClassifier | str | os.PathLike[str] | None = None)
     if isinstance(model, CategoryClassifier):
         return model
     if model is None:
-        from qsn3d.perception.training import default_model_path
-
         path = default_model_path()
         if not path.exists():
-            from qsn3d.perception.training import default_model
-
             default_model()
     else:
         path = Path(model)
@@ -243,9 +243,12 @@ def _render_layout_file(path: Path, seed: int) -> tuple[np.ndarray, np.ndarray |
 
 def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
                     options: dict[str, Any] | None = None, scene_id: str = "scene",
-                    colours: np.ndarray | None = None) -> Perceived:
+                    colours: np.ndarray | None = None, *, non_oriented: Collection[str] = frozenset(),
+                    ) -> Perceived:
     """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, then
-    the category of each cluster."""
+    the category of each cluster. An object of a category in ``non_oriented`` (categories without a
+    front; :mod:`server.capture` passes the knowledge base's) gets no facing when the option
+    ``orientation_by_category`` is on."""
     from qsn3d.perception.pipeline import perceived_object, segment
 
     options = {**DEFAULT_OPTIONS, **(options or {})}
@@ -257,7 +260,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
-    with _timed(timings, "classify"):
+    with timed(timings, "classify"):
         vectors: list[np.ndarray | None] = []
         for cluster in segmentation.clusters:
             try:
@@ -275,7 +278,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
         for cluster, (best, confidence) in zip(segmentation.clusters, decisions, strict=True):
             if best is not None and best != CLUTTER and confidence >= threshold:
                 perceived = perceived_object(cluster, len(objects), best, confidence)
-                if options["orientation_by_category"] and best in NON_ORIENTED_CATEGORIES:
+                if options["orientation_by_category"] and best in non_oriented:
                     perceived["facing"] = None
                 objects.append(perceived)
             else:  # "not further processed" (section 4.1): only counted
@@ -285,86 +288,30 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     return Perceived(scene, len(points), rejected, segmentation.camera_height, timings, colours is not None)
 
 
-def perceive_file(path: str | os.PathLike[str], model: CategoryClassifier | str | os.PathLike[str] | None = None,
-                  params: dict[str, Any] | None = None, *, options: dict[str, Any] | None = None,
-                  details: bool = False) -> dict[str, Any] | Perceived:
-    """The scene perceived in a capture file: ``{"id", "objects": [{"id", "category", "confidence",
-    "centre", "size", "facing"}]}`` in the observer floor frame. ``params`` (knowledge-base parameter
-    overrides, names as in kb/params.pl) are validated and stored as the scene's ``params``; ``options``
-    are perception options (see DEFAULT_OPTIONS). With ``details`` the whole :class:`Perceived` is
-    returned (rejected clusters, camera height, per-stage timings)."""
-    from qsn3d.kb.scene_format import validate_params
-
+def perceive_capture(path: str | os.PathLike[str],
+                     model: CategoryClassifier | str | os.PathLike[str] | None = None,
+                     options: dict[str, Any] | None = None, *, non_oriented: Collection[str] = frozenset(),
+                     ) -> Perceived:
+    """Read a capture file and perceive it (:func:`read_capture`, then :func:`perceive_points`): the scene
+    is named after the file, and the timings start with ``read`` (milliseconds)."""
     path = Path(path)
-    checked_params = validate_params(params)
     start = time.perf_counter()
     points, colours = read_capture(path, options)
     if options is not None and options.get("colour") is False:
         colours = None
     read_ms = 1000.0 * (time.perf_counter() - start)
-    perceived = perceive_points(points, model, options, scene_id=_scene_id(path), colours=colours)
+    perceived = perceive_points(points, model, options, scene_id=scene_id_of(path), colours=colours,
+                                non_oriented=non_oriented)
     perceived.timings = {"read": read_ms, **perceived.timings}
-    if checked_params:
-        perceived.scene["params"] = checked_params
-    return perceived if details else perceived.scene
+    return perceived
 
 
-def _scene_id(path: Path) -> str:
-    name = path.name
+def scene_id_of(path: str | os.PathLike[str]) -> str:
+    """The scene id of a capture file: its name without the capture suffix (``living-room.pcd`` ->
+    ``living-room``)."""
+    name = Path(path).name
     for suffix in (LAYOUT_SUFFIX, *DEPTH_SUFFIXES, ".pcd", ".ply", ".json"):
         if name.lower().endswith(suffix):
             name = name[: -len(suffix)]
             break
     return name or "scene"
-
-
-# --- describing ----------------------------------------------------------------------------------------
-
-
-def narratives_of(scene: dict[str, Any], params: dict[str, Any] | None = None,
-                  ) -> tuple[dict[str, str | None], str | None]:
-    """Narratives A and B of a scene, and a note when they cannot be produced (no kb.narrative yet)."""
-    try:
-        from qsn3d.kb import narrative
-    except ImportError:
-        return {"A": None, "B": None}, "narratives omitted: kb/narrative.py is not available yet"
-    texts = narrative.narratives(scene, params=params or None)
-    return {"A": texts.get("A"), "B": texts.get("B")}, None
-
-
-def describe(path: str | os.PathLike[str], model: CategoryClassifier | str | os.PathLike[str] | None = None,
-             params: dict[str, Any] | None = None, *, options: dict[str, Any] | None = None,
-             details: bool = False) -> dict[str, Any]:
-    """``{"objects": [...], "facts": ["location_wrt_observer(object_0, left).", ...], "narratives": {"A",
-    "B"}}`` for a capture file. ``params`` are knowledge-base parameter overrides (``--set``).
-
-    With ``details`` the answer also has ``"rejected"`` (clusters not recognised), ``"camera_height"``,
-    ``"points"``, ``"notes"`` and ``"timings"`` (milliseconds per stage, from reading the file to the
-    narratives)."""
-    from qsn3d.kb import api
-
-    perceived = perceive_file(path, model, params, options=options, details=True)
-    assert isinstance(perceived, Perceived)
-    timings = perceived.timings
-    scene = perceived.scene
-    with _timed(timings, "facts"):
-        facts = api.derive(scene, params)["clauses"] if scene["objects"] else []
-    notes: list[str] = []
-    with _timed(timings, "narratives"):
-        if scene["objects"]:
-            texts, note = narratives_of(scene, params)
-        else:
-            texts, note = {"A": None, "B": None}, "no object recognised: nothing to narrate"
-    if note:
-        notes.append(note)
-    if not perceived.coloured and scene["objects"]:
-        notes.append("no colour used (the capture has none, or it was turned off): categories come from "
-                     "geometry alone, less sure of the white chair against the wooden chair")
-    if perceived.rejected:
-        notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (unsure, or clutter) "
-                     f"were not further processed")
-    answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts}
-    if details:
-        answer |= {"id": scene["id"], "rejected": perceived.rejected, "camera_height": perceived.camera_height,
-                   "points": perceived.points, "notes": notes, "timings": timings}
-    return answer

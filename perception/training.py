@@ -18,19 +18,18 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TextIO
 
 import numpy as np
 from qsn3d.perception.classifier import CLUTTER, CategoryClassifier, format_confusion
 from qsn3d.perception.cloud_io import read_cloud, write_pcd
+from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, match, random_layout
+from qsn3d.perception.progress import ProgressBar
 
 __all__ = [
     "DEFAULT_TRAINING_SEED",
     "DEFAULT_VIEWS_PER_CATEGORY",
-    "ProgressBar",
     "default_model",
     "default_model_path",
     "load_training_directory",
@@ -51,38 +50,6 @@ CACHED_MODEL = REPOSITORY / ".local" / "models" / "qsn3d-synthetic.npz"
 
 class TrainingDataError(ValueError):
     """A training directory that cannot be used (missing, empty, unreadable views)."""
-
-
-class ProgressBar:
-    """A plain text progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise."""
-
-    def __init__(self, total: int, label: str, stream: TextIO | None = None, width: int = 30,
-                 enabled: bool = True) -> None:
-        self.total = max(1, total)
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.width = width
-        self.enabled = enabled
-        self.done = 0
-        self._last_decile = -1
-        self._start = time.perf_counter()
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
-
-    def step(self, count: int = 1) -> None:
-        self.done = min(self.total, self.done + count)
-        if not self.enabled:
-            return
-        fraction = self.done / self.total
-        filled = int(round(fraction * self.width))
-        text = (f"{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {self.done}/{self.total} "
-                f"{time.perf_counter() - self._start:.0f}s")
-        if self._tty:
-            self.stream.write("\r" + text + ("\n" if self.done == self.total else ""))
-            self.stream.flush()
-        elif int(fraction * 10) > self._last_decile:
-            self._last_decile = int(fraction * 10)
-            self.stream.write(text + "\n")
-            self.stream.flush()
 
 
 def _category_directories(directory: Path) -> list[Path]:
@@ -213,7 +180,6 @@ def render_scene_views(directory: str | os.PathLike[str], scenes: int, seed: int
     unsure ones. Instances use seeds below 2**31, poses a generator of their own: evaluation
     never sees them."""
     from qsn3d.perception import synth
-    from qsn3d.perception.evaluate import TRAINING_SEED_LIMIT, match, random_layout
     from qsn3d.perception.floor import NoFloorError
     from qsn3d.perception.pipeline import segment
 

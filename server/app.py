@@ -196,7 +196,7 @@ class SceneService:
         self._narrate = _optional("qsn3d.kb.narrative", "narratives")
         self._diff = _optional("qsn3d.kb.reasoning", "diff")
         self._ask = _optional("qsn3d.kb.reasoning", "ask")
-        self._perceive = _optional("qsn3d.perception.describe", "perceive_file")
+        self._perceive = _optional("qsn3d.server.capture", "perceive_file")
 
     def available(self) -> dict[str, bool]:
         return {"narrative": self._narrate is not None, "reasoning": self._ask is not None,
@@ -239,7 +239,7 @@ class SceneService:
     def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None) -> SceneCreated:
         """Store the scene perceived in a point cloud, named after its file when it came as one."""
         if self._perceive is None:
-            raise Unavailable("perception is unavailable in this installation (no perception.describe."
+            raise Unavailable("perception is unavailable in this installation (no server.capture."
                               "perceive_file); POST a scene JSON instead")
         with tempfile.TemporaryDirectory(prefix="qsn3d-upload-") as directory:
             path = Path(directory) / f"upload{suffix}"

@@ -1,5 +1,10 @@
 """Evaluation on rendered scenes with known ground truth: how well perception feeds the knowledge base.
 
+``qsn3d evaluate``. The data's path, for each scene: :func:`perception.ground_truth.random_layout` ->
+:func:`perception.synth.render_scene` (a frame and its ground-truth scene) -> perception
+(:func:`server.capture.perceive_points`) -> :func:`perception.ground_truth.match` (perceived objects to
+ground truth) -> the facts of both scenes from the knowledge base (:func:`kb.api.derive`), compared.
+
 Each scene is a random layout of 2-5 pieces of furniture (the seven categories) in a room with a back and
 a left wall, seen by a Kinect v1 at a random height and pitch. No scene shares a seed or a pose with the
 training views: furniture instances here are drawn with seeds >= 2**31 (training instances use seeds
@@ -27,47 +32,22 @@ as well, and how many hidden objects were recognised anyway. Reported:
 
 from __future__ import annotations
 
-import math
-import sys
 import time
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from qsn3d.kb import api
+from qsn3d.perception.capture import load_model
 from qsn3d.perception.classifier import CategoryClassifier, confusion_matrix, format_confusion
+from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, match, random_layout
+from qsn3d.perception.progress import ProgressBar
+from qsn3d.server.capture import perceive_points
 
-__all__ = ["evaluate", "match", "random_layout", "report"]
-
-TRAINING_SEED_LIMIT = 2**31
-
-
-def random_layout(rng: np.random.Generator, min_objects: int = 2, max_objects: int = 5,
-                  instance_seeds: tuple[int, int] = (TRAINING_SEED_LIMIT, 2**32)) -> dict[str, Any]:
-    """A random room layout: 2-5 objects at least 1 m apart, 1.4-3.9 m ahead, within the field of view;
-    furniture instances drawn with seeds in ``instance_seeds`` (evaluation: at or above 2**31)."""
-    from qsn3d.perception import synth
-
-    count = int(rng.integers(min_objects, max_objects + 1))
-    objects: list[dict[str, Any]] = []
-    attempts = 0
-    while len(objects) < count and attempts < 500:
-        attempts += 1
-        z = rng.uniform(1.4, 3.9)
-        x = rng.uniform(-1.0, 1.0) * min(1.5, 0.45 * z)  # inside the 58-degree field of view
-        if any(math.hypot(x - o["x"], z - o["z"]) < 1.0 for o in objects):
-            continue
-        objects.append({"category": str(rng.choice(synth.CATEGORIES)), "x": round(float(x), 3),
-                        "z": round(float(z), 3), "yaw_deg": round(float(rng.uniform(-180.0, 180.0)), 1),
-                        "seed": int(rng.integers(*instance_seeds))})
-    camera = {"height": round(float(rng.uniform(0.8, 1.3)), 3), "pitch_deg": round(float(rng.uniform(8.0, 25.0)), 1),
-              "roll_deg": round(float(rng.uniform(-3.0, 3.0)), 1)}
-    return {"camera": camera, "walls": True, "objects": objects}
+__all__ = ["MIN_VISIBLE", "evaluate", "report"]
 
 
 def _facts_by_object(scene: dict[str, Any]) -> dict[str, dict[str, str]]:
     """object id -> {"location": label, "distance": label, "oriented": sector or "none"} from kb.api."""
-    from qsn3d.kb import api
-
     out: dict[str, dict[str, str]] = {obj["id"]: {} for obj in scene["objects"]}
     if not scene["objects"]:
         return out
@@ -82,18 +62,6 @@ def _facts_by_object(scene: dict[str, Any]) -> dict[str, dict[str, str]]:
     return out
 
 
-def match(truth: Sequence[dict[str, Any]], perceived: Sequence[dict[str, Any]], limit: float) -> list[tuple[int, int]]:
-    from scipy.optimize import linear_sum_assignment
-
-    if not truth or not perceived:
-        return []
-    true_xz = np.array([[o["centre"][0], o["centre"][2]] for o in truth])
-    seen_xz = np.array([[o["centre"][0], o["centre"][2]] for o in perceived])
-    distances = np.linalg.norm(true_xz[:, None, :] - seen_xz[None, :, :], axis=2)
-    rows, columns = linear_sum_assignment(np.where(distances <= limit, distances, 1e6))
-    return [(int(r), int(c)) for r, c in zip(rows, columns, strict=True) if distances[r, c] <= limit]
-
-
 MIN_VISIBLE = 0.25  # an object less visible than this is hidden (see the module docstring)
 
 
@@ -102,9 +70,7 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
              colour: bool = True) -> dict[str, Any]:
     """Render ``scenes`` random scenes, perceive them, compare with ground truth (see the module docstring).
     Without ``colour`` the frames are perceived as depth only (the paper's features, no colour image)."""
-    from qsn3d.perception import synth
-    from qsn3d.perception.describe import load_model, perceive_points
-    from qsn3d.perception.training import ProgressBar
+    from qsn3d.perception import synth  # open3d: only when scenes are rendered
 
     if scenes < 1:
         raise ValueError("--scenes must be at least 1")
@@ -206,7 +172,3 @@ def report(result: dict[str, Any]) -> str:
     ]
     lines += [f"failure: {failure}" for failure in result["failures"]]
     return "\n".join(lines)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    print(report(evaluate(int(sys.argv[1]) if len(sys.argv) > 1 else 50)))

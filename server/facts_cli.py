@@ -8,18 +8,8 @@ import sys
 from typing import Any
 
 from qsn3d.kb import api
+from qsn3d.kb.fact_text import prolog_text
 from qsn3d.kb.scene_format import load_scene, parse_param_assignment
-
-# The paper prints facts object by object, so a predicate's clauses are not together.
-PROLOG_HEADER = (
-    ":- discontiguous is_categorized/2, location_wrt_observer/2, distance_wrt_observer/2,\n"
-    "                 close_object/2, is_oriented/3, location_wrt_close_object/3.\n"
-)
-
-
-def prolog_text(comment: str, clauses: list[str]) -> str:
-    """Facts as a Prolog file that ``swipl`` consults: a comment line, the header, a clause a line."""
-    return f"% {comment}\n" + PROLOG_HEADER + "".join(clause + "\n" for clause in clauses)
 
 
 def add_parameter_option(parser: argparse.ArgumentParser) -> None:

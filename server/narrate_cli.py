@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from qsn3d.kb import narrative
+from qsn3d.kb.fact_text import prolog_text
 from qsn3d.kb.scene_format import SceneError, validate_scene
-from qsn3d.server.facts_cli import add_parameter_option, parameters, prolog_text
+from qsn3d.server.facts_cli import add_parameter_option, parameters
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

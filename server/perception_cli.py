@@ -1,7 +1,8 @@
 """Perception commands: ``describe``, ``features``, ``train``, ``render-views``, ``synth``, ``evaluate``, ``bench``.
 
-The work is in :mod:`perception` (the pipeline, the classifier, training and evaluation); this module only
-parses arguments and prints.
+The work is in :mod:`perception` (the pipeline, the classifier, training), :mod:`server.capture`
+(describe: perception, then the knowledge base's facts and narratives) and :mod:`server.evaluation`
+(evaluate); this module only parses arguments and prints.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from qsn3d.server.facts_cli import add_parameter_option, parameters, prolog_text
+from qsn3d.kb.fact_text import prolog_text
+from qsn3d.server.facts_cli import add_parameter_option, parameters
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -116,7 +118,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run_describe(args: argparse.Namespace) -> int:
-    from qsn3d.perception.describe import describe
+    from qsn3d.server.capture import describe
 
     params = parameters(args.set)
     result = describe(args.scene, args.model, params, options=_options(args), details=True)
@@ -226,8 +228,8 @@ def run_render_views(args: argparse.Namespace) -> int:
 
 def run_synth(args: argparse.Namespace) -> int:
     from qsn3d.perception import synth
+    from qsn3d.perception.capture import DescribeError
     from qsn3d.perception.cloud_io import write_pcd
-    from qsn3d.perception.describe import DescribeError
 
     path = Path(args.layout)
     try:
@@ -260,7 +262,7 @@ def run_synth(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    from qsn3d.perception.evaluate import evaluate, report
+    from qsn3d.server.evaluation import evaluate, report
 
     result = evaluate(args.scenes, args.seed, args.model, progress=True, colour=args.colour)
     if args.json:
@@ -277,7 +279,7 @@ def bench_describe(scene: str, model: str | None = None, repeat: int = 5, option
 
     The model is loaded (and the knowledge base started) once before timing, as a long-running service would.
     """
-    from qsn3d.perception.describe import describe, load_model
+    from qsn3d.server.capture import describe, load_model
 
     if repeat < 1:
         raise ValueError("--repeat must be at least 1")

@@ -72,8 +72,8 @@ def perceived_scene(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     deterministic, and cheap beside classification) and each accepted cluster is found by its centre.
     """
     try:
-        from qsn3d.perception.describe import DEFAULT_OPTIONS, perceive_points, read_capture
         from qsn3d.perception.pipeline import segment
+        from qsn3d.server.capture import DEFAULT_OPTIONS, perceive_points, read_capture
     except ImportError as error:
         raise ValueError(f"{path}: perception is not installed ({error}); render a scene JSON instead") from None
     points, colours = read_capture(path)

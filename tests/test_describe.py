@@ -130,7 +130,7 @@ def test_describe_prolog_and_parameters(capsys: pytest.CaptureFixture[str]) -> N
 
 def test_perceive_file_returns_a_valid_scene() -> None:
     from qsn3d.kb.scene_format import validate_scene
-    from qsn3d.perception.describe import perceive_file
+    from qsn3d.server.capture import perceive_file
 
     scene = perceive_file(LAYOUT, params={"distance_threshold": 3.0})
     assert validate_scene(scene)["params"] == {"distance_threshold": 3.0}
@@ -141,7 +141,7 @@ def test_depth_image(tmp_path: Path) -> None:
     """A depth image (16-bit PNG, millimetres) back-projected with Kinect v1 intrinsics is perceived."""
     from PIL import Image
     from qsn3d.perception import synth
-    from qsn3d.perception.describe import perceive_file
+    from qsn3d.server.capture import perceive_file
 
     layout = json.loads(LAYOUT.read_text())
     points, _ = synth.render_layout(layout, 0)
@@ -154,7 +154,7 @@ def test_depth_image(tmp_path: Path) -> None:
 
 def test_bundled_cloud_is_described_right() -> None:
     """scenes/living-room.pcd (the layout above rendered with seed 0, 1.5 cm voxel grid): the four objects."""
-    from qsn3d.perception.describe import describe
+    from qsn3d.server.capture import describe
 
     result = describe(ROOT / "scenes" / "living-room.pcd")
     categories = sorted(obj["category"] for obj in result["objects"])
@@ -164,7 +164,7 @@ def test_bundled_cloud_is_described_right() -> None:
 
 def test_ply_input(tmp_path: Path) -> None:
     from qsn3d.perception.cloud_io import read_cloud, write_ply
-    from qsn3d.perception.describe import perceive_file
+    from qsn3d.server.capture import perceive_file
 
     path = tmp_path / "scene.ply"
     write_ply(path, read_cloud(ROOT / "scenes" / "living-room.pcd").points)
@@ -174,7 +174,7 @@ def test_ply_input(tmp_path: Path) -> None:
 def test_captures_bring_their_colours() -> None:
     """A rendered layout, the bundled cloud and a depth image beside its colour image all come with colours;
     a depth image alone comes without."""
-    from qsn3d.perception.describe import read_capture
+    from qsn3d.perception.capture import read_capture
 
     points, colours = read_capture(LAYOUT)
     assert colours is not None and colours.shape == points.shape and colours.dtype == np.uint8
@@ -184,7 +184,7 @@ def test_captures_bring_their_colours() -> None:
 
 def test_depth_image_beside_its_colour_image(tmp_path: Path) -> None:
     from PIL import Image
-    from qsn3d.perception.describe import read_capture
+    from qsn3d.perception.capture import read_capture
 
     depth = np.full((480, 640), 2000, dtype=np.uint16)  # Kinect v1 intrinsics by default
     Image.fromarray(depth).save(tmp_path / "room_depth.png")
@@ -199,7 +199,7 @@ def test_depth_image_beside_its_colour_image(tmp_path: Path) -> None:
 
 def test_describe_says_when_a_capture_has_no_colour(tmp_path: Path) -> None:
     from qsn3d.perception.cloud_io import read_cloud
-    from qsn3d.perception.describe import describe
+    from qsn3d.server.capture import describe
 
     bundled = read_cloud(ROOT / "scenes" / "living-room.pcd")
     write_pcd(tmp_path / "depth-only.pcd", bundled.points)

@@ -28,7 +28,7 @@ CAPTURES = [
 @needs_reference(REAL)
 @pytest.mark.parametrize("name", CAPTURES)
 def test_describe_real_capture(name: str) -> None:
-    from qsn3d.perception.describe import describe
+    from qsn3d.server.capture import describe
 
     result = describe(REAL / name, details=True)
     assert result["camera_height"] is not None and 0.3 < result["camera_height"] < 2.5  # the floor was found

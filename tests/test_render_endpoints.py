@@ -168,7 +168,7 @@ def test_cli_renders_a_stored_scene(tmp_path: Path) -> None:
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "none").exists()
 
 
-@pytest.mark.skipif(importlib.util.find_spec("qsn3d.perception.describe") is None, reason="perception is not installed")
+@pytest.mark.skipif(importlib.util.find_spec("qsn3d.server.capture") is None, reason="perception is not installed")
 def test_cli_renders_a_point_cloud_coloured_by_cluster(tmp_path: Path) -> None:
     out = tmp_path / "cloud.svg"
     result = qsn3d("render", str(ROOT / "scenes" / "living-room.pcd"), "-o", str(out), "--view", "camera")

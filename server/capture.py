@@ -1,0 +1,120 @@
+"""Live mode end to end (paper, Fig. 5): a capture file in, perceived objects, facts and narratives out.
+
+The application layer over both halves of the system. The data's path:
+
+1. :func:`perception.capture.read_capture`: the capture file (cloud, depth image or layout) -> camera-frame
+   points and colours;
+2. :func:`perception.capture.perceive_points`: floor, clusters and their categories -> a scene (the format
+   of :mod:`kb.scene_format`, observer floor frame), objects of the categories that the knowledge base
+   says have no front (``oriented`` false in :func:`kb.api.category_table`) left without a facing;
+3. :func:`kb.api.derive`: the scene -> qualitative facts (Prolog clauses);
+4. :func:`kb.narrative.narratives`: the scene -> narratives A and B.
+
+:func:`perceive_file` is steps 1-2 with the knowledge base's parameters validated and kept in the scene
+(the service's ``POST /scenes`` of a capture, and ``qsn3d render``); :func:`describe` is all four (``qsn3d
+describe``, ``qsn3d bench``). See :mod:`perception.capture` for the capture formats and the options.
+"""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from qsn3d.kb import api, narrative
+from qsn3d.kb.scene_format import validate_params
+from qsn3d.perception import capture
+from qsn3d.perception.capture import DEFAULT_OPTIONS, DescribeError, Perceived, load_model, read_capture, timed
+from qsn3d.perception.classifier import CategoryClassifier
+
+__all__ = [
+    "DEFAULT_OPTIONS",
+    "DescribeError",
+    "Perceived",
+    "describe",
+    "load_model",
+    "narratives_of",
+    "non_oriented_categories",
+    "perceive_file",
+    "perceive_points",
+    "read_capture",
+]
+
+Model = CategoryClassifier | str | os.PathLike[str] | None
+
+
+@lru_cache(maxsize=1)
+def non_oriented_categories() -> frozenset[str]:
+    """The categories without a front, as the knowledge base states them (the paper's stool, bin and
+    table: ``is_oriented(no, O, none)`` for every one of them in Tables 2-9)."""
+    return frozenset(category for category, row in api.category_table().items() if not row["oriented"])
+
+
+def _non_oriented(options: dict[str, Any] | None) -> frozenset[str]:
+    """What perception needs to know of the categories under ``options`` (nothing when facing is left to
+    the geometry: the knowledge base is then not asked)."""
+    if not {**DEFAULT_OPTIONS, **(options or {})}["orientation_by_category"]:
+        return frozenset()
+    return non_oriented_categories()
+
+
+def perceive_points(points: np.ndarray, model: Model = None, options: dict[str, Any] | None = None,
+                    scene_id: str = "scene", colours: np.ndarray | None = None) -> Perceived:
+    """:func:`perception.capture.perceive_points` with the knowledge base's categories without a front."""
+    return capture.perceive_points(points, model, options, scene_id, colours, non_oriented=_non_oriented(options))
+
+
+def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dict[str, Any] | None = None, *,
+                  options: dict[str, Any] | None = None, details: bool = False) -> dict[str, Any] | Perceived:
+    """The scene perceived in a capture file: ``{"id", "objects": [{"id", "category", "confidence",
+    "centre", "size", "facing"}]}`` in the observer floor frame. ``params`` (knowledge-base parameter
+    overrides, names as in kb/params.pl) are validated and stored as the scene's ``params``; ``options``
+    are perception options (see :data:`perception.capture.DEFAULT_OPTIONS`). With ``details`` the whole
+    :class:`~perception.capture.Perceived` is returned (rejected clusters, camera height, per-stage
+    timings)."""
+    checked_params = validate_params(params)
+    perceived = capture.perceive_capture(path, model, options, non_oriented=_non_oriented(options))
+    if checked_params:
+        perceived.scene["params"] = checked_params
+    return perceived if details else perceived.scene
+
+
+def narratives_of(scene: dict[str, Any], params: dict[str, Any] | None = None) -> dict[str, str | None]:
+    """Narratives A and B of a scene."""
+    texts = narrative.narratives(scene, params=params or None)
+    return {"A": texts.get("A"), "B": texts.get("B")}
+
+
+def describe(path: str | os.PathLike[str], model: Model = None, params: dict[str, Any] | None = None, *,
+             options: dict[str, Any] | None = None, details: bool = False) -> dict[str, Any]:
+    """``{"objects": [...], "facts": ["location_wrt_observer(object_0, left).", ...], "narratives": {"A",
+    "B"}}`` for a capture file. ``params`` are knowledge-base parameter overrides (``--set``).
+
+    With ``details`` the answer also has ``"rejected"`` (clusters not recognised), ``"camera_height"``,
+    ``"points"``, ``"notes"`` and ``"timings"`` (milliseconds per stage, from reading the file to the
+    narratives)."""
+    perceived = perceive_file(path, model, params, options=options, details=True)
+    assert isinstance(perceived, Perceived)
+    timings = perceived.timings
+    scene = perceived.scene
+    with timed(timings, "facts"):
+        facts = api.derive(scene, params)["clauses"] if scene["objects"] else []
+    notes: list[str] = []
+    with timed(timings, "narratives"):
+        if scene["objects"]:
+            texts = narratives_of(scene, params)
+        else:
+            texts = {"A": None, "B": None}
+            notes.append("no object recognised: nothing to narrate")
+    if not perceived.coloured and scene["objects"]:
+        notes.append("no colour used (the capture has none, or it was turned off): categories come from "
+                     "geometry alone, less sure of the white chair against the wooden chair")
+    if perceived.rejected:
+        notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (unsure, or clutter) "
+                     f"were not further processed")
+    answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts}
+    if details:
+        answer |= {"id": scene["id"], "rejected": perceived.rejected, "camera_height": perceived.camera_height,
+                   "points": perceived.points, "notes": notes, "timings": timings}
+    return answer

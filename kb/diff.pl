@@ -18,6 +18,8 @@
 :- use_module(model).
 :- use_module(params, [check_params/1]).
 :- use_module(tidy_grammar).
+:- use_module(words).
+:- use_module(janus_terms, [param_overrides/2, option_pairs/2, fact_text/2]).
 
 /** <module> What changed between two scenes, and how to tidy it back (sections 1, 8 and 9)
 
@@ -77,13 +79,6 @@ default_diff_option(move_threshold, V) :- qsn3d_params:default_param(move_thresh
 default_diff_option(replace_distance, V) :- qsn3d_params:default_param(replace_distance, V).
 default_diff_option(max_exact, 8).
 
-option_pairs(Options, Pairs) :-
-    (   is_dict(Options)
-    ->  dict_pairs(Options, _, KVs), maplist([K-V, K=V]>>true, KVs, Pairs)
-    ;   is_list(Options) -> Pairs = Options
-    ;   Pairs = []
-    ).
-
 %!  scene_with_params(+Scene, +Overrides, -Scene2) is det.
 %
 %   Scene2 is Scene under the parameter Overrides (a list of Name=Value or a dict, as
@@ -93,17 +88,6 @@ scene_with_params(scene(Id, Objects, Own), Overrides0, scene(Id, Objects, Params
     param_overrides(Overrides0, Overrides),
     findall(N=V, ( member(N=V, Own), \+ memberchk(N=_, Overrides) ), Kept),
     append(Overrides, Kept, Params).
-
-param_overrides(Overrides0, Overrides) :-
-    (   is_dict(Overrides0)
-    ->  dict_pairs(Overrides0, _, Pairs),
-        maplist(override_pair, Pairs, Overrides)
-    ;   is_list(Overrides0) -> Overrides = Overrides0
-    ;   Overrides = []
-    ).
-override_pair(Name-Value0, Name=Value) :-
-    (   is_list(Value0) -> maplist(text_value, Value0, Value) ; text_value(Value0, Value) ).
-text_value(V0, V) :- ( string(V0) -> atom_string(V, V0) ; V = V0 ).
 
 		 /*******************************
 		 *        CORRESPONDENCE        *
@@ -478,9 +462,6 @@ diff_report(BeforeDict, AfterDict, Params, Options, ChangeTexts, PlanTexts, Text
     option_pairs(Options, OptionList),
     scene_changes(Before, After, OptionList, Changes),
     changes_plan(Before, After, OptionList, Changes, Plan),
-    maplist(clause_text, Changes, ChangeTexts),
-    maplist(clause_text, Plan, PlanTexts),
+    maplist(fact_text, Changes, ChangeTexts),
+    maplist(fact_text, Plan, PlanTexts),
     diff_text(Before, After, Changes, Plan, Text).
-
-clause_text(Term, Text) :-
-    format(string(Text), '~W.', [Term, [quoted(true), spacing(next_argument)]]).

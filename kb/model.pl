@@ -1,6 +1,5 @@
 :- module(qsn3d_model,
-          [ scene_from_dict/2,              % +Dict, -Scene
-            scene_object/2,                 % +Scene, ?Object
+          [ scene_object/2,                 % +Scene, ?Object
             scene_param/3,                  % +Scene, +Name, -Value
             is_categorized/3,               % +Scene, ?Object, ?Category
             location_wrt_observer/3,        % +Scene, ?Object, ?Label
@@ -24,6 +23,8 @@
 :- use_module(library(lists)).
 :- use_module(params).
 :- reexport(categories, [category_parent/2]).
+:- reexport(janus_terms, [scene_from_dict/2]).
+:- use_module(janus_terms, [param_overrides/2, fact_text/2]).
 
 /** <module> The QSn3D qualitative model: perceived objects to qualitative facts
 
@@ -35,48 +36,13 @@ of Table 1 of the paper is derived here, never stored.  A scene is the term
 where Objects is a list of object(Id, Category, c(X,Y,Z), s(W,H,D), Facing), Facing is
 `none` or f(FX,FY,FZ), and Params a list of Name=Value overrides of qsn3d_params.
 Coordinates are the observer's floor frame in metres: x to the observer's right, y down,
-z forward along the floor.
+z forward along the floor.  scene_from_dict/2 (of qsn3d_janus_terms, re-exported here) makes
+the term of a scene in the JSON format.
 
 Beyond the paper (its future work, section 9): location_degree/4 and distance_degree/4 give a
 graded membership of every label with vague boundaries of configurable width, and in_between/4
 says which object lies between two others.
 */
-
-%!  scene_from_dict(+Dict, -Scene) is det.
-%
-%   Scene is the scene term of a scene in the JSON format, as janus hands a Python dict
-%   over (a Prolog dict with keys id, objects and optionally params; object dicts with id,
-%   category, centre, size and facing, where a null facing arrives as the atom 'None').
-%   The Python side validates the JSON; this only converts.
-
-scene_from_dict(Dict, scene(Id, Objects, Params)) :-
-    text_atom(Dict.get(id, scene), Id),
-    maplist(object_from_dict, Dict.objects, Objects),
-    (   get_dict(params, Dict, ParamDict), is_dict(ParamDict)
-    ->  dict_pairs(ParamDict, _, Pairs),
-        maplist(param_from_pair, Pairs, Params)
-    ;   Params = []
-    ).
-
-object_from_dict(D, object(Id, Category, c(X,Y,Z), s(W,H,L), Facing)) :-
-    text_atom(D.id, Id),
-    text_atom(D.category, Category),
-    D.centre = [X0,Y0,Z0], maplist(to_float, [X0,Y0,Z0], [X,Y,Z]),
-    D.size = [W0,H0,L0], maplist(to_float, [W0,H0,L0], [W,H,L]),
-    (   get_dict(facing, D, [FX0,FY0,FZ0])
-    ->  maplist(to_float, [FX0,FY0,FZ0], [FX,FY,FZ]),
-        Facing = f(FX,FY,FZ)
-    ;   Facing = none
-    ).
-
-param_from_pair(Key-Value0, Key=Value) :-
-    (   is_list(Value0) -> maplist(param_value, Value0, Value)
-    ;   param_value(Value0, Value)
-    ).
-param_value(V0, V) :- ( string(V0) -> atom_string(V, V0) ; V = V0 ).
-
-text_atom(Text, Atom) :- ( atom(Text) -> Atom = Text ; atom_string(Atom, Text) ).
-to_float(N, F) :- F is float(N).
 
 %!  scene_object(+Scene, ?Object) is nondet.
 %
@@ -402,10 +368,7 @@ scene_json_facts(Dict, Params0, Facts) :-
 %   Params are the Base parameters with Overrides taking precedence.  distance_threshold=D
 %   is read as distance_bounds=[D] first, so that either spelling overrides the other.
 override_params(Overrides0, Base0, Params) :-
-    (   is_dict(Overrides0)
-    ->  dict_pairs(Overrides0, _, Pairs), maplist(param_from_pair, Pairs, Overrides1)
-    ;   Overrides1 = Overrides0
-    ),
+    param_overrides(Overrides0, Overrides1),
     maplist(canonical_param, Overrides1, Overrides),
     maplist(canonical_param, Base0, Base),
     findall(N=V, ( member(N=V, Base), \+ memberchk(N=_, Overrides) ), Kept),
@@ -425,8 +388,5 @@ scene_json_clauses(Dict, Params0, Clauses, Terms) :-
     override_params(Params0, SceneParams, Params),
     check_params(Params),
     scene_facts(scene(Id, Objects, Params), Facts),
-    maplist(clause_text, Facts, Clauses),
+    maplist(fact_text, Facts, Clauses),
     maplist(=.., Facts, Terms).
-
-clause_text(Fact, Text) :-
-    format(string(Text), '~W.', [Fact, [quoted(true), spacing(next_argument)]]).

@@ -132,5 +132,5 @@ def parse(text: str) -> dict[str, list[Any]]:
     them. Text outside the language of the grammar raises :class:`NarrativeError` saying where
     parsing stopped.
     """
-    answer = _query("qsn3d_grammar:parsed_clauses(Text, Clauses, Terms)", Text=text)
+    answer = _query("qsn3d_parsing:parsed_clauses(Text, Clauses, Terms)", Text=text)
     return {"clauses": list(answer["Clauses"]), "terms": [list(t) for t in answer["Terms"]]}

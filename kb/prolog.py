@@ -26,7 +26,7 @@ KB_DIR = Path(__file__).resolve().parent
 PROJECT_ROOT = KB_DIR.parent
 
 # The Prolog modules of the knowledge base, in load order; all are loaded before the first query.
-KB_MODULES = ["params", "model", "saliency", "grammar", "facts_file",
+KB_MODULES = ["params", "model", "saliency", "grammar", "parsing", "agreement", "facts_file",
               "tidy_grammar", "history", "diff", "questions", "sandbox"]
 
 

@@ -1,6 +1,5 @@
 :- module(qsn3d_questions,
-          [ question_tokens/2,        % +Text, -Tokens
-            parse_question/2,         % +Tokens, -Result
+          [ parse_question/2,         % +Tokens, -Result
             question//1,              % ?Question
             answer_question/5,        % +Question, +Scene, +ScenePairs, -Tokens, -Facts
             ask/5                     % +Text, +SceneDict, +SceneList, +Params, -Result
@@ -12,6 +11,8 @@
 :- use_module(model).
 :- use_module(params, [check_params/1]).
 :- use_module(tidy_grammar).
+:- use_module(words).
+:- use_module(janus_terms, [python_none/1, text_atom/2, fact_text/2]).
 :- use_module(history).
 :- use_module(diff).
 
@@ -33,36 +34,10 @@ A DCG (question//1) over lower-case word tokens reads:
 object it is the object's own left (the intrinsic frame, section 4.3); see
 qsn3d_history:relative_location/4.  Nouns are resolved against the scene: a category's noun
 phrase ("office chair"), its plural, a kind ("chairs" are armchairs, office chairs, wooden and
-white chairs) or an object id.  Answers are English (tokens, see words_text/2) and the facts
-that support them.  A question that does not parse is reported with the point where the
-parser stopped.
+white chairs) or an object id.  The question's text becomes words, and the answer's tokens
+text, with qsn3d_words; answers come with the facts that support them.  A question that
+does not parse is reported with the point where the parser stopped.
 */
-
-		 /*******************************
-		 *            TOKENS            *
-		 *******************************/
-
-%!  question_tokens(+Text, -Tokens) is det.
-%
-%   Tokens are the lower-case words of Text; punctuation other than hyphens and underscores
-%   separates words ("what's" is "what is").
-
-question_tokens(Text, Tokens) :-
-    text_to_string(Text, String0),
-    string_lower(String0, String1),
-    split_string(String1, " \t\n\r?!.,;:\"", " \t\n\r?!.,;:\"", Parts0),
-    exclude(==(""), Parts0, Parts),
-    foldl(expand_part, Parts, [], Tokens0),
-    reverse(Tokens0, Tokens).
-
-expand_part(Part, Acc0, Acc) :-
-    (   sub_string(Part, B, _, 0, "'s"), B > 0
-    ->  sub_string(Part, 0, B, _, Stem),
-        atom_string(W, Stem),
-        Acc = [is, W|Acc0]
-    ;   atom_string(W, Part),
-        Acc = [W|Acc0]
-    ).
 
 		 /*******************************
 		 *            GRAMMAR           *
@@ -257,13 +232,13 @@ place_synonym(W, W).
 %   parse or names a scene that is not stored.
 
 ask(Text, SceneDict, SceneList, Params, Result) :-
-    question_tokens(Text, Tokens),
+    text_words(Text, Tokens),
     parse_question(Tokens, Parsed),
     (   Parsed = stopped(Read, At)
     ->  stopped_message(Tokens, Read, At, Message),
         Result = error(Message)
     ;   Parsed = question(Question),
-        (   no_scene(SceneDict) -> Scene = none
+        (   python_none(SceneDict) -> Scene = none
         ;   scene_from_dict(SceneDict, Scene0), scene_with_params(Scene0, Params, Scene),
             Scene = scene(_, _, P), check_params(P)
         ),
@@ -276,17 +251,10 @@ ask(Text, SceneDict, SceneList, Params, Result) :-
               Result = error(Message))
     ).
 
-% Python's None arrives as 'None' or @(none), depending on janus' version.
-no_scene('None').
-no_scene(@(none)).
-no_scene(none).
-
 stored_scene(Params, [Id0, Dict], Id-Scene) :-
-    text_to_atom(Id0, Id),
+    text_atom(Id0, Id),
     scene_from_dict(Dict, scene(_, Objects, Own)),
     scene_with_params(scene(Id, Objects, Own), Params, Scene).
-
-text_to_atom(T, A) :- ( atom(T) -> A = T ; atom_string(A, T) ).
 
 stopped_message([], _, _, "the question is empty") :- !.
 stopped_message(_, Read, end, Message) :-
@@ -299,9 +267,6 @@ stopped_message(_, [], At, Message) :-
 stopped_message(_, Read, At, Message) :-
     atomic_list_concat(Read, ' ', R),
     format(string(Message), "could not understand the question after \"~w\" (stopped at \"~w\")", [R, At]).
-
-fact_text(Term, Text) :-
-    format(string(Text), '~W.', [Term, [quoted(true), spacing(next_argument)]]).
 
 question_error(Format, Args) :-
     format(string(Message), Format, Args),

@@ -14,8 +14,7 @@
             distance_phrase//1,      % ?DistanceLabel
             direction_phrase//1,     % ?FacingSector
             number_words//1,         % +Count
-            object_list//2,          % +Lookup, +Objects
-            words_text/2             % +Tokens, -String
+            object_list//2           % +Lookup, +Objects
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
@@ -38,7 +37,7 @@ named by the category atom itself (`bookShelf` -> "book shelf").
 
 A *Lookup* is a list of Id-Category pairs, so that the grammar can name the objects that a
 change or an action refers to without knowing which scene they come from.  Tokens are atoms;
-words_text/2 joins them into a sentence with the punctuation attached.
+qsn3d_words:words_text/2 joins them into a sentence with the punctuation attached.
 */
 
 		 /*******************************
@@ -298,7 +297,7 @@ placement(_, deictic(Location, Distance)) -->
     [to, the], label_words(Location), [of, the], label_words(Distance).
 
 		 /*******************************
-		 *         NUMBERS, TEXT        *
+		 *            NUMBERS           *
 		 *******************************/
 
 %!  number_words(+Count)// is det.
@@ -310,40 +309,3 @@ number_words(N) -->
     ->  [W]
     ;   { atom_number(A, N) }, [A]
     ).
-
-%!  words_text(+Tokens, -String) is det.
-%
-%   The tokens as text: the first letter of each sentence capitalised, punctuation attached to
-%   the word before it and "(" to the word after it.
-
-words_text(Tokens, String) :-
-    capitalise_sentences(Tokens, true, Capitalised),
-    join_tokens(Capitalised, Codes, []),
-    string_codes(String, Codes).
-
-capitalise_sentences([], _, []).
-capitalise_sentences([T|Ts], Start, [C|Cs]) :-
-    (   Start == true, \+ punctuation(T) -> capitalise(T, C) ; C = T ),
-    (   memberchk(T, ['.', '?', '!']) -> Next = true
-    ;   punctuation(T) -> Next = Start
-    ;   Next = false
-    ),
-    capitalise_sentences(Ts, Next, Cs).
-
-capitalise(T, C) :-
-    atom_codes(T, [F|Rest]),
-    code_type(U, to_upper(F)),
-    atom_codes(C, [U|Rest]).
-
-punctuation(T) :- memberchk(T, ['.', ',', ';', ':', '?', '!', ')', '(']).
-
-join_tokens([]) --> [].
-join_tokens([T|Ts]) --> atom_codes_dcg(T), join_rest(T, Ts).
-join_rest(_, []) --> !.
-join_rest(Prev, [T|Ts]) -->
-    (   { memberchk(T, ['.', ',', ';', ':', '?', '!', ')']) ; Prev == '(' }
-    ->  []
-    ;   " "
-    ),
-    atom_codes_dcg(T), join_rest(T, Ts).
-atom_codes_dcg(T, Codes, Tail) :- atom_codes(T, Cs), append(Cs, Tail, Codes).

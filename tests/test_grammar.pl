@@ -17,6 +17,9 @@ Run: swipl -g run_tests -t halt tests/test_grammar.pl
 :- use_module(library(apply)).
 :- use_module(library(http/json)).
 :- use_module('../kb/grammar').
+:- use_module('../kb/parsing').
+:- use_module('../kb/agreement').
+:- use_module('../kb/words').
 :- use_module('../kb/saliency').
 :- use_module('../kb/facts_file').
 :- use_module('../kb/categories').
@@ -75,7 +78,7 @@ generated(N, Which, Options, Text) :-
 %   normalised(+Text, -Words): the issue's comparison: case, whitespace and commas do not
 %   count.
 normalised(Text, Words) :-
-    narrative_tokens(Text, Tokens),
+    text_tokens(Text, Tokens),
     findall(W, ( member(token(W, _), Tokens), W \== ',' ), Words).
 
 %   same_narrative(+Text1, +Text2): equal after normalising; the items of one list
@@ -87,7 +90,7 @@ same_narrative(T1, T2) :-
     sorted_sentences(T2, S).
 
 sorted_sentences(Text, Sentences) :-
-    narrative_tokens(Text, Tokens),
+    text_tokens(Text, Tokens),
     findall(W, member(token(W, _), Tokens), Words),
     once(phrase(sentences(Sentences0), Words)),
     maplist(sorted_items, Sentences0, Sentences).
@@ -250,7 +253,7 @@ test(generated_narratives_round_trip,
 
 test(generated_words_are_in_the_error_vocabulary, [forall(( between(1, 12, N), member(W, [a, b]) ))]) :-
     generated(N, W, [style(extended)], Text),
-    narrative_tokens(Text, Tokens),
+    text_tokens(Text, Tokens),
     forall(member(token(Word, _), Tokens), assertion(qsn3d_grammar:grammar_word(Word))).
 
 :- end_tests(published_parsing).

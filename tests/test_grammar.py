@@ -38,8 +38,8 @@ def round_trip(facts_goal: str, options: dict, **inputs) -> dict:
         facts_goal + ", qsn3d_grammar:scene_narratives(_Facts, Options, _R),"
         " findall(_T, ( member(_K, ['A', 'B']), get_dict(_K, _R, _N), get_dict(text, _N, _T) ), Texts),"
         " findall(_Ok, ( member(_T2, Texts),"
-        "               ( qsn3d_grammar:parse_narrative(_T2, _S),"
-        "                 qsn3d_grammar:agrees_with_facts(_S, _Facts) -> _Ok = yes ; _Ok = no ) ),"
+        "               ( qsn3d_parsing:parse_narrative(_T2, _S),"
+        "                 qsn3d_agreement:agrees_with_facts(_S, _Facts) -> _Ok = yes ; _Ok = no ) ),"
         "         Agrees)",
         Options=options,
         **inputs,

@@ -13,6 +13,9 @@ Run: swipl -g run_tests -t halt tests/test_grammar_rules.pl
 :- use_module(library(lists)).
 :- use_module(library(apply)).
 :- use_module('../kb/grammar').
+:- use_module('../kb/parsing').
+:- use_module('../kb/agreement').
+:- use_module('../kb/words').
 :- use_module('../kb/saliency').
 :- use_module('../kb/facts_file').
 
@@ -306,9 +309,9 @@ test(generate_a_sentence) :-
 test(tokens_and_text_round_trip) :-
     T = "In the background, there is an office chair on the left (oriented to the front right). \c
          The office chair has a stool in the front.",
-    narrative_tokens(T, Tokens),
+    text_tokens(T, Tokens),
     findall(W, member(token(W, _), Tokens), Words),
-    render_tokens(Words, T2),
+    words_text(Words, T2),
     assertion(T2 == T).
 
 test(other_spellings_parse_to_the_same_sentences,

@@ -5,7 +5,8 @@
    atom_concat(Dir, '/../kb/questions', Questions),
    atom_concat(Dir, '/../kb/history', History),
    atom_concat(Dir, '/../kb/tidy_grammar', Grammar),
-   use_module(Questions), use_module(History), use_module(Grammar).
+   atom_concat(Dir, '/../kb/words', Words),
+   use_module(Questions), use_module(History), use_module(Grammar), use_module(Words).
 :- use_module(library(plunit)).
 
 living_room(scene(living_room,
@@ -24,7 +25,7 @@ untidy(scene(untidy,
 %   stored scenes s1 (the living room) and s2 (untidy).
 answer(Text, Answer, Facts) :-
     living_room(S), untidy(U),
-    question_tokens(Text, Tokens),
+    text_words(Text, Tokens),
     parse_question(Tokens, question(Q)),
     answer_question(Q, S, [s1-S, s2-U], Words, Facts),
     words_text(Words, Answer).
@@ -32,7 +33,7 @@ answer(Text, Answer, Facts) :-
 :- begin_tests(questions).
 
 test(tokens) :-
-    question_tokens("Where's the Office Chair?", T),
+    text_words("Where's the Office Chair?", T),
     assertion(T == [where, is, the, office, chair]).
 
 test(where) :-
@@ -121,7 +122,7 @@ test(unknown_scene, throws(qsn3d_question(_))) :-
     answer("what changed between scenes s1 and s9", _, _).
 
 test(parse_stops_where_it_fails) :-
-    question_tokens("where the stool", T),
+    text_words("where the stool", T),
     parse_question(T, R),
     assertion(R == stopped([where], the)).
 

@@ -155,7 +155,3 @@ def query_all(goal: str, /, limit: int | None = None, **inputs: Any) -> list[dic
         query.close()
     return answers
 
-
-def janus_module() -> Any:
-    """The janus_swi module itself, for the few callers that need its types (Term, etc.)."""
-    return _engine()

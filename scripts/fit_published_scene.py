@@ -3,7 +3,7 @@
 The paper publishes, for scenes 1-12, only the qualitative facts its system derived; this
 script searches for object positions and facings (x, z and the facing angle of each object)
 from which the real rules of ``kb/model.pl`` derive exactly those facts, give or take the
-differences recorded in ``tests/test_published_model.py`` (``EXPECTED_DIFFERENCES``), for facts no
+differences recorded in ``tests/fixtures/published/expected-differences.json``, for facts no
 layout can give under the rules.  Every candidate is judged by Prolog itself through
 :mod:`kb.prolog`; the script re-implements none of the rules.
 
@@ -25,13 +25,11 @@ from __future__ import annotations
 
 import argparse
 import functools
-import importlib.util
 import json
 import math
 import random
 import re
 import sys
-import types
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,7 +38,7 @@ sys.path.insert(0, str(ROOT))
 from qsn3d.kb.prolog import query_once  # noqa: E402
 
 SCENES = ROOT / "scenes" / "published"
-TEST_FILE = ROOT / "tests" / "test_published_model.py"
+FIXTURES = ROOT / "tests" / "fixtures" / "published"
 
 PAPER_PREDICATES = (
     "is_categorized",
@@ -79,29 +77,34 @@ CLEARANCE = 0.05  # metres between footprints
 DEGREES_PER_METRE = 100.0  # how a margin in metres translates to facing angles
 
 
-@functools.cache
-def published_test() -> types.ModuleType:
-    """tests/test_published_model.py, loaded once: its fact normalisation, the published scenes and
-    the recorded exceptions are what this search must satisfy."""
-    spec = importlib.util.spec_from_file_location("_published_test", TEST_FILE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def normalise_fact(text: str) -> str:
-    """A published or derived fact as canonical text: no spaces, no full stop, quoted atoms."""
-    return published_test().normalise(text)
+    """A published or derived fact as canonical text, as ``~q`` writes it: no spaces, no full
+    stop, hyphenated atoms such as ``white-table`` quoted (tests/test_published_model.py reads
+    facts the same way, and checks every layout this script writes)."""
+    text = text.strip().removesuffix(".").replace(" ", "")
+    return re.sub(r"(?<![\w'])([a-z]\w*(?:-[a-z]\w*)+)(?![\w'])", r"'\1'", text)
 
 
+@functools.cache
 def published_scenes() -> dict[int, dict]:
     """The twelve published scenes by number, from the test fixtures."""
-    return published_test().PUBLISHED
+    scenes = {}
+    for name in ("published-home-scenes.json", "published-office-facts.json"):
+        for scene in json.loads((FIXTURES / name).read_text(encoding="utf-8"))["scenes"]:
+            scenes[scene["scene"]] = scene
+    return scenes
+
+
+@functools.cache
+def recorded() -> dict:
+    """The recorded differences, scene parameters and salient categories of the published scenes
+    (tests/fixtures/published/expected-differences.json, which the published-scene test reads too)."""
+    return json.loads((FIXTURES / "expected-differences.json").read_text(encoding="utf-8"))
 
 
 def expected_differences() -> dict[int, dict]:
-    """EXPECTED_DIFFERENCES of the published-scene test."""
-    return published_test().EXPECTED_DIFFERENCES
+    """The recorded differences between published and derived facts, by scene number."""
+    return {int(number): kinds for number, kinds in recorded()["differences"].items()}
 
 
 def target_facts(number: int) -> set[str]:
@@ -146,7 +149,7 @@ class Problem:
                 self.objects.append((match[1], match[2], sectors.get(match[1])))
         sizes = {**SIZES, **SCENE_SIZES.get(number, {})}
         self.sizes = [sizes[category] for _, category, _ in self.objects]
-        salient = published_test().SALIENT_CATEGORIES  # the published salient object's name -> category
+        salient = recorded()["salient_categories"]  # the published salient object's name -> category
         self.biggest = salient[published["salient_A"]]
         self.closest = salient[published["salient_B"]]
         self.params = None

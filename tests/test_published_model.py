@@ -4,7 +4,8 @@ The paper publishes only the qualitative facts of scenes 1-12 (Tables 2, 6-9); t
 ``scenes/published/`` are positions, sizes and facings chosen (with
 ``scripts/fit_published_scene.py``) so that ``kb/model.pl`` with its default parameters derives
 those facts.  Where the published facts are not something the rules can derive from any layout,
-the difference is recorded in EXPECTED_DIFFERENCES with its reason, and the tests assert that
+the difference is recorded, with its reason, in ``tests/fixtures/published/expected-differences.json``
+(EXPECTED_DIFFERENCES here, which the fitting script reads too), and the tests assert that
 the derived facts are the published ones minus the recorded ``missing`` plus the recorded
 ``extra`` facts, exactly.
 
@@ -41,52 +42,16 @@ PAPER_PREDICATES = [
     "location_wrt_close_object",
 ]
 
-# Published facts the rules do not derive ("missing") and derived facts the paper does not
-# publish ("extra"), per scene, each with why.  Facts are written as the paper writes them.
+# The recorded differences between published and derived facts ("missing": published, not derived;
+# "extra": derived, not published), per scene, each with why; the parameters a scene carries of its
+# own; and the category of each published salient object's name.  A data file, so that
+# scripts/fit_published_scene.py reads the same.
+RECORDED = json.loads((FIXTURES / "expected-differences.json").read_text(encoding="utf-8"))
 EXPECTED_DIFFERENCES: dict[int, dict[str, dict[str, str]]] = {
-    5: {
-        "missing": {
-            "is_categorized(object_2e, chair).": "Table 7 relates the armchair object itself to "
-            "the parent category; the model, like Table 2 (scenes 1 and 2), relates the "
-            "categories: is_categorized(armChair, chair)",
-        },
-        "extra": {
-            "is_categorized(armChair, chair).": "the same knowledge in Table 2's form",
-        },
-    },
-    6: {
-        "missing": {
-            "is_categorized(object_2w, chair).": "Table 7 relates the office chair object itself "
-            "to the parent category; the model, like Table 2 and Table 6, relates the "
-            "categories: is_categorized(officeChair, chair)",
-        },
-        "extra": {
-            "is_categorized(officeChair, chair).": "the same knowledge in Table 2's form",
-        },
-    },
-    11: {
-        "missing": {
-            "location_wrt_close_object(object_0h, object_1h, behind).": "the white table is "
-            "published as not oriented (is_oriented(no, object_0h, none)), so it has no front "
-            "and no intrinsic frame to be behind in; the rule is defined for oriented objects only",
-            "location_wrt_close_object(object_0h, object_2h, right).": "the same: a non-oriented "
-            "object has no intrinsic left or right",
-        },
-    },
+    int(number): kinds for number, kinds in RECORDED["differences"].items()
 }
-
-# Scenes that carry their own parameters (d_n is scene-specific in the paper): none needs to.
-SCENE_PARAMS: dict[int, dict[str, float]] = {}
-
-SALIENT_CATEGORIES = {
-    "an armchair": "armChair",
-    "an office chair": "officeChair",
-    "a stool": "stool",
-    "a rubbish bin": "rubbishBin",
-    "a white-table": "white-table",
-    "a wooden-chair": "wooden-chair",
-    "a white-chair": "white-chair",
-}
+SCENE_PARAMS: dict[int, dict[str, float]] = {int(n): p for n, p in RECORDED["scene_params"].items()}
+SALIENT_CATEGORIES: dict[str, str] = RECORDED["salient_categories"]
 
 FACTS_GOAL = (
     "qsn3d_model:scene_json_facts(Scene, [], _Facts),"
@@ -210,15 +175,28 @@ def test_layout_is_realistic(number: int) -> None:
             assert apart_x or apart_z, f"{a['id']} and {b['id']} overlap"
 
 
+SALIENCY_GOAL = (
+    "qsn3d_model:scene_json_facts(Scene, [], _Facts),"
+    "qsn3d_saliency:scene_index(_Facts, _Index),"
+    "qsn3d_saliency:most_salient(_Index, size, A),"
+    "qsn3d_saliency:most_salient(_Index, proximity, B),"
+    "findall(_K, qsn3d_saliency:object_property(_Index, _, saliency_key(size, _K-_)), SizeKeys),"
+    "findall(_K, qsn3d_saliency:object_property(_Index, _, saliency_key(proximity, _K-_)), RangeKeys)"
+)
+
+
 @pytest.mark.parametrize("number", NUMBERS)
 def test_salient_objects(number: int) -> None:
-    """Narrative A starts from the biggest object, narrative B from the closest."""
-    objects = layout(number)["objects"]
-    by_volume = sorted(objects, key=lambda o: -math.prod(o["size"]))
-    by_range = sorted(objects, key=lambda o: math.hypot(o["centre"][0], o["centre"][2]))
-    assert by_volume[0]["category"] == SALIENT_CATEGORIES[PUBLISHED[number]["salient_A"]]
-    assert math.prod(by_volume[0]["size"]) > math.prod(by_volume[1]["size"])
-    assert by_range[0]["category"] == SALIENT_CATEGORIES[PUBLISHED[number]["salient_B"]]
+    """The knowledge base's saliency starts narrative A from the published biggest object and
+    narrative B from the published closest, each without a tie (ties would go to the first)."""
+    scene = layout(number)
+    answer = query_once(SALIENCY_GOAL, Scene=scene)
+    assert answer is not None
+    category = {o["id"]: o["category"] for o in scene["objects"]}
+    assert category[answer["A"]] == SALIENT_CATEGORIES[PUBLISHED[number]["salient_A"]]
+    assert category[answer["B"]] == SALIENT_CATEGORIES[PUBLISHED[number]["salient_B"]]
+    for keys in (answer["SizeKeys"], answer["RangeKeys"]):
+        assert sorted(keys)[0] < sorted(keys)[1], "the most salient object is tied"
 
 
 def moved(scene: dict, index: int, coordinate: str, amount: float) -> dict:

@@ -76,7 +76,7 @@ def test_calls_from_several_threads() -> None:
 def test_only_the_bridge_imports_janus() -> None:
     importers = []
     for path in ROOT.glob("*/**/*.py"):
-        if ".venv" in path.parts or ".local" in path.parts:
+        if {".venv", ".local", "build"} & set(path.parts):  # build/: a wheel build's copies
             continue
         tree = ast.parse(path.read_text(), filename=str(path))
         for node in ast.walk(tree):

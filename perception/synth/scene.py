@@ -1,0 +1,139 @@
+"""A layout rendered as one organised Kinect frame: its furniture placed on the floor of a room with walls,
+ray-cast through the sensor model, with ground truth and per-pixel labels."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from qsn3d.perception.synth.colour import object_colour, room_colours, shaded
+from qsn3d.perception.synth.furniture import furniture_mesh
+from qsn3d.perception.synth.meshes import Mesh, box
+from qsn3d.perception.synth.poses import Camera, object_to_floor
+from qsn3d.perception.synth.raycast import camera_rays, ray_scene, raycast
+from qsn3d.perception.synth.sensor import HEIGHT, WIDTH, pixel_rays
+from qsn3d.perception.synth.truth import ground_truth
+
+DEFAULT_WALLS: tuple[dict[str, Any], ...] = (
+    {"side": "back", "distance": 4.2},
+    {"side": "left", "distance": 2.2},
+)
+WALL_HEIGHT = 2.6
+
+# Labels of the per-pixel ``labels`` array besides object indices.
+LABEL_FLOOR, LABEL_WALL, LABEL_NONE = -1, -2, -3
+
+
+@dataclass(frozen=True)
+class RenderedScene:
+    """A rendered frame and everything known about it."""
+
+    points: np.ndarray  # (480*640, 3) camera coordinates, NaN where the sensor has no return
+    objects: list[dict[str, Any]]  # ground truth, scene format, observer floor frame
+    labels: np.ndarray  # (480*640,) object index, or LABEL_FLOOR / LABEL_WALL / LABEL_NONE
+    camera: Camera
+    colours: np.ndarray | None = None  # (480*640, 3) uint8 RGB of the registered colour image, 0 where no return
+
+    @property
+    def camera_to_floor(self) -> np.ndarray:
+        return self.camera.camera_to_floor
+
+
+def _floor_and_walls(camera_height: float, walls: Sequence[Mapping[str, Any]]) -> tuple[Mesh, list[Mesh]]:
+    """The floor (top face at y = camera height) and vertical walls, built in the floor frame."""
+    x_min, x_max, z_max = -8.0, 8.0, 10.0
+    wall_centre_y = camera_height - WALL_HEIGHT / 2
+    wall_meshes = []
+    for wall in walls:
+        side, distance = wall["side"], float(wall["distance"])
+        if side == "back":
+            z_max = min(z_max, distance)
+            wall_meshes.append(box((16.0, WALL_HEIGHT, 0.05), (0.0, wall_centre_y, distance + 0.025)))
+        elif side in ("left", "right"):
+            sign = -1.0 if side == "left" else 1.0
+            wall_meshes.append(box((0.05, WALL_HEIGHT, 20.0), (sign * (distance + 0.025), wall_centre_y, 0.0)))
+            if side == "left":
+                x_min = max(x_min, -distance)
+            else:
+                x_max = min(x_max, distance)
+        else:
+            raise ValueError(f"unknown wall side {side!r}; expected 'back', 'left' or 'right'")
+    floor = box((x_max - x_min, 0.02, z_max + 2.0), ((x_max + x_min) / 2, camera_height + 0.01, z_max / 2 - 1.0))
+    return floor, wall_meshes
+
+
+def _walls_of(layout: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    walls = layout.get("walls", False)
+    if walls is True:
+        return list(DEFAULT_WALLS)
+    if walls is False or walls is None:
+        return []
+    return list(walls)
+
+
+def placed_objects(layout: Mapping[str, Any], camera: Camera) -> tuple[list[Mesh], list[dict[str, Any]]]:
+    """The layout's furniture meshes in the floor frame, and their ground truth."""
+    meshes: list[Mesh] = []
+    objects = []
+    for index, spec in enumerate(layout.get("objects", [])):
+        category = spec["category"]
+        x, z = float(spec["x"]), float(spec["z"])
+        yaw = float(spec.get("yaw_deg", 0.0))
+        local = furniture_mesh(category, int(spec.get("seed", index)))
+        objects.append(ground_truth(category, local, x, z, yaw, camera.height, index))
+        placed = Mesh(local)
+        placed.transform(object_to_floor(x, z, yaw, camera.height))
+        meshes.append(placed)
+    return meshes, objects
+
+
+def object_visibility(layout: Mapping[str, Any], step: int = 2) -> list[float]:
+    """For each object of a layout, the share of the pixels whose rays cross it that see it first: 1.0
+    when nothing stands in front of it, 0.0 when it is hidden or outside the image.  Noise-free geometry,
+    one ray every ``step`` pixels each way through the furniture alone (the floor and the walls bound the
+    room, so they hide no furniture); what the frame cuts off does not count as hidden."""
+    camera = Camera.from_layout(layout.get("camera"))
+    meshes, _ = placed_objects(layout, camera)
+    if not meshes:
+        return []
+    scene, lookup = ray_scene(meshes)
+    _, rays = camera_rays(pixel_rays().reshape(HEIGHT, WIDTH, 3)[::step, ::step].reshape(-1, 3), camera)
+    first = scene.cast_rays(rays)["geometry_ids"].numpy().astype(np.int64)
+    seen = np.bincount(lookup[np.minimum(first, len(lookup) - 1)] + 1, minlength=len(meshes) + 1)[1:]
+    crossings = scene.list_intersections(rays)
+    pairs = np.unique(crossings["ray_ids"].numpy().astype(np.int64) * len(lookup)
+                      + crossings["geometry_ids"].numpy().astype(np.int64))
+    crossed = np.bincount(lookup[pairs % len(lookup)], minlength=len(meshes))
+    return [round(float(a) / float(b), 4) if b else 0.0 for a, b in zip(seen, crossed, strict=True)]
+
+
+def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> RenderedScene:
+    """Render a layout as one organised 640×480 Kinect frame, with ground truth and pixel labels."""
+    camera = Camera.from_layout(layout.get("camera"))
+    floor, walls = _floor_and_walls(camera.height, _walls_of(layout))
+    meshes, objects = placed_objects(layout, camera)
+    points, mesh_index, cos_incidence = raycast([*meshes, floor, *walls], camera, np.random.default_rng(seed), noise)
+    n_objects = len(meshes)
+    labels = np.where(
+        mesh_index < 0,
+        LABEL_NONE,
+        np.where(mesh_index < n_objects, mesh_index, np.where(mesh_index == n_objects, LABEL_FLOOR, LABEL_WALL)),
+    )
+    labels = np.where(np.isfinite(points[:, 0]), labels, LABEL_NONE)
+    albedo = np.vstack([
+        *[object_colour(spec["category"], int(spec.get("seed", index)), spec.get("colour"))
+          for index, spec in enumerate(layout.get("objects", []))],
+        *room_colours(len(walls), seed),
+    ])
+    colours = shaded(albedo, mesh_index, cos_incidence, np.random.default_rng([seed, 0xC010]), noise)
+    colours[labels == LABEL_NONE] = 0
+    return RenderedScene(points=points, objects=objects, labels=labels, camera=camera, colours=colours)
+
+
+def render_layout(layout: Mapping[str, Any], seed: int) -> tuple[np.ndarray, list[dict[str, Any]]]:
+    """``(points, ground_truth_objects)``: an organised (480*640, 3) camera-frame cloud with NaN for
+    missing returns, and the scene-format ground truth in the observer floor frame."""
+    rendered = render_scene(layout, seed)
+    return rendered.points, rendered.objects

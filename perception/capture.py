@@ -66,7 +66,6 @@ __all__ = [
     "perceive_capture",
     "perceive_points",
     "read_capture",
-    "read_points",
     "scene_id_of",
     "timed",
 ]
@@ -159,11 +158,6 @@ def _sibling_intrinsics(path: Path) -> Path | None:
         if prefix and path.name.startswith(prefix) and (best is None or len(candidate.name) > len(best.name)):
             best = candidate
     return best
-
-
-def read_points(path: str | os.PathLike[str], options: dict[str, Any] | None = None) -> np.ndarray:
-    """The camera-frame points (N, 3) of a capture file (cloud, depth image or layout), NaN rows allowed."""
-    return read_capture(path, options)[0]
 
 
 def read_capture(path: str | os.PathLike[str], options: dict[str, Any] | None = None,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -11,8 +12,12 @@ from tests.support import ROOT
 
 
 def build_wheel(out: Path) -> Path:
+    """The wheel of a copy of the project (setuptools writes build/ and *.egg-info beside the sources)."""
+    source = out / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".git", ".venv", ".local", "build", "*.egg-info",
+                                                                  "__pycache__", "tests", "scenes", "docs"))
     done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-                           "-w", str(out), str(ROOT)], capture_output=True, text=True, timeout=300)
+                           "-w", str(out), str(source)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     (wheel,) = out.glob("qsn3d-*.whl")
     return wheel

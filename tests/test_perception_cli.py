@@ -82,13 +82,25 @@ def test_bench_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert set(result["total_ms"]) == {"min", "median", "max"}
 
 
-def test_evaluate_tiny(capsys: pytest.CaptureFixture[str]) -> None:
-    status, out, _ = run(capsys, "evaluate", "--scenes", "2", "--seed", "5", "--json")
+# A held-out seed: the model, its features, the clutter class and colour were chosen on seeds 1 and 5, and
+# the published figures are seeds 1, 2 and 3 (models/README.md); seed 7 was never looked at before this
+# floor was set. Its first 6 scenes (23 objects, all visible, about 9 s) measured: category 100 % (23 of
+# 23), facing sector 82.6 %, location 100 %, distance 95.7 %. The floors sit a little below, so that a
+# change that costs two or more objects (category) or a few facts fails.
+HELD_OUT_SEED = "7"
+FLOORS = {"category_accuracy": 0.90, "facing_sector_accuracy": 0.70, "location_agreement": 0.90,
+          "distance_agreement": 0.85}
+
+
+def test_evaluate_floor_on_a_held_out_seed(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "evaluate", "--scenes", "6", "--seed", HELD_OUT_SEED, "--json")
     assert status == 0
     result = json.loads(out)
-    assert result["scenes"] == 2 and 0.0 <= result["category_accuracy"] <= 1.0 and result["colour"] is True
-    assert result["objects"] + result["hidden_objects"] >= 4
-    status, out, _ = run(capsys, "evaluate", "--scenes", "1", "--seed", "5", "--json", "--no-colour")
+    assert result["scenes"] == 6 and result["colour"] is True and not result["failures"]
+    assert result["objects"] + result["hidden_objects"] == 23
+    below = {name: round(result[name], 3) for name, floor in FLOORS.items() if result[name] < floor}
+    assert not below, f"below the floor on seed {HELD_OUT_SEED}: {below} (floors {FLOORS})"
+    status, out, _ = run(capsys, "evaluate", "--scenes", "1", "--seed", HELD_OUT_SEED, "--json", "--no-colour")
     assert status == 0 and json.loads(out)["colour"] is False
 
 

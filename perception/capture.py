@@ -39,7 +39,7 @@ import os
 import time
 from collections.abc import Collection, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -81,7 +81,7 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "seed": 0,  # layouts: the rendering seed; and the RANSAC seed of the segmentation
     "threshold": None,  # overrides the model's rejection threshold
     "max_points": DEFAULT_MAX_POINTS,
-    "segment": None,  # keyword arguments for perception.pipeline.segment
+    "segment": None,  # a perception.pipeline.SegmentSettings (None: its defaults; background_facing below wins)
     # Only a back found (section 4.3, "oriented towards the background"): "plane" faces along the back's
     # normal away from the observer (back, back_left or back_right), "paper" straight away ([0, 0, 1]).
     "background_facing": "plane",
@@ -243,12 +243,12 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     the category of each cluster. An object of a category in ``non_oriented`` (categories without a
     front; :mod:`server.capture` passes the knowledge base's) gets no facing when the option
     ``orientation_by_category`` is on."""
-    from qsn3d.perception.pipeline import perceived_object, segment
+    from qsn3d.perception.pipeline import SegmentSettings, perceived_object, segment
 
     options = {**DEFAULT_OPTIONS, **(options or {})}
     timings: dict[str, float] = {}
-    segment_options = {"background_facing": options["background_facing"], **(options["segment"] or {})}
-    segmentation = segment(points, seed=int(options["seed"]), colours=colours, **segment_options)
+    settings = replace(options["segment"] or SegmentSettings(), background_facing=options["background_facing"])
+    segmentation = segment(points, settings, seed=int(options["seed"]), colours=colours)
     classifier = load_model(model)  # after the segmentation: bad input fails before a model is loaded
     timings.update({stage: value for stage, value in segmentation.timings.items() if stage != "total"})
     threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])

@@ -166,21 +166,28 @@ def refit_plane(
     return np.append(normals[0], offsets[0])
 
 
+@dataclass(frozen=True)
+class RansacSettings:
+    """How :func:`ransac_plane` searches: what counts as an inlier, and how many hypotheses it draws and scores."""
+
+    threshold: float = 0.02  # metres: a point within this distance of the plane is an inlier ...
+    noise_sigmas: float = 0.0  # ... or within this many standard deviations of the depth noise, if larger
+    n_hypotheses: int = 200  # candidate planes drawn from minimal samples
+    score_size: int = 1024  # candidates are scored on at most this many points
+    draw_size: int = 4096  # minimal samples are drawn from at most this many points
+    local_cell: float = 0.6  # metres: half of the samples are local, within cubes of this side
+    refine_iterations: int = 2  # least-squares refits of the best candidate on all the points
+
+
 def ransac_plane(
     points: np.ndarray,
     rng: np.random.Generator,
+    settings: RansacSettings | None = None,
     *,
-    threshold: float = 0.02,
-    noise_sigmas: float = 0.0,
     constraint: PlaneConstraint = "free",
     axis: np.ndarray | None = None,
     max_angle_deg: float = 90.0,
     offset_range: tuple[float, float] | None = None,
-    n_hypotheses: int = 200,
-    score_size: int = 1024,
-    draw_size: int = 4096,
-    local_cell: float = 0.6,
-    refine_iterations: int = 2,
 ) -> PlaneFit | None:
     """Best plane through ``points`` (N,3) by seeded RANSAC, or None if none can be formed.
 
@@ -188,19 +195,24 @@ def ransac_plane(
     oriented towards the camera side), ``"across"`` within ``max_angle_deg`` of perpendicular to
     ``axis`` (a near-vertical plane when ``axis`` is up), ``"perpendicular"`` exactly perpendicular to
     ``axis`` (a vertical plane), ``"parallel"`` to ``axis`` (a horizontal plane).  A point is an inlier within
-    ``threshold``, or within ``noise_sigmas`` standard deviations of the depth noise if larger.
-    ``offset_range`` bounds the camera's distance to the plane (``d``).  Hypotheses are drawn from at most
-    ``draw_size`` points (half of them local: within ``local_cell`` cubes), scored on at most
-    ``score_size``, and the best is refined on all of ``points``.
+    ``settings.threshold``, or within ``settings.noise_sigmas`` standard deviations of the depth noise if
+    larger.  ``offset_range`` bounds the camera's distance to the plane (``d``).  Hypotheses are drawn from at
+    most ``settings.draw_size`` points (half of them local: within ``settings.local_cell`` cubes), scored on at
+    most ``settings.score_size``, and the best is refined on all of ``points``.
     """
     if len(points) < 3:
         return None
+    settings = settings or RansacSettings()
+    threshold, noise_sigmas = settings.threshold, settings.noise_sigmas
     if constraint != "free":
         if axis is None:
             raise ValueError(f"plane constraint {constraint!r} needs an axis")
         axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    draw_size, score_size = settings.draw_size, settings.score_size
     drawn = points if len(points) <= draw_size else points[rng.integers(0, len(points), draw_size)]
-    normals, offsets = _hypotheses(drawn, rng, n_hypotheses, constraint, axis, max_angle_deg, local_cell=local_cell)
+    normals, offsets = _hypotheses(
+        drawn, rng, settings.n_hypotheses, constraint, axis, max_angle_deg, local_cell=settings.local_cell
+    )
     if offset_range is not None:
         keep = (offsets >= offset_range[0]) & (offsets <= offset_range[1])
         normals, offsets = normals[keep], offsets[keep]
@@ -227,7 +239,7 @@ def ransac_plane(
         return distances < noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
 
     inliers = inliers_of(plane)
-    for _ in range(refine_iterations):
+    for _ in range(settings.refine_iterations):
         plane = refit_plane(points[inliers], plane, constraint, axis, max_angle_deg)
         inliers = inliers_of(plane)
     return PlaneFit(plane=plane, inliers=inliers)
@@ -301,32 +313,43 @@ def _centre_of_view(points: np.ndarray, plane: np.ndarray, viewing: np.ndarray) 
     return np.cos(middle) * forward + np.sin(middle) * right
 
 
+@dataclass(frozen=True)
+class FloorSettings:
+    """What :func:`find_floor` takes for the floor, and how it searches."""
+
+    threshold: float = 0.02  # metres: the plain inlier band of the plane search
+    noise_sigmas: float = 2.5  # the floor mask's band, widened by this many standard deviations of depth noise
+    up_prior: tuple[float, float, float] = (0.0, -1.0, 0.0)  # the expected floor normal, camera frame (−y)
+    max_tilt_deg: float = 60.0  # how far the floor normal may be from up_prior
+    max_candidates: int = 5  # roughly horizontal planes looked at (twice as many of any orientation)
+    min_fraction: float = 0.02  # of the sampled points, at least, on the floor
+    min_extent: float = 0.8  # metres: the floor's footprint, both ways, at least
+    max_below_fraction: float = 0.1  # of the sampled points, at most, below the floor
+    camera_height_range: tuple[float, float] = (0.1, 3.0)  # metres: the camera's height above the floor
+    sample_size: int = 4096  # planes are searched for on a random sample of this many points
+    max_pitch_deg: float = 70.0  # any-orientation fallback: how far below the floor's plane the camera may look
+
+
 def _any_orientation_floor(
-    sample: np.ndarray,
-    rng: np.random.Generator,
-    threshold: float,
-    min_count: int,
-    min_extent: float,
-    max_below_fraction: float,
-    camera_height_range: tuple[float, float],
-    max_candidates: int,
-    max_pitch_deg: float = 70.0,
+    sample: np.ndarray, rng: np.random.Generator, settings: FloorSettings, min_count: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The floor of a cloud in an unknown frame, as ``(plane, on_plane, viewing direction)``, or None.
 
     Large planes of any orientation are found one after another.  The floor is the largest (most points
-    in its band) of those with a footprint of ``min_extent`` metres both ways, the camera
-    ``camera_height_range`` above it and (almost) nothing beyond it, that the camera looks down at rather
-    than up at (the viewing direction — the points' mean direction — points into it) but not head-on
-    (the viewing direction at most ``max_pitch_deg`` below the plane: a wall facing the camera is not a
-    floor)."""
+    in its band, at least ``min_count``) of those with a footprint of ``settings.min_extent`` metres both
+    ways, the camera ``settings.camera_height_range`` above it and (almost) nothing beyond it, that the
+    camera looks down at rather than up at (the viewing direction — the points' mean direction — points
+    into it) but not head-on (the viewing direction at most ``settings.max_pitch_deg`` below the plane: a
+    wall facing the camera is not a floor)."""
+    threshold, camera_height_range = settings.threshold, settings.camera_height_range
     viewing = viewing_direction(sample)
     remaining = np.ones(len(sample), dtype=bool)
     usable: list[tuple[np.ndarray, np.ndarray]] = []
-    for _ in range(2 * max_candidates):
+    search = RansacSettings(threshold=threshold)
+    for _ in range(2 * settings.max_candidates):
         if remaining.sum() < min_count:
             break
-        fit = ransac_plane(sample[remaining], rng, threshold=threshold, offset_range=camera_height_range)
+        fit = ransac_plane(sample[remaining], rng, search, offset_range=camera_height_range)
         if fit is None or fit.count < min_count:
             break
         plane = fit.plane
@@ -336,9 +359,9 @@ def _any_orientation_floor(
         looking_down = -(viewing @ plane[:3])
         if (
             on_plane.sum() >= min_count
-            and np.mean(distances < -2 * threshold) <= max_below_fraction
-            and np.sin(np.radians(max_pitch_deg)) >= looking_down > 0.0
-            and min(_principal_extents(sample[on_plane], plane[:3])) >= min_extent
+            and np.mean(distances < -2 * threshold) <= settings.max_below_fraction
+            and np.sin(np.radians(settings.max_pitch_deg)) >= looking_down > 0.0
+            and min(_principal_extents(sample[on_plane], plane[:3])) >= settings.min_extent
         ):
             usable.append((plane, on_plane))
     if not usable:
@@ -362,22 +385,9 @@ class Floor:
         return points_camera @ self.plane[:3] + self.plane[3]
 
 
-def find_floor(
-    points: np.ndarray,
-    *,
-    threshold: float = 0.02,
-    noise_sigmas: float = 2.5,
-    up_prior: tuple[float, float, float] = (0.0, -1.0, 0.0),
-    max_tilt_deg: float = 60.0,
-    max_candidates: int = 5,
-    min_fraction: float = 0.02,
-    min_extent: float = 0.8,
-    max_below_fraction: float = 0.1,
-    camera_height_range: tuple[float, float] = (0.1, 3.0),
-    seed: int = 0,
-    sample_size: int = 4096,
-) -> Floor:
-    """The floor of a camera-frame cloud (N,3); NaN rows are allowed and never floor.
+def find_floor(points: np.ndarray, settings: FloorSettings | None = None, *, seed: int = 0) -> Floor:
+    """The floor of a camera-frame cloud (N,3); NaN rows are allowed and never floor.  ``seed`` seeds the
+    sampling and RANSAC; the names below are fields of ``settings`` (:class:`FloorSettings`).
 
     Roughly horizontal planes — normal, oriented towards the camera, within ``max_tilt_deg`` of
     ``up_prior`` (camera −y: pitch up to ~45° with roll up to ~20°, while walls and ceilings stay
@@ -394,6 +404,9 @@ def find_floor(
 
     Raises EmptyCloudError when no point is finite, NoFloorError when no plane qualifies.
     """
+    settings = settings or FloorSettings()
+    threshold, noise_sigmas, max_tilt_deg = settings.threshold, settings.noise_sigmas, settings.max_tilt_deg
+    camera_height_range = settings.camera_height_range
     points = np.asarray(points, dtype=float)
     finite = finite_rows(points)
     all_finite = bool(finite.all())
@@ -401,19 +414,19 @@ def find_floor(
     if len(valid) == 0:
         raise EmptyCloudError("the point cloud has no finite points (it is empty or all NaN)")
     rng = np.random.default_rng(seed)
-    up = np.asarray(up_prior, dtype=float) / np.linalg.norm(up_prior)
-    sample = _sample(valid, sample_size, rng)
+    up = np.asarray(settings.up_prior, dtype=float) / np.linalg.norm(settings.up_prior)
+    sample = _sample(valid, settings.sample_size, rng)
     sample_ranges = ranges_of(sample)
-    min_count = max(30, int(min_fraction * len(sample)))
+    min_count = max(30, int(settings.min_fraction * len(sample)))
     remaining = np.ones(len(sample), dtype=bool)
     candidates: list[tuple[np.ndarray, np.ndarray, float]] = []
-    for _ in range(max_candidates):
+    for _ in range(settings.max_candidates):
         if remaining.sum() < min_count:
             break
         fit = ransac_plane(
             sample[remaining],
             rng,
-            threshold=threshold,
+            RansacSettings(threshold=threshold),
             constraint="cone",
             axis=up,
             max_angle_deg=max_tilt_deg,
@@ -431,17 +444,15 @@ def find_floor(
         (plane, on_plane)
         for plane, on_plane, below in candidates
         if on_plane.sum() >= min_count
-        and below <= max_below_fraction
+        and below <= settings.max_below_fraction
         and camera_height_range[0] <= plane[3] <= camera_height_range[1]
-        and min(_principal_extents(sample[on_plane], plane[:3])) >= min_extent
+        and min(_principal_extents(sample[on_plane], plane[:3])) >= settings.min_extent
     ]
     viewing = None
     if not usable:
         # The cloud may not be in the optical frame (SUN RGB-D's upright frame has z up): any large plane
         # with the camera above it and (almost) nothing beyond it can be the floor.
-        found = _any_orientation_floor(
-            sample, rng, threshold, min_count, min_extent, max_below_fraction, camera_height_range, max_candidates
-        )
+        found = _any_orientation_floor(sample, rng, settings, min_count)
         if found is not None:
             usable, viewing = [found[:2]], found[2]
     if not usable:
@@ -481,29 +492,37 @@ class Walls:
     mask: np.ndarray  # (N,) bool: wall points and everything behind a wall
 
 
+@dataclass(frozen=True)
+class WallSettings:
+    """What :func:`find_walls` takes for a wall, and how it searches."""
+
+    threshold: float = 0.03  # metres: the plain inlier band of the plane search
+    noise_sigmas: float = 2.5  # the wall's band (and what is behind it), widened by this many noise deviations
+    max_walls: int = 4  # walls found, at most
+    max_attempts: int = 8  # vertical planes looked at, at most
+    min_length: float = 1.2  # metres along the floor: a long wall ...
+    min_coverage: float = 0.9  # ... with this share of its length occupied in 10 cm bins
+    min_fraction: float = 0.02  # of the cloud, at least, on a wall
+    min_points: int = 300  # points, at least, on a wall
+    min_top: float = 0.5  # metres: a wall reaches this high above the floor (or the top of what was seen)
+    tall_top: float = 1.3  # metres: a narrower wall rises above this, taller than the furniture
+    max_behind: float = 0.05  # of the wall's own points, at most, behind it
+    end_margin: float = 0.25  # metres: the masked extent is lengthened by this at each end
+    top_of_view_deg: float | None = None  # elevation of the image's top row above the optical axis, if known
+    view_margin_deg: float = 1.0  # a wall's points within this of the top row rise out of the view
+    sample_size: int = 4096  # planes are searched for on a random sample of this many points
+
+
 def find_walls(
     points_floor: np.ndarray,
     camera_height: float,
+    settings: WallSettings | None = None,
     *,
-    threshold: float = 0.03,
-    noise_sigmas: float = 2.5,
-    max_walls: int = 4,
-    max_attempts: int = 8,
-    min_length: float = 1.2,
-    min_coverage: float = 0.9,
-    min_fraction: float = 0.02,
-    min_points: int = 300,
-    min_top: float = 0.5,
-    tall_top: float = 1.3,
-    max_behind: float = 0.05,
-    end_margin: float = 0.25,
     camera_to_floor: np.ndarray | None = None,
-    top_of_view_deg: float | None = None,
-    view_margin_deg: float = 1.0,
     seed: int = 0,
-    sample_size: int = 4096,
 ) -> Walls:
-    """Walls among observer-floor-frame points (N,3) that are not floor: large vertical planes.
+    """Walls among observer-floor-frame points (N,3) that are not floor: large vertical planes.  ``seed``
+    seeds the sampling and RANSAC; the names below are fields of ``settings`` (:class:`WallSettings`).
 
     A wall has at least ``min_points`` points and ``min_fraction`` of the cloud.  It spans ``min_length``
     metres along the floor with ``min_coverage`` of that span occupied in 10 cm bins (a row of chair
@@ -516,6 +535,9 @@ def find_walls(
     behind it.  Its points and what is behind it within its extent, lengthened by ``end_margin`` at each
     end, are masked (behind a wall there can only be noise).
     """
+    settings = settings or WallSettings()
+    threshold, noise_sigmas, min_points = settings.threshold, settings.noise_sigmas, settings.min_points
+    top_of_view_deg = settings.top_of_view_deg
     points_floor = np.asarray(points_floor, dtype=float)
     rng = np.random.default_rng(seed)
     walls: list[tuple[np.ndarray, float, float]] = []  # plane and its extent along the floor
@@ -524,15 +546,16 @@ def find_walls(
     if n < min_points:
         return Walls([], mask)
     up = np.array([0.0, -1.0, 0.0])
-    sample = _sample(points_floor, sample_size, rng)
+    sample = _sample(points_floor, settings.sample_size, rng)
     sample_ranges = ranges_of(sample)
     sample_heights = camera_height - sample[:, 1]
     top_seen = float(percentile(sample_heights, 99))
     if camera_to_floor is not None and top_of_view_deg is not None:
         camera_points = sample @ camera_to_floor[:3, :3]  # floor → camera (the inverse rotation)
         elevation = np.degrees(np.arctan2(-camera_points[:, 1], camera_points[:, 2]))  # above the optical axis
-    min_count = max(20, int(min_fraction * len(sample)), int(min_points * len(sample) / n))
+    min_count = max(20, int(settings.min_fraction * len(sample)), int(min_points * len(sample) / n))
     remaining = np.ones(len(sample), dtype=bool)
+    search = RansacSettings(threshold=threshold, n_hypotheses=150, score_size=768)
 
     def behind_wall(
         points: np.ndarray, ranges: np.ndarray, plane: np.ndarray, low: float, high: float, beyond: bool = False
@@ -544,18 +567,11 @@ def find_walls(
         band = noise_thresholds(ranges, plane[3], threshold, noise_sigmas)
         return within & (points @ plane[:3] + plane[3] < (-band if beyond else band))
 
-    for _ in range(max_attempts):
-        if remaining.sum() < min_count or len(walls) == max_walls:
+    for _ in range(settings.max_attempts):
+        if remaining.sum() < min_count or len(walls) == settings.max_walls:
             break
-        fit = ransac_plane(  # plain threshold: bands widened for far planes would favour planes through clutter
-            sample[remaining],
-            rng,
-            threshold=threshold,
-            constraint="perpendicular",
-            axis=up,
-            n_hypotheses=150,
-            score_size=768,
-        )
+        # The plain threshold: bands widened for far planes would favour planes through clutter.
+        fit = ransac_plane(sample[remaining], rng, search, constraint="perpendicular", axis=up)
         if fit is None or fit.count < min_count:
             break
         plane = fit.plane
@@ -566,19 +582,19 @@ def find_walls(
         n_bins = max(1, int(np.ceil((high - low) / 0.1)))
         occupied = np.unique(np.clip(((along - low) / 0.1).astype(int), 0, n_bins - 1))
         foot, top = percentile(sample_heights[members], [5, 95])
-        long_wall = high - low >= min_length and len(occupied) / n_bins >= min_coverage
+        long_wall = high - low >= settings.min_length and len(occupied) / n_bins >= settings.min_coverage
         # Narrower: taller than furniture, or from the floor up out of the view.
         out_of_view = (
             camera_to_floor is not None
             and top_of_view_deg is not None
-            and float(percentile(elevation[members], 99)) >= top_of_view_deg - view_margin_deg
+            and float(percentile(elevation[members], 99)) >= top_of_view_deg - settings.view_margin_deg
         )
-        tall_wall = high - low >= 0.3 and (top >= tall_top or (foot <= 0.1 and out_of_view))
-        if not ((long_wall or tall_wall) and (top >= min_top or top >= top_seen - 0.1)):
+        tall_wall = high - low >= 0.3 and (top >= settings.tall_top or (foot <= 0.1 and out_of_view))
+        if not ((long_wall or tall_wall) and (top >= settings.min_top or top >= top_seen - 0.1)):
             continue
-        if behind_wall(sample, sample_ranges, plane, low, high, beyond=True).sum() > max_behind * len(members):
+        if behind_wall(sample, sample_ranges, plane, low, high, beyond=True).sum() > settings.max_behind * len(members):
             continue
-        walls.append((plane, float(low) - end_margin, float(high) + end_margin))
+        walls.append((plane, float(low) - settings.end_margin, float(high) + settings.end_margin))
         remaining &= ~behind_wall(sample, sample_ranges, plane, low, high)
     ranges = ranges_of(points_floor)
     for plane, low, high in walls:

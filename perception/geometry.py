@@ -43,7 +43,7 @@ from typing import Literal
 
 import numpy as np
 from qsn3d.perception.clusters import cell_keys
-from qsn3d.perception.floor import DEPTH_NOISE_PER_M2, ransac_plane
+from qsn3d.perception.floor import DEPTH_NOISE_PER_M2, RansacSettings, ransac_plane
 from qsn3d.perception.numeric import cross3, percentile, percentile_columns, ranges_of
 from scipy.spatial import ConvexHull, QhullError
 
@@ -128,21 +128,27 @@ def _spread(xz: np.ndarray) -> tuple[float, float]:
     return float(high[0] - low[0]), float(high[1] - low[1])
 
 
+@dataclass(frozen=True)
+class SeatSettings:
+    """What :func:`find_seats` takes for a seat: a horizontal surface at sitting height or above."""
+
+    min_height: float = 0.33  # metres above the floor: sitting height (a stool's rungs are lower)
+    max_height: float = 0.9  # metres above the floor, at most
+    threshold: float = 0.015  # metres: the plain inlier band about a candidate height
+    noise_sigmas: float = 2.5  # the band, widened by this many standard deviations of depth noise
+    min_extent: float = 0.15  # metres: the seat's spread on the floor, both ways, at least
+    min_points: int = 25  # points, at least, on a seat (and in a histogram peak)
+    cell: float = 0.03  # metres: the floor grid whose columns tell horizontal from vertical surfaces
+    clearance: float = 0.08  # metres above and below a seat's points that stay (almost) empty
+    bin_size: float = 0.005  # metres: the height histogram's bins
+    max_peaks: int = 8  # histogram peaks tried, highest first
+
+
 def find_seats(
     points: np.ndarray,
     heights: np.ndarray,
     camera_height: float,
-    *,
-    min_height: float = 0.33,
-    max_height: float = 0.9,
-    threshold: float = 0.015,
-    noise_sigmas: float = 2.5,
-    min_extent: float = 0.15,
-    min_points: int = 25,
-    cell: float = 0.03,
-    clearance: float = 0.08,
-    bin_size: float = 0.005,
-    max_peaks: int = 8,
+    settings: SeatSettings | None = None,
 ) -> list[Seat]:
     """Seat candidates, lowest first: horizontal planes between ``min_height`` and ``max_height`` above
     the floor (sitting height and up: the rungs of a stool are lower) whose points span at least
@@ -155,18 +161,21 @@ def find_seats(
     Like a RANSAC plane, the plane may be in pieces: the tops of two armrests, when the cushion between
     them is hidden, are a horizontal plane in front of the back too.
     """
+    settings = settings or SeatSettings()
+    min_height, max_height, threshold = settings.min_height, settings.max_height, settings.threshold
+    min_points = settings.min_points
     band = (heights >= min_height - threshold) & (heights <= max_height + threshold)
     if band.sum() < min_points:
         return []
-    edges = np.arange(min_height - threshold, max_height + threshold + bin_size, bin_size)
+    edges = np.arange(min_height - threshold, max_height + threshold + settings.bin_size, settings.bin_size)
     counts = np.histogram(heights[band], bins=edges)[0].astype(float)
-    width = max(1, int(round(2 * threshold / bin_size)))
+    width = max(1, int(round(2 * threshold / settings.bin_size)))
     smoothed = np.convolve(counts, np.ones(width), mode="same")
     is_peak = (smoothed >= np.roll(smoothed, 1)) & (smoothed > np.roll(smoothed, -1)) & (smoothed >= min_points)
     peaks = np.flatnonzero(is_peak)
-    peaks = peaks[np.argsort(-smoothed[peaks], kind="stable")][:max_peaks]
-    noise = noise_sigmas * DEPTH_NOISE_PER_M2 * ranges_of(points)  # × distance of the plane from the camera
-    keys, _ = cell_keys(points * np.array([1.0, 0.0, 1.0]), cell)
+    peaks = peaks[np.argsort(-smoothed[peaks], kind="stable")][:settings.max_peaks]
+    noise = settings.noise_sigmas * DEPTH_NOISE_PER_M2 * ranges_of(points)  # × the plane's distance from the camera
+    keys, _ = cell_keys(points * np.array([1.0, 0.0, 1.0]), settings.cell)
     columns = np.unique(keys, return_inverse=True)[1].ravel()
     n_columns = int(columns.max()) + 1
     seats: list[Seat] = []
@@ -174,18 +183,19 @@ def find_seats(
         height = float((edges[peak] + edges[peak + 1]) / 2)
         if not min_height <= height <= max_height:
             continue
-        nearby = np.flatnonzero(np.abs(heights - height) < threshold + clearance + noise.max() * camera_height)
+        reach = threshold + settings.clearance + noise.max() * camera_height
+        nearby = np.flatnonzero(np.abs(heights - height) < reach)
         offsets = np.abs(heights[nearby] - height)
         tolerance = np.maximum(threshold, noise[nearby] * (camera_height - height))
         inliers = offsets < tolerance
-        near = ~inliers & (offsets < tolerance + clearance)
+        near = ~inliers & (offsets < tolerance + settings.clearance)
         inside = np.bincount(columns[nearby[inliers]], minlength=n_columns)
         around = np.bincount(columns[nearby[near]], minlength=n_columns)
         horizontal = (inside > 0) & (around <= 0.5 * inside)
         members = nearby[inliers & horizontal[columns[nearby]]]
         if len(members) < min_points:
             continue
-        if min(_spread(points[members][:, [0, 2]])) < min_extent:
+        if min(_spread(points[members][:, [0, 2]])) < settings.min_extent:
             continue
         surface = np.zeros(len(points), dtype=bool)
         surface[members] = True
@@ -241,29 +251,35 @@ def _surface_coverage(points: np.ndarray, heights: np.ndarray, plane: np.ndarray
     return len(np.unique(column * n_up + row)) / (n_across * n_up)
 
 
+@dataclass(frozen=True)
+class BackSettings:
+    """What :func:`find_back` takes for a back: a near-vertical plane rising above the seat to the top."""
+
+    min_bottom: float = 0.3  # metres above the floor: where a back begins when there is no seat
+    max_tilt_deg: float = 25.0  # how far from vertical a back may recline
+    threshold: float = 0.015  # metres: the plain inlier band of the plane search ...
+    noise_sigmas: float = 2.5  # ... or this many standard deviations of depth noise, if larger
+    local_cell: float = 0.15  # metres: RANSAC's local samples are drawn within cubes of this side
+    max_planes: int = 3  # near-vertical planes tried
+    min_points: int = 25  # points, at least, on a back
+    min_width: float = 0.25  # metres: a back's width, at least ...
+    min_coverage: float = 0.7  # ... with this share of it covered in strips ...
+    coverage_cell: float = 0.03  # ... of this width (metres)
+    min_top_span: float = 0.6  # the share of its width that its top quarter spans, at least
+    min_tall: float = 0.15  # metres: a back's height, at least
+    min_rise: float = 0.15  # metres: how far a back rises above the seat, at least
+    top_margin: float = 0.12  # metres: a back reaches within this of the object's top
+    flatness: float = 0.012  # metres: the sagitta, at most, of a parabola across the back
+    min_solid: float = 0.75  # without a seat: the share of a back's extent covered in squares ...
+    solid_cell: float = 0.04  # ... of this side (metres)
+
+
 def find_back(
     points: np.ndarray,
     heights: np.ndarray,
     seat: Seat | None,
     rng: np.random.Generator,
-    *,
-    min_bottom: float = 0.3,
-    max_tilt_deg: float = 25.0,
-    threshold: float = 0.015,
-    noise_sigmas: float = 2.5,
-    min_width: float = 0.25,
-    min_coverage: float = 0.7,
-    coverage_cell: float = 0.03,
-    min_solid: float = 0.75,
-    min_top_span: float = 0.6,
-    local_cell: float = 0.15,
-    solid_cell: float = 0.04,
-    min_tall: float = 0.15,
-    min_rise: float = 0.15,
-    top_margin: float = 0.12,
-    flatness: float = 0.012,
-    min_points: int = 25,
-    max_planes: int = 3,
+    settings: BackSettings | None = None,
 ) -> Back | None:
     """The back: a near-vertical plane above the seat (above ``min_bottom`` when there is no seat).
 
@@ -276,48 +292,45 @@ def find_back(
     a seat, the back must be a surface (``min_solid`` of its extent covered in ``solid_cell`` squares),
     not the frame of a stool's legs under the edge of its seat.
     """
+    settings = settings or BackSettings()
+    min_rise, min_points = settings.min_rise, settings.min_points
     top = float(percentile(heights, 99.5)) if len(heights) else 0.0
     if seat is not None and top < seat.height + min_rise:
         return None  # nothing rises above the seat: a stool, a table
-    bottom = min(seat.height + 0.05, top - 0.3) if seat is not None else min_bottom
+    bottom = min(seat.height + 0.05, top - 0.3) if seat is not None else settings.min_bottom
     candidates = np.flatnonzero(heights > bottom)
     backs: list[tuple[float, int, Back]] = []  # (top, size, back): the back is the one reaching highest
-    for _ in range(max_planes):
+    search = RansacSettings(threshold=settings.threshold, noise_sigmas=settings.noise_sigmas, n_hypotheses=150,
+                            local_cell=settings.local_cell)
+    for _ in range(settings.max_planes):
         if len(candidates) < min_points:
             break
-        fit = ransac_plane(
-            points[candidates],
-            rng,
-            threshold=threshold,
-            noise_sigmas=noise_sigmas,
-            constraint="across",
-            axis=UP,
-            max_angle_deg=max_tilt_deg,
-            n_hypotheses=150,
-            local_cell=local_cell,
-        )
+        fit = ransac_plane(points[candidates], rng, search, constraint="across", axis=UP,
+                           max_angle_deg=settings.max_tilt_deg)
         if fit is None or fit.count < min_points:
             break
         members = candidates[fit.inliers]
         candidates = candidates[~fit.inliers]
         plane_points = points[members]
         low, high = percentile(heights[members], [5, 95])
-        width, coverage = _lateral_coverage(plane_points, fit.plane, coverage_cell)
+        width, coverage = _lateral_coverage(plane_points, fit.plane, settings.coverage_cell)
         if not (
-            width >= min_width
-            and coverage >= min_coverage
-            and high - low >= min_tall
-            and high >= top - top_margin
-            and _is_flat(plane_points, fit.plane, flatness)
+            width >= settings.min_width
+            and coverage >= settings.min_coverage
+            and high - low >= settings.min_tall
+            and high >= top - settings.top_margin
+            and _is_flat(plane_points, fit.plane, settings.flatness)
         ):
             continue
         if seat is not None and high < seat.height + min_rise:
             continue
         upper = heights[members] >= high - 0.25 * (high - low)
-        top_width = _lateral_coverage(plane_points[upper], fit.plane, coverage_cell)[0] if upper.sum() >= 5 else 0.0
-        if top_width < min_top_span * width:
+        top_width = (_lateral_coverage(plane_points[upper], fit.plane, settings.coverage_cell)[0]
+                     if upper.sum() >= 5 else 0.0)
+        if top_width < settings.min_top_span * width:
             continue  # its top is narrow: the side of a back flush with the side of an armrest
-        if seat is None and _surface_coverage(plane_points, heights[members], fit.plane, solid_cell) < min_solid:
+        if seat is None and (_surface_coverage(plane_points, heights[members], fit.plane, settings.solid_cell)
+                             < settings.min_solid):
             continue
         inliers = np.zeros(len(points), dtype=bool)
         inliers[members] = True
@@ -329,29 +342,36 @@ def find_back(
     return max(backs, key=lambda candidate: candidate[:2])[2]  # an armrest's side is lower than the back
 
 
+@dataclass(frozen=True)
+class EdgeOnBackSettings:
+    """What :func:`back_seen_edge_on` takes for a back seen edge-on, from the side."""
+
+    upper_fraction: float = 0.4  # the top share of what rises above the seat (above any armrests)
+    min_rise: float = 0.15  # metres: how far the object rises above the seat, at least
+    min_points: int = 20  # points, at least, in that upper part
+    min_offset: float = 0.08  # metres: how far the upper part stands from the seat's centre, at least
+
+
 def back_seen_edge_on(
     points: np.ndarray,
     heights: np.ndarray,
     seat: Seat,
-    *,
-    upper_fraction: float = 0.4,
-    min_rise: float = 0.15,
-    min_points: int = 20,
-    min_offset: float = 0.08,
+    settings: EdgeOnBackSettings | None = None,
 ) -> Back | None:
     """A back seen nearly edge-on, from the side: its face is too oblique to return points, so no plane
     fits, yet something rises above one end of the seat.  The back is the vertical plane through that
     upper part (the top ``upper_fraction`` of what rises above the seat: above any armrests), square
     to the side of the seat's minimum-area rectangle that faces it."""
+    settings = settings or EdgeOnBackSettings()
     top = float(percentile(heights, 99.5))
-    if top < seat.height + min_rise:
+    if top < seat.height + settings.min_rise:
         return None
-    upper = heights > top - upper_fraction * (top - seat.height)
-    if upper.sum() < min_points:
+    upper = heights > top - settings.upper_fraction * (top - seat.height)
+    if upper.sum() < settings.min_points:
         return None
     centre = points[upper].mean(axis=0)
     towards_seat = (seat.centre - centre)[[0, 2]]
-    if np.linalg.norm(towards_seat) < min_offset:
+    if np.linalg.norm(towards_seat) < settings.min_offset:
         return None  # the upper part stands over the seat's middle: not a back
     axes, _, _ = footprint_rectangle(points[seat.inliers][:, [0, 2]])
     axis = axes[int(np.argmax(np.abs(axes @ towards_seat)))]
@@ -365,14 +385,27 @@ def _horizontal(direction: np.ndarray) -> np.ndarray | None:
     return None if norm < 1e-6 else flat / norm
 
 
+@dataclass(frozen=True)
+class GeometrySettings:
+    """What :func:`object_geometry` takes for a seat and a back (section 4.3)."""
+
+    seat: SeatSettings = SeatSettings()  # horizontal planes at sitting height (find_seats)
+    back: BackSettings = BackSettings()  # the near-vertical plane above the seat (find_back)
+    edge_on: EdgeOnBackSettings = EdgeOnBackSettings()  # a back seen from the side (back_seen_edge_on)
+
+
 def object_geometry(
     points: np.ndarray,
     camera_height: float,
+    settings: GeometrySettings | None = None,
     *,
     seed: int = 0,
     background_facing: Literal["paper", "plane"] = "paper",
 ) -> ObjectGeometry:
-    """Centre, size and orientation of a cluster (M,3) in the observer floor frame."""
+    """Centre, size and orientation of a cluster (M,3) in the observer floor frame.  ``seed`` seeds the
+    back's RANSAC; ``background_facing`` is where an object whose back alone was found faces (module
+    docstring)."""
+    settings = settings or GeometrySettings()
     points = np.asarray(points, dtype=float)
     if len(points) == 0:
         raise ValueError("cannot describe an empty cluster")
@@ -382,19 +415,19 @@ def object_geometry(
     height = max(0.0, float(percentile(heights, 99.5)))
     # A back above the lowest seat candidate that has one (a cushion below two armrests' tops); with
     # no horizontal plane, a back alone.
-    seats = find_seats(points, heights, camera_height)
+    seats = find_seats(points, heights, camera_height, settings.seat)
     seat: Seat | None = None
     back: Back | None = None
     for candidate in seats:
-        back = find_back(points, heights, candidate, rng)
+        back = find_back(points, heights, candidate, rng, settings.back)
         if back is not None:
             seat = candidate
             break
     if not seats:
-        back = find_back(points, heights, None, rng)
+        back = find_back(points, heights, None, rng, settings.back)
     elif seat is None:
         seat = max(seats, key=lambda candidate: int(candidate.inliers.sum()))
-        back = back_seen_edge_on(points, heights, seat)
+        back = back_seen_edge_on(points, heights, seat, settings.edge_on)
     facing: np.ndarray | None = None
     orientation: Orientation = "not_oriented"
     if back is not None:

@@ -30,13 +30,16 @@ from qsn3d.perception.clusters import cell_keys, euclidean_clusters
 from qsn3d.perception.floor import (
     EmptyCloudError,
     Floor,
+    FloorSettings,
     NoFloorError,
     Walls,
+    WallSettings,
     find_floor,
     find_walls,
     to_frame,
 )
-from qsn3d.perception.geometry import ObjectGeometry, footprint_rectangle, object_geometry
+from qsn3d.perception.geometry import GeometrySettings, ObjectGeometry, footprint_rectangle, object_geometry
+from qsn3d.perception.normals import estimate_normals
 from qsn3d.perception.numeric import finite_rows
 from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
@@ -46,7 +49,9 @@ __all__ = [
     "Cluster",
     "EmptyCloudError",
     "HiddenBase",
+    "MergeSettings",
     "NoFloorError",
+    "SegmentSettings",
     "Segmentation",
     "drop_invalid",
     "merge_stacked_fragments",
@@ -58,7 +63,7 @@ __all__ = [
 
 # Elevation of a Kinect v1 image's top row above the optical axis, to the tenth of a degree the wall rule was
 # tuned with (24.52° exactly; find_walls allows a degree's margin); pass
-# wall_options={"top_of_view_deg": ...} for another camera, or None when it is unknown.
+# SegmentSettings(walls=WallSettings(top_of_view_deg=...)) for another camera, or None when it is unknown.
 KINECT_TOP_OF_VIEW_DEG = round(KINECT_V1.top_of_view_deg, 1)
 
 # (cluster_points, cluster_normals), camera frame, → (category, confidence) or None (not recognised).
@@ -159,26 +164,34 @@ def voxel_grid(points: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray
     return means, inverse, order[new_cell]
 
 
+@dataclass(frozen=True)
+class MergeSettings:
+    """When :func:`merge_stacked_fragments` joins two clusters into one object (see its rules)."""
+
+    inside_fraction: float = 0.6  # of one's footprint inside the other's rectangle, at least
+    margin: float = 0.03  # metres: the rectangle is widened by this for stacked clusters ...
+    fragment_margin: float = 0.08  # ... and by this for a small fragment
+    fragment_ratio: float = 0.2  # a fragment has at most this share of the other's points
+    max_overlap: float = 0.3  # stacked: the height ranges overlap by at most this share of the shorter
+    thin_extent: float = 0.12  # metres: a thin cluster's footprint one way, at most (a leg)
+    thin_ratio: float = 0.5  # a thin cluster has at most this share of the other's points ...
+    thin_reach: float = 0.35  # ... and lies within this many metres of it on the floor
+    floating_height: float = 0.12  # metres above the floor: a cluster with few points this low floats ...
+    floating_points: int = 5  # ... fewer than this many
+    floating_reach: float = 0.6  # metres: a floating cluster joins the nearest cluster within this
+
+
 def merge_stacked_fragments(
     points_floor: np.ndarray,
     clusters: list[np.ndarray],
     camera_height: float,
+    settings: MergeSettings | None = None,
     *,
-    inside_fraction: float = 0.6,
-    margin: float = 0.03,
-    fragment_margin: float = 0.08,
-    fragment_ratio: float = 0.2,
-    max_overlap: float = 0.3,
-    thin_extent: float = 0.12,
-    thin_ratio: float = 0.5,
-    thin_reach: float = 0.35,
-    floating_height: float = 0.12,
-    floating_points: int = 5,
-    floating_reach: float = 0.6,
     base_hidden: Callable[[np.ndarray], bool] | None = None,
 ) -> list[np.ndarray]:
     """Re-join the pieces of one object that occlusion cut apart.  Furniture stands on the floor and
-    pieces of furniture do not stand inside each other's footprint, so two clusters are joined when
+    pieces of furniture do not stand inside each other's footprint, so two clusters are joined when (the
+    names are fields of ``settings``, :class:`MergeSettings`)
 
     * most (``inside_fraction``) of one's footprint (points projected on the floor) lies inside the
       minimum-area rectangle of the other's, widened by ``margin``, and they are stacked (their height
@@ -199,6 +212,8 @@ def merge_stacked_fragments(
 
     A stool pushed under a table is joined to the table: a known limit of the rule.
     """
+    settings = settings or MergeSettings()
+    thin_reach = settings.thin_reach
     if len(clusters) < 2:
         return clusters
     footprints = [points_floor[members][:, [0, 2]] for members in clusters]
@@ -220,15 +235,15 @@ def merge_stacked_fragments(
                 continue
             (low_first, high_first), (low_second, high_second) = spans[first], spans[second]
             overlap = min(high_first, high_second) - max(low_first, low_second)
-            stacked = overlap <= max_overlap * min(high_first - low_first, high_second - low_second)
+            stacked = overlap <= settings.max_overlap * min(high_first - low_first, high_second - low_second)
             for inner, outer in ((first, second), (second, first)):
-                small = len(clusters[inner]) <= fragment_ratio * len(clusters[outer])
+                small = len(clusters[inner]) <= settings.fragment_ratio * len(clusters[outer])
                 if not (small or stacked):
                     continue
                 axes, extents, centre = rectangles[outer]
-                widen = fragment_margin if small else margin
+                widen = settings.fragment_margin if small else settings.margin
                 offsets = np.abs((footprints[inner] - centre) @ axes.T)
-                if (offsets <= extents / 2 + widen).all(axis=1).mean() >= inside_fraction:
+                if (offsets <= extents / 2 + widen).all(axis=1).mean() >= settings.inside_fraction:
                     join(first, second)
                     break
     sparse = [xz[:: max(1, len(xz) // 300)] for xz in footprints]  # a few hundred points are enough
@@ -236,38 +251,38 @@ def merge_stacked_fragments(
               for members in clusters]
     trees = [cKDTree(xz) for xz in sparse]
     for index, members in enumerate(clusters):  # thin pieces: legs whose joint is hidden
-        if min(rectangles[index][1]) > thin_extent:
+        if min(rectangles[index][1]) > settings.thin_extent:
             continue
         for other in range(len(clusters)):
             if (
                 other != index
-                and len(members) <= thin_ratio * len(clusters[other])
-                and spans[index][1] <= spans[other][1] + margin
+                and len(members) <= settings.thin_ratio * len(clusters[other])
+                and spans[index][1] <= spans[other][1] + settings.margin
                 and trees[other].query(sparse[index], distance_upper_bound=thin_reach)[0].min() <= thin_reach
             ):
                 join(index, other)
                 break
-    near_floor = [int(np.count_nonzero(points_floor[members, 1] > camera_height - floating_height))
+    near_floor = [int(np.count_nonzero(points_floor[members, 1] > camera_height - settings.floating_height))
                   for members in clusters]
     grounded: dict[int, int] = {}  # group root -> points near the floor, over the rules above
     for index in range(len(clusters)):
         grounded[root(index)] = grounded.get(root(index), 0) + near_floor[index]
     groups_before = [root(index) for index in range(len(clusters))]
     for index in range(len(clusters)):
-        if grounded[groups_before[index]] >= floating_points:
+        if grounded[groups_before[index]] >= settings.floating_points:
             continue  # it (or the group it belongs to) stands on the floor
         if base_hidden is not None and base_hidden(clusters[index]):
             continue  # the bottom of the image or a nearer object hides its base
         gaps = np.array(
             [
-                trees[index].query(sparse[other], distance_upper_bound=floating_reach)[0].min()
+                trees[index].query(sparse[other], distance_upper_bound=settings.floating_reach)[0].min()
                 if groups_before[other] != groups_before[index] and ranges[other] >= ranges[index] - 0.1
                 else np.inf
                 for other in range(len(clusters))
             ]
         )
         nearest = int(np.argmin(gaps))
-        if gaps[nearest] <= floating_reach:
+        if gaps[nearest] <= settings.floating_reach:
             join(index, nearest)
     groups: dict[int, list[np.ndarray]] = {}
     for index, members in enumerate(clusters):
@@ -328,81 +343,60 @@ class HiddenBase:
         return bool(occluded[used].mean() > 0.5)
 
 
+@dataclass(frozen=True)
+class SegmentSettings:
+    """How :func:`segment` works through a cloud, stage by stage (see the module docstring)."""
+
+    voxel: float | None = 0.01  # metres: the voxel grid's cube side (None or 0: no downsampling)
+    floor: FloorSettings = FloorSettings()  # the floor plane (find_floor)
+    remove_walls: bool = True  # whether large vertical planes are removed (find_walls) ...
+    walls: WallSettings = WallSettings(top_of_view_deg=KINECT_TOP_OF_VIEW_DEG)  # ... and how they are found
+    cluster_tolerance: float = 0.03  # metres: Euclidean clustering's neighbour distance
+    min_cluster_size: int = 100  # points, at least, in a cluster
+    max_cluster_size: int | None = None  # points, at most, in a cluster (None: no limit)
+    cluster_method: Literal["grid", "kdtree"] = "grid"  # euclidean_clusters' neighbour search
+    merge_fragments: bool = True  # whether the pieces of one object are re-joined ...
+    merge: MergeSettings = MergeSettings()  # ... and when (merge_stacked_fragments)
+    geometry: GeometrySettings = GeometrySettings()  # seats and backs (object_geometry)
+    background_facing: Literal["paper", "plane"] = "paper"  # where an object with only a back faces
+
+
 def segment(
     cloud_points: np.ndarray,
-    voxel: float | None = 0.01,
+    settings: SegmentSettings | None = None,
     *,
-    cluster_tolerance: float = 0.03,
-    min_cluster_size: int = 100,
-    max_cluster_size: int | None = None,
-    cluster_method: Literal["grid", "kdtree"] = "grid",
-    remove_walls: bool = True,
-    merge_fragments: bool = True,
-    background_facing: Literal["paper", "plane"] = "paper",
     seed: int = 0,
-    floor_options: dict[str, Any] | None = None,
-    wall_options: dict[str, Any] | None = None,
     colours: np.ndarray | None = None,
 ) -> Segmentation:
     """Clusters with their geometry, in the observer floor frame, from a camera-frame cloud (N,3), and
-    with ``colours`` ((N,3) uint8 RGB, rows as the cloud's) each cluster's colours.
+    with ``colours`` ((N,3) uint8 RGB, rows as the cloud's) each cluster's colours.  ``seed`` seeds the
+    floor's and the walls' RANSAC, and (plus the cluster's index) each cluster's geometry.
 
     Raises EmptyCloudError (no finite point) or NoFloorError (no floor), both ValueErrors.
     """
     # Every matrix product here is tiny ((N,3) by (3,3)); BLAS threads only contend for the cores.
     with threadpool_limits(limits=1, user_api="blas"):
-        return _segment(
-            cloud_points,
-            voxel,
-            cluster_tolerance=cluster_tolerance,
-            min_cluster_size=min_cluster_size,
-            max_cluster_size=max_cluster_size,
-            cluster_method=cluster_method,
-            remove_walls=remove_walls,
-            merge_fragments=merge_fragments,
-            background_facing=background_facing,
-            seed=seed,
-            floor_options=floor_options,
-            wall_options=wall_options,
-            colours=colours,
-        )
+        return _segment(cloud_points, settings or SegmentSettings(), seed, colours)
 
 
 def _segment(
-    cloud_points: np.ndarray,
-    voxel: float | None,
-    *,
-    cluster_tolerance: float,
-    min_cluster_size: int,
-    max_cluster_size: int | None,
-    cluster_method: Literal["grid", "kdtree"],
-    remove_walls: bool,
-    merge_fragments: bool,
-    background_facing: Literal["paper", "plane"],
-    seed: int,
-    floor_options: dict[str, Any] | None,
-    wall_options: dict[str, Any] | None,
-    colours: np.ndarray | None = None,
+    cloud_points: np.ndarray, settings: SegmentSettings, seed: int, colours: np.ndarray | None
 ) -> Segmentation:
     timings: dict[str, float] = {}
     with _timed(timings, "finite"):
         points, colours = _finite(cloud_points, None if colours is None else np.asarray(colours))
     with _timed(timings, "voxel"):
-        if voxel:
-            points, _, one = voxel_grid(points, voxel)
+        if settings.voxel:
+            points, _, one = voxel_grid(points, settings.voxel)
             colours = None if colours is None else colours[one]
     with _timed(timings, "floor"):
-        floor = find_floor(points, seed=seed, **(floor_options or {}))
+        floor = find_floor(points, settings.floor, seed=seed)
         above = np.flatnonzero(~floor.mask)
         points_floor = to_frame(floor.camera_to_floor, points[above])
     with _timed(timings, "walls"):
-        if remove_walls:
+        if settings.remove_walls:
             walls = find_walls(
-                points_floor,
-                floor.camera_height,
-                camera_to_floor=floor.camera_to_floor,
-                seed=seed,
-                **{"top_of_view_deg": KINECT_TOP_OF_VIEW_DEG, **(wall_options or {})},
+                points_floor, floor.camera_height, settings.walls, camera_to_floor=floor.camera_to_floor, seed=seed
             )
         else:
             walls = Walls([], np.zeros(len(points_floor), dtype=bool))
@@ -410,14 +404,14 @@ def _segment(
     with _timed(timings, "clusters"):
         found = euclidean_clusters(
             points_floor[objects],
-            cluster_tolerance,
-            min_cluster_size,
-            max_cluster_size,
-            method=cluster_method,
+            settings.cluster_tolerance,
+            settings.min_cluster_size,
+            settings.max_cluster_size,
+            method=settings.cluster_method,
         )
-        if merge_fragments:
+        if settings.merge_fragments:
             hidden = HiddenBase(points)
-            found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height,
+            found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height, settings.merge,
                                             base_hidden=lambda members: hidden(above[objects[members]]))
     with _timed(timings, "geometry"):
         clusters = []
@@ -428,9 +422,8 @@ def _segment(
             rows = objects[members]
             labels[above[rows]] = index
             cluster_points = points_floor[rows]
-            geometry = object_geometry(
-                cluster_points, floor.camera_height, seed=seed + index, background_facing=background_facing
-            )
+            geometry = object_geometry(cluster_points, floor.camera_height, settings.geometry, seed=seed + index,
+                                       background_facing=settings.background_facing)
             clusters.append(Cluster(cluster_points, points[above[rows]], geometry,
                                     None if colours is None else colours[above[rows]]))
     timings["total"] = sum(timings.values())
@@ -464,12 +457,15 @@ class Perception:
 def perceive(
     points: np.ndarray,
     classifier: Classifier | None = None,
+    settings: SegmentSettings | None = None,
     *,
+    seed: int = 0,
+    colours: np.ndarray | None = None,
     normal_radius: float = 0.03,
     keep_unrecognised: bool = False,
-    **segment_options: Any,
 ) -> Perception:
-    """Perceived objects of a camera-frame cloud (N,3).
+    """Perceived objects of a camera-frame cloud (N,3), segmented with ``settings``, ``seed`` and ``colours``
+    as by :func:`segment`.
 
     Without a classifier every cluster is ``"unknown"`` with confidence 0.  With one, it is called as
     ``classifier(points, normals)`` on each cluster's camera-frame points and normals (estimated with
@@ -477,15 +473,13 @@ def perceive(
     and, as in the paper, it is not processed further (kept as ``"unknown"`` if ``keep_unrecognised``).
     Objects are numbered ``object_0, object_1, ...`` in cluster order (largest first).
     """
-    segmentation = segment(points, **segment_options)
+    segmentation = segment(points, settings, seed=seed, colours=colours)
     timings = dict(segmentation.timings)
     objects = []
     with _timed(timings, "classify"):
         for cluster in segmentation.clusters:
             answer: tuple[str, float] | None = ("unknown", 0.0)
             if classifier is not None:
-                from qsn3d.perception.normals import estimate_normals
-
                 normals, _ = estimate_normals(cluster.points_camera, normal_radius)
                 answer = classifier(cluster.points_camera, normals)
                 if answer is None and keep_unrecognised:

@@ -72,15 +72,15 @@ def perceived_scene(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     deterministic, and cheap beside classification) and each accepted cluster is found by its centre.
     """
     try:
-        from qsn3d.perception.pipeline import segment
+        from qsn3d.perception.pipeline import SegmentSettings, segment
         from qsn3d.server.capture import DEFAULT_OPTIONS, perceive_points, read_capture
     except ImportError as error:
         raise ValueError(f"{path}: perception is not installed ({error}); render a scene JSON instead") from None
     points, colours = read_capture(path)
     name = path.name[: -len(LAYOUT_SUFFIX)] if path.name.lower().endswith(LAYOUT_SUFFIX) else path.stem
     scene = perceive_points(points, scene_id=name or "scene", colours=colours).scene
-    segmentation = segment(points, seed=int(DEFAULT_OPTIONS["seed"]),
-                           background_facing=DEFAULT_OPTIONS["background_facing"])
+    segmentation = segment(points, SegmentSettings(background_facing=DEFAULT_OPTIONS["background_facing"]),
+                           seed=int(DEFAULT_OPTIONS["seed"]))
     centres = np.array([obj["centre"] for obj in scene["objects"]], dtype=float).reshape(-1, 3)
     object_of_cluster = np.full(len(segmentation.clusters) + 3, OTHER, dtype=np.int64)  # index: label + 3
     object_of_cluster[FLOOR + 3] = FLOOR

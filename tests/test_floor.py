@@ -12,6 +12,7 @@ from qsn3d.perception import synth
 from qsn3d.perception.floor import (
     EmptyCloudError,
     NoFloorError,
+    RansacSettings,
     find_floor,
     find_walls,
     floor_frame_transform,
@@ -141,19 +142,20 @@ def test_ransac_is_seeded_and_honours_constraints() -> None:
     plane_points += rng.normal(0, 0.003, plane_points.shape)
     clutter = rng.uniform([-1, -1, 1], [1, 0.7, 4], (2000, 3))
     points = np.vstack([plane_points, clutter])
-    first = ransac_plane(points, np.random.default_rng(7), threshold=0.01)
-    second = ransac_plane(points, np.random.default_rng(7), threshold=0.01)
+    tight = RansacSettings(threshold=0.01)
+    first = ransac_plane(points, np.random.default_rng(7), tight)
+    second = ransac_plane(points, np.random.default_rng(7), tight)
     assert first is not None and second is not None
     assert np.array_equal(first.plane, second.plane) and np.array_equal(first.inliers, second.inliers)
     assert np.allclose(first.plane, [0, -1, 0, 0.8], atol=0.01)  # oriented with the camera on the + side
     assert first.inliers[:3000].mean() > 0.95 and first.inliers[3000:].mean() < 0.05
     up = np.array([0.0, -1.0, 0.0])
-    vertical = ransac_plane(points, np.random.default_rng(7), threshold=0.01, constraint="perpendicular", axis=up)
+    vertical = ransac_plane(points, np.random.default_rng(7), tight, constraint="perpendicular", axis=up)
     assert vertical is not None and abs(vertical.plane[1]) < 1e-9
-    flat = ransac_plane(points, np.random.default_rng(7), threshold=0.01, constraint="parallel", axis=up)
+    flat = ransac_plane(points, np.random.default_rng(7), tight, constraint="parallel", axis=up)
     assert flat is not None and np.allclose(flat.plane, [0, -1, 0, 0.8], atol=0.01)
     leaning = ransac_plane(
-        points, np.random.default_rng(7), threshold=0.01, constraint="across", axis=up, max_angle_deg=20
+        points, np.random.default_rng(7), tight, constraint="across", axis=up, max_angle_deg=20
     )
     assert leaning is not None and abs(leaning.plane[1]) <= math.sin(math.radians(20)) + 1e-9
     with pytest.raises(ValueError, match="needs an axis"):

@@ -71,11 +71,8 @@ def perceived_scene(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     returns only the objects, so the segmentation is run again with the same options (it is
     deterministic, and cheap beside classification) and each accepted cluster is found by its centre.
     """
-    try:
-        from qsn3d.perception.pipeline import SegmentSettings, segment
-        from qsn3d.server.capture import DEFAULT_OPTIONS, perceive_points, read_capture
-    except ImportError as error:
-        raise ValueError(f"{path}: perception is not installed ({error}); render a scene JSON instead") from None
+    from qsn3d.perception.pipeline import SegmentSettings, segment  # Open3D: only when a cloud is drawn
+    from qsn3d.server.capture import DEFAULT_OPTIONS, perceive_points, read_capture
     points, colours = read_capture(path)
     name = path.name[: -len(LAYOUT_SUFFIX)] if path.name.lower().endswith(LAYOUT_SUFFIX) else path.stem
     scene = perceive_points(points, scene_id=name or "scene", colours=colours).scene

@@ -3,8 +3,11 @@
 A scene is ``{"id": str, "objects": [object, ...], "params": {...}?, "name"?, "tags"?}``; an
 object is ``{"id": str, "category": str, "centre": [x, y, z], "size": [w, h, d],
 "facing": [x, y, z] | null, "confidence": float?}`` in the observer's floor frame (metres,
-x right, y down, z forward). ``facing`` is the object's front, a non-zero vector normalised
-here; null for a non-oriented object.
+x right, y down, z forward). ``facing`` is the object's front, a non-zero horizontal vector
+normalised here; null for a non-oriented object.
+
+The limits below are stated once: the validators check them and :func:`scene_json_schema`
+documents them (the HTTP service's OpenAPI document takes its scene body from there).
 """
 
 from __future__ import annotations
@@ -30,8 +33,11 @@ PARAMETERS = {
     "move_threshold": "number",
     "replace_distance": "number",
 }
-_LABEL = re.compile(r"^[a-z][A-Za-z0-9_]*$")
-
+LABEL_PATTERN = r"^[a-z][A-Za-z0-9_]*$"
+_LABEL = re.compile(LABEL_PATTERN)
+MAX_TEXT = 200            # characters of an object's id or category, and of a scene's id
+MAX_COORDINATE = 1e6      # metres: a room's coordinates and sizes, far inside Prolog's float range
+MIN_FACING = 1e-9         # a facing whose x and z are both smaller than this has no direction
 
 class SceneError(ValueError):
     """A scene or a parameter that is not in the documented format."""
@@ -58,6 +64,9 @@ def _vector(value: Any, where: str) -> list[float]:
         number = _finite(item)
         if number is None:
             raise SceneError(f"{where} must hold finite numbers, got {str(item)[:40]}")
+        if abs(number) > MAX_COORDINATE:
+            raise SceneError(f"{where} must hold numbers from -{MAX_COORDINATE:g} to {MAX_COORDINATE:g}, "
+                             f"got {str(item)[:40]}")
         numbers.append(number)
     return numbers
 
@@ -65,8 +74,8 @@ def _vector(value: Any, where: str) -> list[float]:
 def _text(value: Any, where: str) -> str:
     if not isinstance(value, str) or not value.strip():
         raise SceneError(f"{where} must be a non-empty string")
-    if len(value) > 200:
-        raise SceneError(f"{where} is longer than 200 characters")
+    if len(value) > MAX_TEXT:
+        raise SceneError(f"{where} is longer than {MAX_TEXT} characters")
     return value
 
 
@@ -91,9 +100,9 @@ def validate_object(obj: Any, index: int) -> dict[str, Any]:
         out["facing"] = None
     else:
         fx, fy, fz = _vector(facing, f"{where}.facing")
-        length = math.sqrt(fx * fx + fz * fz)
-        if length < 1e-9:
+        if max(abs(fx), abs(fz)) < MIN_FACING:
             raise SceneError(f"{where}.facing must have a non-zero horizontal direction (x, z)")
+        length = math.sqrt(fx * fx + fz * fz)
         out["facing"] = [fx / length, 0.0, fz / length]
     if "confidence" in obj and obj["confidence"] is not None:
         confidence = obj["confidence"]
@@ -192,6 +201,75 @@ def validate_scene(scene: Any) -> dict[str, Any]:
             raise SceneError("tags must be a list of strings")
         out["tags"] = list(tags)
     return out
+
+
+# -- the same format as a JSON Schema (2020-12, as OpenAPI 3.1 uses) ---------------------------
+
+TEXT_SCHEMA = {"type": "string", "minLength": 1, "maxLength": MAX_TEXT, "pattern": r"\S",
+               "description": f"not blank, at most {MAX_TEXT} characters"}
+
+
+def _vector_schema(minimum: float, description: str) -> dict[str, Any]:
+    return {"type": "array", "minItems": 3, "maxItems": 3, "description": description,
+            "items": {"type": "number", "minimum": minimum, "maximum": MAX_COORDINATE}}
+
+
+_HORIZONTAL = {"anyOf": [{"maximum": -MIN_FACING}, {"minimum": MIN_FACING}]}
+_PARAMETER_SCHEMAS = {
+    "number": {"type": "number", "exclusiveMinimum": 0},
+    "numbers": {"type": "array", "items": {"type": "number"}, "description": "increasing"},
+    "labels": {"type": "array", "minItems": 1, "uniqueItems": True,
+               "items": {"type": "string", "pattern": LABEL_PATTERN}},
+}
+
+
+def _parameter_schema(name: str) -> dict[str, Any]:
+    if name.endswith("vagueness"):  # a vague boundary may have no width
+        return {"type": "number", "minimum": 0}
+    return dict(_PARAMETER_SCHEMAS[PARAMETERS[name]])
+
+
+def object_json_schema() -> dict[str, Any]:
+    """One perceived object, as :func:`validate_object` takes it."""
+    return {
+        "type": "object",
+        "description": "one perceived object, in the observer's floor frame (metres; x right, y down, z forward)",
+        "required": ["id", "category", "centre", "size"],
+        "properties": {
+            "id": TEXT_SCHEMA,
+            "category": TEXT_SCHEMA | {"examples": ["armChair"]},
+            "centre": _vector_schema(-MAX_COORDINATE, "x, y, z") | {"examples": [[-1.1, 0.55, 3.2]]},
+            "size": _vector_schema(0, "width (x), height (y), depth (z)"),
+            "facing": {"anyOf": [
+                {"allOf": [_vector_schema(-MAX_COORDINATE, "x, y, z"),
+                           {"anyOf": [{"prefixItems": [_HORIZONTAL]}, {"prefixItems": [{}, {}, _HORIZONTAL]}]}]},
+                {"type": "null"}],
+                "description": "the object's front as a vector with a horizontal direction (x or z at least "
+                               f"{MIN_FACING:g}); null if not oriented"},
+            "confidence": {"anyOf": [{"type": "number", "minimum": 0, "maximum": 1}, {"type": "null"}]},
+        },
+    }
+
+
+def scene_json_schema() -> dict[str, Any]:
+    """A scene, as :func:`validate_scene` takes it. Two rules are beyond JSON Schema and said in the
+    descriptions: object ids are unique within a scene, and a parameter's numbers are increasing."""
+    return {
+        "type": "object",
+        "description": "a scene: its perceived objects and parameter overrides (object ids unique)",
+        "required": ["objects"],
+        "properties": {
+            "id": TEXT_SCHEMA | {"description": "the scene's name for itself"},
+            "name": {"description": "a display name; a value that is not a string is ignored"},
+            "tags": {"type": "array", "items": {"type": "string"}},
+            "params": {"anyOf": [{"type": "object", "additionalProperties": False,
+                                  "properties": {name: _parameter_schema(name) for name in PARAMETERS}},
+                                 {"type": "null"}],
+                       "description": "parameter overrides, names as in kb/params.pl"},
+            "objects": {"type": "array", "items": object_json_schema(),
+                        "description": "the perceived objects; no two with the same id"},
+        },
+    }
 
 
 def load_scene(path: str | Path) -> dict[str, Any]:

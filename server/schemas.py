@@ -1,4 +1,8 @@
-"""The HTTP service's request and response models: the OpenAPI document is the contract."""
+"""The HTTP service's request and response models: the OpenAPI document is the contract.
+
+The body of ``POST /scenes`` is not here: the route reads it itself (it also takes point clouds),
+and its schema, ``SceneIn``, comes from the scene format that validates it (server/bodies.py).
+"""
 
 from __future__ import annotations
 
@@ -11,7 +15,7 @@ Style = Literal["paper", "extended"]
 
 
 class PerceivedObject(BaseModel):
-    """One perceived object, in the observer's floor frame (metres; x right, y down, z forward)."""
+    """One stored object, as kb.scene_format normalised it (metres; x right, y down, z forward)."""
 
     id: str
     category: str = Field(examples=["armChair"])
@@ -20,20 +24,6 @@ class PerceivedObject(BaseModel):
     facing: list[float] | None = Field(None, min_length=3, max_length=3,
                                        description="the object's front as a vector; null if not oriented")
     confidence: float | None = Field(None, ge=0, le=1)
-
-
-class SceneIn(BaseModel):
-    """A scene JSON to store (the scene format of the README)."""
-
-    model_config = ConfigDict(extra="allow")
-
-    id: str | None = Field(None, description="the client's name for the scene; the store gives its own id")
-    name: str | None = None
-    tags: list[str] = []
-    params: dict[str, Any] = Field({}, description="parameter overrides, names as in kb/params.pl")
-    time: float | str | None = Field(None, description="when it was perceived: seconds since the epoch or ISO 8601; "
-                                                      "default now")
-    objects: list[PerceivedObject]
 
 
 class Narratives(BaseModel):
@@ -82,10 +72,14 @@ class Description(BaseModel):
     narratives: Narratives
 
 
+# Exactly one of the two is a string (the other absent or null): what _one_of below checks.
+_ONE_OF = [{"required": [name], "properties": {name: {"type": "string"}}} for name in ("question", "query")]
+
+
 class AskRequest(BaseModel):
     """Either an English question or a Prolog goal about a stored scene."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"oneOf": _ONE_OF})
 
     question: str | None = Field(None, max_length=2000, examples=["where is the armchair?"])
     query: str | None = Field(None, max_length=4000, examples=["location_wrt_observer(O, left)"])
@@ -119,7 +113,8 @@ class Health(BaseModel):
     scenes: int
     loaded_in_seconds: float
     dropped: list[str] = Field(description="what the store could not recover at start-up")
-    available: dict[str, bool] = Field(description="optional parts: narrative, reasoning, perception")
+    available: dict[str, bool] = Field(description="the parts of qsn3d: narrative, reasoning, perception (always "
+                                                   "true; kept for the clients that read it)")
 
 
 class ErrorBody(BaseModel):

@@ -1,0 +1,25 @@
+"""``/ask`` and ``/diff``: questions in English, Prolog goals in the sandbox, and what changed
+between two stored scenes (kb/reasoning.py, kb/query.py)."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Query
+from qsn3d.server.errors import ERRORS
+from qsn3d.server.routes import Service
+from qsn3d.server.schemas import Answer, AskRequest, DiffOut, ErrorBody, QueryAnswer
+
+router = APIRouter(tags=["reasoning"])
+
+
+@router.post("/ask", response_model=Answer | QueryAnswer, responses=ERRORS | {
+    503: {"model": ErrorBody, "description": "too many sandboxed goals at once"}})
+def ask(request: AskRequest, service: Service) -> Answer | QueryAnswer:
+    """An English question (answered in English) or a Prolog goal (run in the sandbox) about a scene."""
+    return service.ask(request)
+
+
+@router.get("/diff", response_model=DiffOut, responses=ERRORS)
+def diff(service: Service, before: str = Query(..., max_length=40), after: str = Query(..., max_length=40)
+         ) -> DiffOut:
+    """What changed from scene ``before`` to scene ``after``, and a plan to put it back."""
+    return service.diff(before, after)

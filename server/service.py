@@ -1,0 +1,199 @@
+"""The service object: stored scenes (server/store.py) and what the knowledge base (kb/) and
+perception (server/capture.py) derive from them, cached.
+
+Derived results are pure functions of a stored scene (and the request's options), and stored
+scenes never change, so they are cached per scene. The routes (server/routes/) only translate
+HTTP to calls of :class:`SceneService`.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import threading
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from qsn3d.kb import api, narrative, query, reasoning
+from qsn3d.kb.fact_text import prolog_text
+from qsn3d.kb.scene_format import SceneError, validate_scene
+from qsn3d.server.bodies import check_size, time_stamp
+from qsn3d.server.cache import LRUCache
+from qsn3d.server.schemas import (
+    Answer,
+    AskRequest,
+    DiffOut,
+    Narratives,
+    QueryAnswer,
+    SceneCreated,
+    SceneList,
+    SceneSummary,
+    StoredSceneOut,
+)
+from qsn3d.server.store import SceneStore, StoredScene, StoreError
+
+PICTURE_CACHE_SIZE = 256  # pictures are 50-300 kB each: far fewer than the facts and narratives
+
+
+class NotFound(LookupError):
+    """An unknown scene id (404)."""
+
+
+def iso(time_stamp: float) -> str:
+    return datetime.fromtimestamp(time_stamp, UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+
+
+class SceneService:
+    """Stored scenes and what the knowledge base derives from them."""
+
+    def __init__(self, store: SceneStore, cache_size: int = 8192, query_limits: query.QueryLimits | None = None
+                 ) -> None:
+        self.store = store
+        self.query_limits = query_limits or query.QueryLimits()
+        self._facts = LRUCache(cache_size)
+        self._narratives = LRUCache(cache_size)
+        self._diffs = LRUCache(cache_size)
+        self._pictures = LRUCache(min(cache_size, PICTURE_CACHE_SIZE))
+        # matplotlib's rc settings, which render_scene sets while it saves, are process-global.
+        self._render_lock = threading.Lock()
+
+    def categories(self) -> list[str]:
+        """The categories the knowledge base can name: a stored object must have one of them."""
+        return sorted(api.category_table())
+
+    # -- scenes ------------------------------------------------------------------------------
+
+    def scene(self, identifier: str) -> StoredScene:
+        stored = self.store.get(identifier)
+        if stored is None:
+            raise NotFound(f"no stored scene {identifier[:40]!r}")
+        return stored
+
+    def latest(self) -> StoredScene:
+        stored = self.store.latest()
+        if stored is None:
+            raise NotFound("there are no stored scenes")
+        return stored
+
+    def add_json(self, value: Any) -> SceneCreated:
+        check_size(value)
+        checked = validate_scene(value)
+        if "name" not in checked and "id" in value:
+            checked["name"] = checked["id"]          # the client's id becomes the name
+        stamp = time_stamp(value.get("time"))
+        # Derive before storing: a scene the knowledge base cannot take is refused, not stored.
+        facts = api.fact_clauses(checked)
+        narratives = self._narratives_of(checked, "both", "paper")
+        try:
+            stored = self.store.add(checked, stamp)
+        except StoreError as error:
+            raise SceneError(str(error)) from None
+        self._facts.put(stored.id, facts)
+        self._narratives.put((stored.id, "both", "paper"), narratives)
+        return SceneCreated(id=stored.id, objects=stored.objects, facts=facts, narratives=narratives)
+
+    def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None) -> SceneCreated:
+        """Store the scene perceived in a point cloud, named after its file when it came as one."""
+        # Imported on the first upload: perception pulls in Open3D and scikit-learn (about 1.5 s of
+        # start-up), which a service that is only sent scene JSON never needs.
+        from qsn3d.server.capture import perceive_file
+
+        with tempfile.TemporaryDirectory(prefix="qsn3d-upload-") as directory:
+            path = Path(directory) / f"upload{suffix}"
+            path.write_bytes(data)
+            try:
+                scene = perceive_file(str(path))
+            except (ValueError, OSError) as error:
+                raise SceneError(f"the point cloud could not be perceived: {error}") from None
+        name = Path(file_name).stem[:200] if file_name else ""
+        if name and isinstance(scene, dict) and "name" not in scene:
+            scene["name"] = name
+        return self.add_json(scene)
+
+    def delete(self, identifier: str) -> None:
+        if not self.store.delete(identifier):
+            raise NotFound(f"no stored scene {identifier[:40]!r}")
+        for cache in (self._facts, self._narratives, self._pictures):
+            cache.drop(lambda key: key == identifier or (isinstance(key, tuple) and key[0] == identifier))
+        self._diffs.drop(lambda key: identifier in key)
+
+    def summaries(self, tag: str | None, offset: int, limit: int) -> SceneList:
+        scenes = [s for s in self.store.all() if tag is None or tag in s.tags]
+        page = scenes[offset:offset + limit]
+        return SceneList(count=len(scenes), scenes=[
+            SceneSummary(id=s.id, name=s.name, tags=s.tags, time=iso(s.time), objects=len(s.objects)) for s in page])
+
+    def stored(self, identifier: str) -> StoredSceneOut:
+        s = self.scene(identifier)
+        return StoredSceneOut(id=s.id, name=s.name, tags=s.tags, time=iso(s.time), params=s.params,
+                              objects=s.objects)
+
+    # -- derived, cached ---------------------------------------------------------------------
+
+    def facts(self, identifier: str) -> list[str]:
+        cached = self._facts.get(identifier)
+        if cached is None:
+            cached = api.fact_clauses(self.scene(identifier).scene)
+            self._facts.put(identifier, cached)
+        return cached
+
+    def facts_text(self, identifier: str) -> str:
+        return prolog_text(f"qualitative facts of scene {identifier} (QSn3D, Table 1)", self.facts(identifier))
+
+    def cached_narratives(self, identifier: str, saliency: str, style: str) -> Narratives | None:
+        return self._narratives.get((identifier, saliency, style))
+
+    def narratives(self, identifier: str, saliency: str, style: str) -> Narratives:
+        key = (identifier, saliency, style)
+        cached = self._narratives.get(key)
+        if cached is None:
+            cached = self._narratives_of(self.scene(identifier).scene, saliency, style)
+            self._narratives.put(key, cached)
+        return cached
+
+    @staticmethod
+    def _narratives_of(scene: dict[str, Any], saliency: str, style: str) -> Narratives:
+        texts = narrative.narratives(scene, saliency=saliency, style=style)
+        return Narratives(A=texts.get("A"), B=texts.get("B"))
+
+    def cached_picture(self, identifier: str, view: str, picture_format: str) -> bytes | None:
+        return self._pictures.get((identifier, view, picture_format))
+
+    def picture(self, identifier: str, view: str, picture_format: str) -> bytes:
+        """The picture of a stored scene (server/render.py). No point cloud is stored, so the camera
+        view draws each object's box projected into the image."""
+        key = (identifier, view, picture_format)
+        cached = self._pictures.get(key)
+        if cached is None:
+            stored = self.scene(identifier)
+            # Imported on the first picture: matplotlib adds about a second to start-up.
+            from qsn3d.server.render import render_scene
+
+            with self._render_lock, tempfile.TemporaryDirectory(prefix="qsn3d-picture-") as directory:
+                path = render_scene(stored.scene, Path(directory) / f"picture.{picture_format}", view=view)
+                cached = path.read_bytes()
+            self._pictures.put(key, cached)
+        return cached
+
+    # -- questions, goals, diffs -------------------------------------------------------------
+
+    def _target(self, identifier: str | None) -> StoredScene:
+        return self.latest() if identifier is None else self.scene(identifier)
+
+    def ask(self, request: AskRequest) -> Answer | QueryAnswer:
+        target = self._target(request.scene)
+        if request.query is not None:
+            return QueryAnswer(**query.run_query(request.query, target.scene, self.query_limits))
+        scenes = {s.id: s.scene for s in self.store.all()}
+        result = reasoning.ask(request.question, target.scene, scenes=scenes)
+        return Answer(answer=result["answer"], facts=list(result.get("facts", [])))
+
+    def diff(self, before: str, after: str) -> DiffOut:
+        key = (before, after)
+        cached = self._diffs.get(key)
+        if cached is None:
+            first, second = self.scene(before), self.scene(after)
+            result = reasoning.diff(first.scene, second.scene)
+            cached = DiffOut(changes=list(result["changes"]), plan=list(result["plan"]), text=result["text"])
+            self._diffs.put(key, cached)
+        return cached

@@ -3,6 +3,7 @@ table (404 unknown scene, 422 invalid, 503 busy sandbox), and a 405 that lists t
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -20,11 +21,21 @@ INVALID = {422: {"model": ErrorBody, "description": "invalid input"}}
 ERRORS: dict[int | str, dict[str, Any]] = NOT_FOUND | INVALID
 
 
+def _routes(routes: Iterable[Any]) -> Iterator[Any]:
+    """Every route, also those of included routers (FastAPI wraps them)."""
+    for route in routes:
+        inner = getattr(getattr(route, "original_router", None), "routes", None)
+        if inner is None:
+            yield route
+        else:
+            yield from _routes(inner)
+
+
 def allowed_methods(request: Request) -> list[str]:
     """Every method some route serves at the request's path (Starlette's own 405 names only the
     first route that matched the path)."""
     methods: set[str] = set()
-    for route in request.app.router.routes:
+    for route in _routes(request.app.router.routes):
         match, _ = route.matches(request.scope)
         if match != Match.NONE:
             methods |= getattr(route, "methods", None) or set()

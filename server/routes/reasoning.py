@@ -12,6 +12,7 @@ router = APIRouter(tags=["reasoning"])
 
 
 @router.post("/ask", response_model=Answer | QueryAnswer, responses=ERRORS | {
+    400: {"model": ErrorBody, "description": "the body is not JSON"},
     503: {"model": ErrorBody, "description": "too many sandboxed goals at once"}})
 def ask(request: AskRequest, service: Service) -> Answer | QueryAnswer:
     """An English question (answered in English) or a Prolog goal (run in the sandbox) about a scene."""

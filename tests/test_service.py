@@ -133,7 +133,7 @@ def test_ask_with_a_prolog_goal(client: httpx.Client, stored: str) -> None:
         assert client.post("/ask", json=bad).status_code == 422
 
 
-def test_docs_and_health(client: httpx.Client) -> None:
+def test_docs_and_health(client: httpx.Client, stored: str) -> None:
     assert client.get("/docs").status_code == 200
     spec = client.get("/openapi.json").json()
     assert {"/scenes", "/scenes/{scene_id}", "/scenes/{scene_id}/describe", "/scenes/{scene_id}/facts", "/ask",
@@ -251,66 +251,55 @@ def test_torn_last_record_does_not_stop_the_service(tmp_path: Path) -> None:
         second.stop()
 
 
-def test_ask_with_an_english_question(tmp_path: Path) -> None:
-    # A server of its own: a question that the reasoning cannot answer must not hold up the others.
-    own = Server(tmp_path / "data")
-    try:
-        with httpx.Client(base_url=own.url, timeout=5) as client:
-            stored = client.post("/scenes", json=SCENE).json()["id"]
-            try:
-                response = client.post("/ask", json={"question": "where is the armchair?", "scene": stored})
-            except httpx.ReadTimeout:
-                pytest.skip("kb.reasoning.ask did not answer within 5 s (work in progress elsewhere)")
-            if client.get("/health").json()["available"]["reasoning"]:
-                assert response.status_code in (200, 422), response.text
-                if response.status_code == 200:
-                    assert set(response.json()) == {"answer", "facts"}
-            else:
-                assert response.status_code == 501
-    finally:
-        own.kill()
+def test_ask_with_an_english_question(client: httpx.Client, stored: str) -> None:
+    # The README's session: the answer and the facts it rests on.
+    response = client.post("/ask", json={"question": "where is the armchair?", "scene": stored})
+    assert response.status_code == 200, response.text
+    assert response.json() == {
+        "answer": "The armchair is on the left, in the background (oriented to the front), to the right of the "
+                  "office chair.",
+        "facts": ["location_wrt_observer(armchair, left).", "distance_wrt_observer(armchair, background).",
+                  "is_oriented(yes, armchair, front).", "location_wrt_close_object(office_chair, armchair, right)."]}
 
 
-def test_diff(tmp_path: Path) -> None:
-    own = Server(tmp_path / "data")         # as above: a diff that never ends must not hold up the others
-    try:
-        with httpx.Client(base_url=own.url, timeout=5) as client:
-            before = client.post("/scenes", json=SCENE).json()["id"]
-            moved = json.loads(json.dumps(SCENE))
-            moved["objects"][0]["centre"] = [1.2, 0.55, 3.2]
-            after = client.post("/scenes", json=moved).json()["id"]
-            assert client.get("/diff", params={"before": before}).status_code == 422
-            assert client.get("/diff", params={"before": before, "after": "s999"}).status_code == 404
-            try:
-                response = client.get("/diff", params={"before": before, "after": after})
-            except httpx.ReadTimeout:
-                pytest.skip("kb.reasoning.diff did not answer within 5 s (work in progress elsewhere)")
-            if client.get("/health").json()["available"]["reasoning"]:
-                assert response.status_code in (200, 422), response.text
-                if response.status_code == 200:
-                    assert set(response.json()) == {"changes", "plan", "text"}
-            else:
-                assert response.status_code == 501
-    finally:
-        own.kill()
+def test_diff(client: httpx.Client, stored: str) -> None:
+    moved = json.loads(json.dumps(SCENE))
+    moved["objects"][0]["centre"] = [1.2, 0.55, 3.2]
+    after = client.post("/scenes", json=moved).json()["id"]
+    assert client.get("/diff", params={"before": stored}).status_code == 422
+    assert client.get("/diff", params={"before": stored, "after": "s999"}).status_code == 404
+    response = client.get("/diff", params={"before": stored, "after": after})
+    assert response.status_code == 200, response.text
+    assert response.json() == {   # the README's session
+        "changes": ["moved(armchair, armchair, 2.3, [location_wrt_observer(left, right), "
+                    "location_wrt_close_object(office_chair, right, left)])."],
+        "plan": ["move(armchair, intrinsic(office_chair, right))."],
+        "text": "The armchair moved 2.30 m (from the left to the right, relative to the office chair from its right "
+                "to its left). Move the armchair to the right of the office chair."}
 
 
-def test_point_cloud_upload_is_perceived_or_refused_with_a_reason(tmp_path: Path) -> None:
+def test_point_cloud_uploads_are_perceived_or_refused_with_a_reason(client: httpx.Client) -> None:
+    # Three points have no floor: refused with perception's reason, raw or as a multipart file.
     cloud = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n" \
             b"end_header\n0 0 1\n0 1 1\n1 0 1\n"
-    own = Server(tmp_path / "data")         # perception may first train its model (minutes): a server of its own
+    reason = ("the point cloud could not be perceived: no floor found: no large, roughly horizontal plane with "
+              "nothing below it (no roughly horizontal plane at all)")
+    raw = client.post("/scenes", content=cloud, headers={"content-type": "application/octet-stream"})
+    multipart = client.post("/scenes", files={"file": ("room.ply", cloud, "application/octet-stream")})
+    for response in (raw, multipart):
+        assert response.status_code == 422 and response.json() == {"detail": reason}
+
+
+def test_the_bundled_capture_is_perceived(tmp_path: Path) -> None:
+    # A server of its own: the capture (1.7 MB) is over the module server's --max-body.
+    own = Server(tmp_path / "data")
     try:
-        with httpx.Client(base_url=own.url, timeout=5) as client:
-            available = client.get("/health").json()["available"]["perception"]
-            try:
-                raw = client.post("/scenes", content=cloud, headers={"content-type": "application/octet-stream"})
-                multipart = client.post("/scenes", files={"file": ("room.ply", cloud, "application/octet-stream")})
-            except httpx.ReadTimeout:
-                pytest.skip("perception did not answer within 5 s (it trains its default model on first use)")
-            for response in (raw, multipart):
-                if available:
-                    assert response.status_code in (201, 422), response.text
-                else:
-                    assert response.status_code == 501 and "perception is unavailable" in response.json()["detail"]
+        with httpx.Client(base_url=own.url, timeout=120) as client:
+            capture = (ROOT / "scenes" / "living-room.pcd").read_bytes()
+            perceived = client.post("/scenes", files={"file": ("living-room.pcd", capture, "application/octet-stream")})
+            assert perceived.status_code == 201, perceived.text
+            assert sorted(o["category"] for o in perceived.json()["objects"]) == [
+                "armChair", "officeChair", "rubbishBin", "stool"]
+            assert client.get(f"/scenes/{perceived.json()['id']}").json()["name"] == "living-room"
     finally:
-        own.kill()
+        own.stop()

@@ -380,10 +380,6 @@ class Floor:
     def camera_height(self) -> float:
         return float(self.plane[3])
 
-    def heights(self, points_camera: np.ndarray) -> np.ndarray:
-        """Height above the floor of camera-frame points."""
-        return points_camera @ self.plane[:3] + self.plane[3]
-
 
 def find_floor(points: np.ndarray, settings: FloorSettings | None = None, *, seed: int = 0) -> Floor:
     """The floor of a camera-frame cloud (N,3); NaN rows are allowed and never floor.  ``seed`` seeds the

@@ -40,7 +40,7 @@ from qsn3d.perception.floor import (
 )
 from qsn3d.perception.geometry import GeometrySettings, ObjectGeometry, footprint_rectangle, object_geometry
 from qsn3d.perception.normals import estimate_normals
-from qsn3d.perception.numeric import finite_rows
+from qsn3d.perception.numeric import finite_rows, ranges_of
 from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
 
@@ -314,7 +314,7 @@ class HiddenBase:
         z = np.maximum(points[:, 2], 1e-6)
         column = points[:, 0] / z / self.bin_slope
         row = points[:, 1] / z / self.bin_slope
-        ranges = np.sqrt(np.einsum("ij,ij->i", points, points))
+        ranges = ranges_of(points)
         return column, row, ranges, float(row.max()) if len(row) else 0.0
 
     def __call__(self, members: np.ndarray) -> bool:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -9,11 +10,13 @@ import numpy as np
 import pytest
 from qsn3d.kb.scene_format import validate_object
 from qsn3d.perception import synth
+from qsn3d.perception.floor import FloorSettings
 from qsn3d.perception.pipeline import (
     EmptyCloudError,
     HiddenBase,
     NoFloorError,
     Perception,
+    SegmentSettings,
     drop_invalid,
     perceive,
     segment,
@@ -262,3 +265,16 @@ def test_colours_follow_the_points_to_their_clusters() -> None:
     assert all(c.colours is None for c in plain.clusters)
     with pytest.raises(ValueError, match="colours"):
         segment(rendered.points, colours=rendered.colours[:10])
+
+
+def test_settings_reach_every_stage(four_objects: tuple[np.ndarray, list[dict]]) -> None:
+    points = four_objects[0]
+    default = segment(points)
+    np.testing.assert_array_equal(segment(points, SegmentSettings()).labels, default.labels)
+    assert (default.labels == -2).any()  # the walls of the room corner
+    assert not (segment(points, SegmentSettings(remove_walls=False)).labels == -2).any()
+    assert segment(points, SegmentSettings(min_cluster_size=10**7)).clusters == []
+    with pytest.raises(NoFloorError):  # the camera is 1 m above the floor
+        segment(points, SegmentSettings(floor=FloorSettings(camera_height_range=(2.0, 3.0))))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        SegmentSettings().voxel = 0.02  # type: ignore[misc]

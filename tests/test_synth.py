@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from qsn3d.kb.api import category_table
 from qsn3d.perception import synth
+from qsn3d.perception.camera import KINECT_V1
 from qsn3d.perception.floor import to_frame
 
 LAYOUT = {
@@ -245,3 +247,18 @@ def test_object_visibility_measures_occlusion_not_the_frame() -> None:
     outside = synth.object_visibility({"camera": camera, "objects": [{"category": "stool", "x": 6.0, "z": 1.0}]})
     assert outside == [0.0]
     assert synth.object_visibility({"camera": camera, "objects": []}) == []
+
+
+def test_furniture_fronts_agree_with_the_knowledge_base() -> None:
+    # The synthesiser keeps whether a model has a front as data of its furniture models (perception does not
+    # read the knowledge base); the knowledge base states it of the categories.  They must say the same.
+    table = category_table()
+    assert {category: model.has_front for category, model in synth.FURNITURE.items()} == {
+        category: table[category]["oriented"] for category in synth.CATEGORIES
+    }
+
+
+def test_the_sensor_reads_the_one_set_of_kinect_intrinsics() -> None:
+    assert (synth.WIDTH, synth.HEIGHT, synth.FX, synth.FY, synth.CX, synth.CY) == (
+        KINECT_V1.width, KINECT_V1.height, KINECT_V1.fx, KINECT_V1.fy, KINECT_V1.cx, KINECT_V1.cy
+    )

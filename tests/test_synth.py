@@ -1,4 +1,4 @@
-"""Synthetic Kinect scenes (perception/synth.py): frames, ground truth, sensor model, determinism."""
+"""Synthetic Kinect scenes (perception/synth/): frames, ground truth, sensor model, determinism."""
 
 from __future__ import annotations
 

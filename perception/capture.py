@@ -211,7 +211,7 @@ def _render_layout_file(path: Path, seed: int) -> tuple[np.ndarray, np.ndarray |
     except json.JSONDecodeError as error:
         raise DescribeError(f"{path}: invalid JSON ({error.msg} at line {error.lineno})") from None
     if not isinstance(layout, dict) or not isinstance(layout.get("objects"), list):
-        raise DescribeError(f"{path}: a layout is a JSON object with 'objects' (see perception/synth.py)")
+        raise DescribeError(f"{path}: a layout is a JSON object with 'objects' (see perception/synth/)")
     if layout["objects"] and all(isinstance(item, dict) and "centre" in item for item in layout["objects"]):
         try:  # a scene file (scene format): re-created as a layout in a room with the default walls
             layout = synth.layout_from_scene(layout, walls=layout.get("walls", True))

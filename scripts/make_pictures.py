@@ -4,7 +4,7 @@
 
 - ``living-room-top.png``: the top view (Figs. 6 and 7 of the paper), vague boundaries shaded;
 - ``living-room-camera.png``: the camera view of a synthetic Kinect v1 frame of the scene
-  (perception/synth.py ray-casts the scene's furniture; its points are coloured by object);
+  (perception/synth/ ray-casts the scene's furniture; its points are coloured by object);
 - ``living-room-boxes.png``: the camera view of the scene JSON alone (each object's box projected),
   which is what ``qsn3d render scenes/living-room.json`` draws.
 """

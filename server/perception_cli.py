@@ -239,7 +239,7 @@ def run_synth(args: argparse.Namespace) -> int:
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise DescribeError(f"{path}: not a layout JSON ({error})") from None
     if not isinstance(layout, dict) or not isinstance(layout.get("objects"), list):
-        raise DescribeError(f"{path}: a layout is a JSON object with 'objects' (see perception/synth.py)")
+        raise DescribeError(f"{path}: a layout is a JSON object with 'objects' (see perception/synth/)")
     if layout["objects"] and all(isinstance(o, dict) and "centre" in o for o in layout["objects"]):
         layout = synth.layout_from_scene(layout, walls=layout.get("walls", True))
     try:

@@ -109,11 +109,12 @@ def test_validation_normalises_facing() -> None:
 def test_validation_rejects_wrong_vectors(field: str, vector: list[float]) -> None:
     obj = {"id": "a", "category": "stool", "centre": [0, 0, 1], "size": [1, 1, 1], "facing": None}
     obj[field] = vector
-    valid = len(vector) == 3 and all(math.isfinite(v) for v in vector)
+    # the documented limits: finite, within +-1e6 m, sizes not negative, a facing with a horizontal direction
+    valid = len(vector) == 3 and all(math.isfinite(v) and abs(v) <= 1e6 for v in vector)
     if field == "size":
         valid = valid and all(v >= 0 for v in vector)
     if field == "facing":
-        valid = valid and math.hypot(vector[0], vector[2]) > 1e-9
+        valid = valid and max(abs(vector[0]), abs(vector[2])) >= 1e-9
     try:
         validate_scene({"objects": [obj]})
     except SceneError:

@@ -9,8 +9,13 @@
             scene_with_params/3,      % +Scene, +Overrides, -Scene
             diff_lookup/3,            % +Before, +After, -Lookup
             diff_text/5,              % +Before, +After, +Changes, +Plan, -Text
-            diff_report/7             % +BeforeDict, +AfterDict, +Params, +Options, -Changes, -Plan, -Text
+            diff_report/7,            % +BeforeDict, +AfterDict, +Params, +Options, -Changes, -Plan, -Text
+            tidy_steps/5,             % +Before, +After, +Options, -Steps, -Unrestored
+            restored_scene/4,         % +Before, +After, +Steps, -Restored
+            scene_steps/3,            % +Before, +After, -Steps
+            diff_answer/5             % +BeforeDict, +AfterDict, +Params, +Options, -Answer
           ]).
+:- use_module(library(ordsets)).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 :- use_module(library(yall)).
@@ -95,7 +100,8 @@ scene_with_params(scene(Id, Objects, Own), Overrides0, scene(Id, Objects, Params
 
 %!  scene_correspondence(+Before, +After, -Pairs) is det.
 %
-%   Pairs is a list of IdA-IdB: objects of the same category, paired so that the total floor
+%   Pairs is a list of IdA-IdB: an object with the same id and category in both scenes is
+%   paired with itself; the other objects of a category are paired so that the total floor
 %   distance between paired centres is least.  With m objects of a category in Before and n in
 %   After, min(m,n) pairs are made; the others are unmatched.
 
@@ -111,15 +117,20 @@ scene_correspondence(Before, After, Options, Pairs) :-
     foldl(category_pairs(ObjectsA, ObjectsB, MaxExact), Categories, Pairs0, []),
     order_like(ObjectsA, Pairs0, Pairs).
 
+% An object with the same id and category in both scenes is the same object; the others of
+% the category are paired by place.
 category_pairs(ObjectsA, ObjectsB, MaxExact, Category, Pairs, Tail) :-
-    findall(Id-C, member(object(Id, Category, C, _, _), ObjectsA), As),
-    findall(Id-C, member(object(Id, Category, C, _, _), ObjectsB), Bs),
+    findall(Id-Id, ( member(object(Id, Category, _, _, _), ObjectsA),
+                     memberchk(object(Id, Category, _, _, _), ObjectsB) ), Same),
+    findall(Id-C, ( member(object(Id, Category, C, _, _), ObjectsA), \+ memberchk(Id-_, Same) ), As),
+    findall(Id-C, ( member(object(Id, Category, C, _, _), ObjectsB), \+ memberchk(Id-_, Same) ), Bs),
     length(As, M), length(Bs, N),
     (   M =< N
-    ->  assignment(As, Bs, MaxExact, CatPairs)
+    ->  assignment(As, Bs, MaxExact, ByPlace)
     ;   assignment(Bs, As, MaxExact, Flipped),
-        maplist([B-A, A-B]>>true, Flipped, CatPairs)
+        maplist([B-A, A-B]>>true, Flipped, ByPlace)
     ),
+    append(Same, ByPlace, CatPairs),
     append(CatPairs, Tail, Pairs).
 
 order_like(ObjectsA, Pairs0, Pairs) :-
@@ -465,3 +476,354 @@ diff_report(BeforeDict, AfterDict, Params, Options, ChangeTexts, PlanTexts, Text
     maplist(fact_text, Changes, ChangeTexts),
     maplist(fact_text, Plan, PlanTexts),
     diff_text(Before, After, Changes, Plan, Text).
+
+		 /*******************************
+		 *     STEPS TO CARRY OUT       *
+		 *******************************/
+
+%!  tidy_steps(+Before, +After, +Options, -Steps, -Unrestored) is det.
+%
+%   Steps put After back as Before was, in the order to carry them out.  Each is
+%
+%       step(Action, Object, Category, To, Facing, RelativeTo, Where)
+%
+%   Action is remove (an object of After that Before lacks), bring (an object of Before that
+%   After lacks, named by its id in Before, or that id with a suffix when After already uses
+%   it), move (to its centre in Before, To = c(X,Y,Z), with its facing in Before as Facing
+%   when it is oriented there) or turn (it stays; Facing is its facing in Before).  To and
+%   Facing are `none` when they do not apply; a step with Facing `none` leaves the facing as
+%   it is.  Where says it in words for qsn3d_tidy_grammar:step_sentence//1.
+%
+%   - Minimal: a step is given for an object that moved or turned (scene_changes/4), that
+%     is missing or new, or whose facts still differ once the others are put back (then the
+%     object of the differing fact that is furthest from its place in Before).
+%   - Anchored: RelativeTo is an oriented object, other than Object, close to Object's
+%     place, that no later step touches (it stays where it is, or an earlier step put it in
+%     place), in whose intrinsic frame Where names Object's place (the biggest such, then
+%     the nearest); else `observer`.
+%   - Ordered: removals first; then an object is placed when no object still to be moved
+%     stands on its place (its footprint), and when the object it is placed relative to in
+%     Before is already in place; among those, brought-back objects first, then oriented
+%     before non-oriented, bigger before smaller.  A cycle (two objects that swapped places)
+%     is broken by the best of the rest.
+%   - Checked: the steps are applied to After (restored_scene/4) and the facts of the result,
+%     its objects named by their ids in Before, are compared with Before's.  Unrestored is []
+%     when they are equal, else missing(Fact) for a fact of Before not restored and
+%     extra(Fact) for a fact of the result that Before lacks.
+
+tidy_steps(Before, After, Options, Steps, Unrestored) :-
+    once(tidy_steps_(Before, After, Options, Steps, Unrestored)).
+
+tidy_steps_(Before, After, Options, Steps, Unrestored) :-
+    scene_correspondence(Before, After, Options, Pairs),
+    scene_changes(Before, After, Options, Changes),
+    findall(A-move, member(moved(A, _, _, _), Changes), Moved),
+    findall(A-turn, ( member(turned(A, _, From, _), Changes), From \== none,
+                      \+ memberchk(A-_, Moved) ),
+            Turned),
+    append(Moved, Turned, Stepped),
+    steps_fixpoint(ctx(Before, After, Pairs, Changes), Stepped, Steps, Unrestored).
+
+steps_fixpoint(Ctx, Stepped, Steps, Unrestored) :-
+    ordered_steps(Ctx, Stepped, Steps0, Restored),
+    Ctx = ctx(Before, _, _, _),
+    facts_difference(Before, Restored, Difference),
+    (   Difference == []
+    ->  Steps = Steps0, Unrestored = []
+    ;   foldl(culprit(Ctx), Difference, Stepped, Stepped1),
+        Stepped1 \== Stepped
+    ->  steps_fixpoint(Ctx, Stepped1, Steps, Unrestored)
+    ;   Steps = Steps0, Unrestored = Difference
+    ).
+
+%!  restored_scene(+Before, +After, +Steps, -Restored) is det.
+%
+%   Restored is After with Steps carried out, its objects named by their ids in Before (an
+%   object of After that Steps do not touch keeps the id of its counterpart in Before, found
+%   by scene_correspondence/3).
+
+restored_scene(Before, After, Steps, Restored) :-
+    scene_correspondence(Before, After, Pairs),
+    foldl(apply_step, Steps, After, Applied),
+    findall(B-A, member(A-B, Pairs), Renames0),
+    findall(W-A, ( member(step(bring, W, _, _, _, _, _), Steps), bring_origin(W, Before, A) ), Brought),
+    append(Renames0, Brought, Renames),
+    rename_scene(Renames, Applied, Restored).
+
+bring_origin(W, scene(_, ObjectsA, _), A) :-
+    (   memberchk(object(W, _, _, _, _), ObjectsA)
+    ->  A = W
+    ;   member(object(A, _, _, _, _), ObjectsA), atom_concat(A, Suffix, W),
+        atom_concat('_', _, Suffix)
+    ->  true
+    ;   A = W
+    ).
+
+apply_step(step(remove, O, _, _, _, _, _), scene(Id, Os, P), scene(Id, Os1, P)) :-
+    exclude(object_named(O), Os, Os1).
+apply_step(step(bring, O, Category, To, Facing, _, Where), scene(Id, Os, P), scene(Id, Os1, P)) :-
+    ( Where = place(_, _, _, Size) -> true ; Size = s(0.4, 0.5, 0.4) ),
+    append(Os, [object(O, Category, To, Size, Facing)], Os1).
+apply_step(step(move, O, _, To, Facing, _, _), scene(Id, Os, P), scene(Id, Os1, P)) :-
+    maplist(placed(O, To, Facing), Os, Os1).
+apply_step(step(turn, O, _, _, Facing, _, _), scene(Id, Os, P), scene(Id, Os1, P)) :-
+    maplist(placed(O, none, Facing), Os, Os1).
+
+placed(O, To, Facing, object(O1, C, Centre0, S, Facing0), object(O1, C, Centre, S, Facing1)) :-
+    (   O1 == O
+    ->  ( To == none -> Centre = Centre0 ; Centre = To ),
+        ( Facing == none -> Facing1 = Facing0 ; Facing1 = Facing )
+    ;   Centre = Centre0, Facing1 = Facing0
+    ).
+
+rename_scene(Renames, scene(Id, Os, P), scene(Id, Os1, P)) :-
+    maplist(renamed(Renames), Os, Os1).
+
+renamed(Renames, object(O, C, X, S, F), object(O1, C, X, S, F)) :-
+    ( memberchk(O-O0, Renames) -> O1 = O0 ; O1 = O ).
+
+object_named(Id, object(O, _, _, _, _)) :- O == Id.
+object_named_in(Ids, object(O, _, _, _, _)) :- memberchk(O, Ids).
+key_is(Key, K-_) :- K == Key.
+
+%   facts_difference(+Before, +Restored, -Difference)
+facts_difference(Before, Restored, Difference) :-
+    scene_facts(Before, FA0), sort(FA0, FA),
+    scene_facts(Restored, FR0), sort(FR0, FR),
+    ord_subtract(FA, FR, Missing),
+    ord_subtract(FR, FA, Extra),
+    findall(missing(F), member(F, Missing), Ms),
+    findall(extra(F), member(F, Extra), Es),
+    append(Ms, Es, Difference).
+
+%   culprit(+Ctx, +Difference, +Stepped0, -Stepped)
+%   The object of a differing fact that is furthest from its place in Before, among those that
+%   no step puts exactly back, gets a step (or its turn becomes a move).
+culprit(ctx(Before, After, Pairs, _), Difference, Stepped0, Stepped) :-
+    ( Difference = missing(Fact) ; Difference = extra(Fact) ),
+    !,
+    findall(Score-(A-Kind),
+            ( fact_object(Fact, A),
+              memberchk(A-B, Pairs),
+              displacement(Before, After, A-B, Metres, Angle),
+              (   memberchk(A-turn, Stepped0) -> Metres > 0, Kind = move
+              ;   memberchk(A-_, Stepped0) -> fail
+              ;   Metres > 0 -> Kind = move
+              ;   Angle > 0, is_oriented(Before, yes, A, _) -> Kind = turn
+              ),
+              Score is -(Metres + Angle * 0.5) ),
+            Candidates),
+    (   msort(Candidates, [_-(A-Kind)|_])
+    ->  exclude(key_is(A), Stepped0, Rest),
+        append(Rest, [A-Kind], Stepped)
+    ;   Stepped = Stepped0
+    ).
+
+fact_object(location_wrt_observer(O, _), O).
+fact_object(distance_wrt_observer(O, _), O).
+fact_object(close_object(O, _), O).
+fact_object(close_object(_, O), O).
+fact_object(is_oriented(_, O, _), O).
+fact_object(location_wrt_close_object(O, _, _), O).
+fact_object(location_wrt_close_object(_, O, _), O).
+
+% How far an object of After is from its place in Before: metres on the floor, and the angle
+% in radians between its facings (pi when only one has a front).
+displacement(Before, After, A-B, Metres, Angle) :-
+    Before = scene(_, ObjectsA, _), After = scene(_, ObjectsB, _),
+    memberchk(object(A, _, CA, _, FA), ObjectsA),
+    memberchk(object(B, _, CB, _, FB), ObjectsB),
+    floor_distance(CA, CB, Metres),
+    facing_angle(FA, FB, Angle).
+
+facing_angle(none, none, 0.0) :- !.
+facing_angle(f(X1,_,Z1), f(X2,_,Z2), Angle) :- !,
+    D is abs(atan2(X1, Z1) - atan2(X2, Z2)),
+    Angle is min(D, 2*pi - D).
+facing_angle(_, _, Angle) :- Angle is pi.
+
+%   ordered_steps(+Ctx, +Stepped, -Steps, -Restored)
+%   The steps for the objects Stepped (A-move or A-turn, of Before) and for the missing and
+%   new objects, in order; Restored is After with them carried out, named as Before.
+ordered_steps(ctx(Before, After, Pairs, Changes), Stepped, Steps, Restored) :-
+    After = scene(IdB, ObjectsB, ParamsB),
+    findall(B, ( member(C, Changes), ( C = appeared(B) ; C = replaced(_, B) ) ), Removed),
+    maplist(removal_step(After, Before, Changes), Removed, Removals),
+    exclude(object_named_in(Removed), ObjectsB, Kept),
+    W0 = scene(IdB, Kept, ParamsB),
+    findall(A, ( member(C, Changes), ( C = disappeared(A) ; C = replaced(A, _) ) ), Missing),
+    foldl(bring_item(Before, Kept), Missing, Brings, [], _),
+    findall(Item, ( member(A-Kind, Stepped), memberchk(A-B, Pairs),
+                    pair_item(Before, After, A, B, Kind, Item) ),
+            Placings),
+    append(Brings, Placings, Items),
+    place_items(Items, Before, W0, Placements, W),
+    append(Removals, Placements, Steps),
+    findall(B-A, member(A-B, Pairs), Renames0),
+    findall(W1-A, member(item(A, W1, bring, _, _, _), Brings), Renames1),
+    append(Renames0, Renames1, Renames),
+    rename_scene(Renames, W, Restored).
+
+removal_step(After, Before, Changes, B,
+             step(remove, B, Category, none, none, observer, Where)) :-
+    After = scene(_, ObjectsB, _),
+    memberchk(object(B, Category, c(_,_,Z), _, _), ObjectsB),
+    location_wrt_observer(After, B, Location),
+    Place = place(observer(Location), Z, none, none),
+    (   memberchk(replaced(A, B), Changes)
+    ->  object_category(Before, A, CategoryA),
+        Where = replacing(CategoryA, Place)
+    ;   Where = Place
+    ).
+
+% A brought-back object keeps its id in Before, unless an object that stays in After has it.
+bring_item(Before, Kept, A, item(A, W, bring, Centre, Facing, Size), Used0, Used) :-
+    Before = scene(_, ObjectsA, _),
+    memberchk(object(A, _, Centre, Size, Facing), ObjectsA),
+    free_id(A, Kept, Used0, 1, W),
+    Used = [W|Used0].
+
+free_id(A, Kept, Used, N, W) :-
+    (   N =:= 1 -> W0 = A ; format(atom(W0), '~w_~d', [A, N]) ),
+    (   ( memberchk(object(W0, _, _, _, _), Kept) ; memberchk(W0, Used) )
+    ->  N1 is N + 1, free_id(A, Kept, Used, N1, W)
+    ;   W = W0
+    ).
+
+pair_item(Before, After, A, B, Kind, item(A, B, Kind, Target, Facing, Size)) :-
+    Before = scene(_, ObjectsA, _), After = scene(_, ObjectsB, _),
+    memberchk(object(A, _, CentreA, _, Facing), ObjectsA),
+    memberchk(object(B, _, _, Size, _), ObjectsB),
+    ( Kind == move -> Target = CentreA ; Target = none ).
+
+%   place_items(+Items, +Before, +W0, -Steps, -W)
+%   Items are item(A, WId, Kind, Target, Facing, Size); W0 the scene being tidied.
+place_items([], _, W, [], W) :- !.
+place_items(Items, Before, W0, [Step|Steps], W) :-
+    include(place_free(Items, W0), Items, Free),
+    exclude(waiting(Before, Items), Free, Ready),
+    (   Ready = [_|_] -> Candidates = Ready
+    ;   Free = [_|_] -> Candidates = Free
+    ;   Candidates = Items
+    ),
+    map_list_to_pairs(item_rank(Before), Candidates, Ranked),
+    keysort(Ranked, [_-Item|_]),
+    selectchk(Item, Items, Rest),
+    apply_item(Before, Item, W0, W1),
+    item_step(Before, Rest, W1, Item, Step),
+    place_items(Rest, Before, W1, Steps, W).
+
+% No object still to be moved stands on the place of Item (their footprints overlap).
+place_free(_, _, item(_, _, turn, _, _, _)) :- !.
+place_free(Items, W, item(A, _, _, c(X,_,Z), _, s(Wd,_,D))) :-
+    W = scene(_, Objects, _),
+    \+ ( member(item(A2, O, move, _, _, _), Items), A2 \== A,
+         memberchk(object(O, _, c(X2,_,Z2), s(Wd2,_,D2), _), Objects),
+         abs(X - X2) < (Wd + Wd2) / 2,
+         abs(Z - Z2) < (D + D2) / 2 ).
+
+% Item is placed relative to an object in Before that is still to be placed.
+waiting(Before, Items, item(A, _, Kind, _, _, _)) :-
+    Kind \== turn,
+    preferred_reference(Before, A, Ref),
+    memberchk(item(Ref, _, _, _, _, _), Items),
+    Ref \== A.
+
+preferred_reference(Before, A, Ref) :-
+    placement_in(Before, A, [], intrinsic(Ref, _)).
+
+item_rank(Before, item(A, _, Kind, _, _, _), rank(K, Oriented, NegVolume, A)) :-
+    ( Kind == bring -> K = 0 ; K = 1 ),
+    ( is_oriented(Before, yes, A, _) -> Oriented = 0 ; Oriented = 1 ),
+    object_volume(Before, A, Volume),
+    NegVolume is -Volume.
+
+apply_item(Before, item(A, W, bring, Centre, Facing, Size), scene(Id, Os, P), scene(Id, Os1, P)) :-
+    !,
+    object_category(Before, A, Category),
+    append(Os, [object(W, Category, Centre, Size, Facing)], Os1).
+apply_item(_, item(_, W, _, Target, Facing, _), scene(Id, Os, P), scene(Id, Os1, P)) :-
+    maplist(placed(W, Target, Facing), Os, Os1).
+
+item_step(_, _, W1, item(_, O, turn, _, Facing, _), step(turn, O, Category, none, Facing, observer, sector(Sector))) :-
+    !,
+    object_category(W1, O, Category),
+    is_oriented(W1, _, O, Sector).
+item_step(_, Rest, W1, item(_, O, Kind, Target, Facing, Size),
+          step(Kind, O, Category, Target, Facing, RelativeTo, place(Where, Z, Sector, Size))) :-
+    object_category(W1, O, Category),
+    Target = c(_,_,Z),
+    (   is_oriented(W1, yes, O, Sector0) -> Sector = Sector0 ; Sector = none ),
+    findall(NegVolume-D-(Ref-Label),
+            ( location_wrt_close_object(W1, Ref, O, Label),
+              Ref \== O,
+              \+ memberchk(item(_, Ref, _, _, _, _), Rest),
+              object_volume(W1, Ref, Volume), NegVolume is -Volume,
+              object_centre(W1, Ref, CR), floor_distance(CR, Target, D) ),
+            Anchors),
+    (   msort(Anchors, [_-_-(Ref-Label)|_])
+    ->  RelativeTo = Ref,
+        object_category(W1, Ref, RefCategory),
+        Where = intrinsic(Label, RefCategory)
+    ;   RelativeTo = observer,
+        location_wrt_observer(W1, O, Location),
+        Where = observer(Location)
+    ).
+
+%!  scene_steps(+Before, +After, -Steps) is det.
+%
+%   The steps of tidy_steps/5 (default options) as Action(Object, To, Facing, RelativeTo)
+%   terms: remove(box, none, none, observer), move(stool, c(0.1,0.77,2.2), none, armchair).
+
+scene_steps(Before, After, Steps) :-
+    tidy_steps(Before, After, [], Steps0, _),
+    maplist([step(Action, O, _, To, Facing, R, _), Step]>>( Step =.. [Action, O, To, Facing, R] ),
+            Steps0, Steps).
+
+%!  diff_answer(+BeforeDict, +AfterDict, +Params, +Options, -Answer) is det.
+%
+%   The diff of two scenes in the JSON format as a dict: changes and plan (Prolog text, as
+%   diff_report/7 gives them), steps (dicts with action, object, category, to, facing,
+%   relative_to and text; @(none) for null), verified (true or false), unrestored (the facts
+%   the steps could not restore, "missing: F" or "extra: F") and text: the summary of the
+%   changes, then one sentence per step.
+
+diff_answer(BeforeDict, AfterDict, Params, Options, Answer) :-
+    scene_from_dict(BeforeDict, Before0),
+    scene_from_dict(AfterDict, After0),
+    scene_with_params(Before0, Params, Before),
+    scene_with_params(After0, Params, After),
+    Before = scene(_, _, PA), After = scene(_, _, PB),
+    check_params(PA), check_params(PB),
+    option_pairs(Options, OptionList),
+    scene_changes(Before, After, OptionList, Changes),
+    changes_plan(Before, After, OptionList, Changes, Plan),
+    tidy_steps(Before, After, OptionList, Steps, Unrestored),
+    maplist(fact_text, Changes, ChangeTexts),
+    maplist(fact_text, Plan, PlanTexts),
+    maplist(step_dict, Steps, StepDicts),
+    maplist(unrestored_text, Unrestored, UnrestoredTexts),
+    ( Unrestored == [] -> Verified = true ; Verified = false ),
+    change_lookup(Before, After, Lookup),
+    phrase(change_summary(Lookup, Changes), Summary),
+    phrase(step_sentences(Steps), StepWords),
+    append(Summary, StepWords, Tokens),
+    words_text(Tokens, Text),
+    Answer = _{changes: ChangeTexts, plan: PlanTexts, steps: StepDicts, verified: Verified,
+               unrestored: UnrestoredTexts, text: Text}.
+
+step_dict(Step, _{action: Action, object: O, category: Category, to: To, facing: Facing,
+                  relative_to: RelativeTo, text: Text}) :-
+    Step = step(Action, O, Category, To0, Facing0, R, _),
+    json_vector(To0, To),
+    json_vector(Facing0, Facing),
+    ( R == observer -> RelativeTo = @(none) ; RelativeTo = R ),
+    phrase(step_sentence(Step), Words),
+    words_text(Words, Text).
+
+json_vector(none, @(none)).
+json_vector(c(X,Y,Z), [X,Y,Z]).
+json_vector(f(X,Y,Z), [X,Y,Z]).
+
+unrestored_text(missing(F), Text) :- fact_text(F, T), string_concat("missing: ", T, Text).
+unrestored_text(extra(F), Text) :- fact_text(F, T), string_concat("extra: ", T, Text).

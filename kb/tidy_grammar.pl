@@ -8,6 +8,8 @@
             change_summary//2,       % +Lookup, +Changes
             action_sentence//2,      % +Lookup, ?Action
             action_sentences//2,     % +Lookup, ?Actions
+            step_sentence//1,        % +Step
+            step_sentences//1,       % +Steps
             placement//2,            % +Lookup, ?Placement
             label_words//1,          % ?Label
             location_phrase//1,      % ?LocationLabel
@@ -295,6 +297,59 @@ placement(Lookup, intrinsic(Ref, centre)) --> [in, front, of], the_object(Lookup
 placement(Lookup, intrinsic(Ref, behind)) --> [behind], the_object(Lookup, Ref).
 placement(_, deictic(Location, Distance)) -->
     [to, the], label_words(Location), [of, the], label_words(Distance).
+
+		 /*******************************
+		 *     STEPS TO CARRY OUT       *
+		 *******************************/
+
+%!  step_sentence(+Step)// is det.
+%
+%   One step of qsn3d_diff:tidy_steps/5 as an instruction that names its anchor: the object
+%   it is placed relative to, or the observer ("you"), with how far ahead of the observer:
+%
+%       Take away the box in the centre, 1.0 m ahead of you.
+%       Bring back the rubbish bin in front of the armchair, 2.1 m ahead of you.
+%       Put the armchair back on your right, 3.2 m ahead of you, oriented to the front.
+%       Turn the office chair back to face the front, as you see it.
+
+step_sentence(step(remove, _, Category, _, _, _, replacing(Replaced, Place))) -->
+    !,
+    [take, away, the], noun(Category), step_place(Place),
+    [':', it, replaced, the], noun(Replaced), ['.'].
+step_sentence(step(remove, _, Category, _, _, _, Place)) -->
+    [take, away, the], noun(Category), step_place(Place), ['.'].
+step_sentence(step(bring, _, Category, _, _, _, Place)) -->
+    [bring, back, the], noun(Category), step_place(Place), ['.'].
+step_sentence(step(move, _, Category, _, _, _, Place)) -->
+    [put, the], noun(Category), [back], step_place(Place), ['.'].
+step_sentence(step(turn, _, Category, _, _, _, sector(Sector))) -->
+    [turn, the], noun(Category), [back, to, face], direction_phrase(Sector), [',', as, you, see, it, '.'].
+
+%!  step_sentences(+Steps)// is det.
+%
+%   One sentence per step, in the steps' order.
+
+step_sentences([]) --> [].
+step_sentences([S|Ss]) --> step_sentence(S), step_sentences(Ss).
+
+noun(Category) --> { category_words(Category, Words) }, Words.
+
+step_place(place(Where, Ahead, Sector, _)) -->
+    step_where(Where), ahead(Ahead), oriented_to(Sector).
+
+step_where(intrinsic(left, Ref))   --> [to, the, left, of, the], noun(Ref).
+step_where(intrinsic(right, Ref))  --> [to, the, right, of, the], noun(Ref).
+step_where(intrinsic(centre, Ref)) --> [in, front, of, the], noun(Ref).
+step_where(intrinsic(behind, Ref)) --> [behind, the], noun(Ref).
+step_where(observer(centre)) --> !, [in, the, centre].
+step_where(observer(Location)) --> [on, your], label_words(Location).
+
+ahead(Z) -->
+    { format(atom(M), '~1f', [abs(Z)]) },
+    (   { Z >= 0 } -> [',', M, m, ahead, of, you] ; [',', M, m, behind, you] ).
+
+oriented_to(none) --> !.
+oriented_to(Sector) --> [',', oriented, to], direction_phrase(Sector).
 
 		 /*******************************
 		 *            NUMBERS           *

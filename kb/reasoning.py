@@ -50,25 +50,52 @@ def _query(goal: str, **inputs: Any) -> dict[str, Any]:
 
 
 def diff(before: dict[str, Any], after: dict[str, Any], params: dict[str, Any] | None = None) -> dict[str, Any]:
-    """What changed from ``before`` (the reference) to ``after``, and the plan that tidies it back.
+    """What changed from ``before`` (the reference) to ``after``, and how to tidy it back.
 
-    Returns ``{"changes": [fact, ...], "plan": [fact, ...], "text": str}``: the changes
+    Returns ``{"changes", "plan", "steps", "verified", "unrestored", "text"}``: the changes
     (``moved/4``, ``turned/4``, ``replaced/2``, ``disappeared/1``, ``appeared/1``) and the plan's
-    actions (``remove/1``, ``bring/2``, ``move/2``, ``turn/2``) as Prolog text, and an English
-    sentence summarising the changes followed by one sentence per action.  ``params`` holds the
+    actions (``remove/1``, ``bring/2``, ``move/2``, ``turn/2``) as Prolog text; the steps in the
+    order to carry them out, each ``{"action": "move"|"turn"|"bring"|"remove", "object",
+    "category", "to": [x, y, z] | None, "facing": [fx, fy, fz] | None, "relative_to": id | None,
+    "text"}`` (kb/diff.pl, tidy_steps/5); ``verified`` true when the steps applied to ``after``
+    give ``before``'s facts, else ``unrestored`` lists the facts that differ; and an English
+    sentence summarising the changes followed by one sentence per step.  ``params`` holds the
     model's parameter overrides and the diff options of :data:`DIFF_OPTIONS`.
     """
     checked_before = validate_scene(before)
     checked_after = validate_scene(after)
     overrides, options = _split_params(params)
     answer = _query(
-        "qsn3d_diff:diff_report(Before, After, Params, Options, Changes, Plan, Text)",
+        "qsn3d_diff:diff_answer(Before, After, Params, Options, Answer)",
         Before=checked_before,
         After=checked_after,
         Params=overrides,
         Options=options,
-    )
-    return {"changes": list(answer["Changes"]), "plan": list(answer["Plan"]), "text": str(answer["Text"])}
+    )["Answer"]
+    return {
+        "changes": list(answer["changes"]),
+        "plan": list(answer["plan"]),
+        "steps": [_step(step) for step in answer["steps"]],
+        "verified": answer["verified"] == "true",
+        "unrestored": [str(fact) for fact in answer["unrestored"]],
+        "text": str(answer["text"]),
+    }
+
+
+def _step(step: dict[str, Any]) -> dict[str, Any]:
+    """A step as JSON: vectors as lists of floats, ``None`` where a field does not apply."""
+    def vector(value: Any) -> list[float] | None:
+        return None if value is None else [float(v) for v in value]
+
+    return {
+        "action": str(step["action"]),
+        "object": str(step["object"]),
+        "category": str(step["category"]),
+        "to": vector(step["to"]),
+        "facing": vector(step["facing"]),
+        "relative_to": None if step["relative_to"] is None else str(step["relative_to"]),
+        "text": str(step["text"]),
+    }
 
 
 def ask(

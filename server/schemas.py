@@ -102,10 +102,32 @@ class QueryAnswer(BaseModel):
     truncated: bool = Field(description="true when there were more answers than the cap")
 
 
+class TidyStep(BaseModel):
+    """One step of a tidy plan, in the order to carry it out (kb/diff.pl, tidy_steps/5)."""
+
+    action: Literal["move", "turn", "bring", "remove"] = Field(
+        description="move: to its place in the earlier scene; turn: stays, turns to its facing there; bring: a "
+                    "missing object back to its place; remove: take away an object the earlier scene lacks")
+    object: str = Field(description="the object's id in the later scene (for bring, its id in the earlier one)")
+    category: str
+    to: list[float] | None = Field(min_length=3, max_length=3, description="the floor-frame centre to put it at "
+                                   "(metres; x right, y down, z forward); null for turn and remove")
+    facing: list[float] | None = Field(min_length=3, max_length=3, description="the facing to give it; null: "
+                                       "leave it as it is (a non-oriented object, or remove)")
+    relative_to: str | None = Field(description="the anchor: an object already in place that no later step "
+                                    "touches, never the object itself; null: the observer")
+    text: str = Field(description="the step as one English sentence naming its anchor")
+
+
 class DiffOut(BaseModel):
     changes: list[Any]
     plan: list[Any]
-    text: str
+    steps: list[TidyStep] = Field(description="the plan in the order to carry it out")
+    verified: bool = Field(description="true when the steps, applied to the later scene, give the earlier "
+                                       "scene's facts (checked in Prolog before answering)")
+    unrestored: list[str] = Field(description="when not verified: the facts that differ, 'missing: F' (of the "
+                                              "earlier scene) or 'extra: F'")
+    text: str = Field(description="the changes in one sentence, then one sentence per step")
 
 
 class Health(BaseModel):

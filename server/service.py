@@ -194,6 +194,6 @@ class SceneService:
         if cached is None:
             first, second = self.scene(before), self.scene(after)
             result = reasoning.diff(first.scene, second.scene)
-            cached = DiffOut(changes=list(result["changes"]), plan=list(result["plan"]), text=result["text"])
+            cached = DiffOut(**result)
             self._diffs.put(key, cached)
         return cached

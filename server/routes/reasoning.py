@@ -22,5 +22,6 @@ def ask(request: AskRequest, service: Service) -> Answer | QueryAnswer:
 @router.get("/diff", response_model=DiffOut, responses=ERRORS)
 def diff(service: Service, before: str = Query(..., max_length=40), after: str = Query(..., max_length=40)
          ) -> DiffOut:
-    """What changed from scene ``before`` to scene ``after``, and a plan to put it back."""
+    """What changed from scene ``before`` to scene ``after``, the plan to put it back, and its steps in order,
+    checked in Prolog."""
     return service.diff(before, after)

@@ -29,35 +29,62 @@ scene JSON, the quantitative extras of qsn3d_model); the output is a *plan*, a l
     item(Object, Category, Label) in the oriented object's intrinsic frame.
   - in_between(Object-Category, A-CategoryA, B-CategoryB).
 
-The strategy, from the paper:
+The rules, each with the sentence of the paper it reads (section 5.1 and Algorithm 1):
 
-  1. The first object is the most salient: the biggest (saliency by size, narrative A) or
-     the closest to the observer (saliency by proximity, narrative B).
-  2. The rest follow Algorithm 1's ObjectList: the objects at the same distance from the
-     observer as the first come first, then the others; within each, the close objects of
-     the first object come first (ObjectList = [first, closeObject(1), ...]), then the
-     saliency measure orders them.
-  3. Objects at the same distance whose categories share a parent are a group; a group is
-     announced when its first member is reached, and its members follow one another.
-     Members of a group are described without their observer location when oriented, as
-     the published scenes 1 and 2 do ("There is an armchair (oriented to the front).").
-  4. Each object not yet described is located with the deictic frame; an oriented object
-     then describes its close objects not yet described in its intrinsic frame, in the
-     order of its facts, and each oriented object it mentions does the same right after.
-     When several oriented objects relate to the same object, only the biggest one
-     describes it (section 5.1).  An object is described once.
+  1. The first object.  "First the most salient object is chosen, that is, either the
+     biggest object in the scene or the closest object in the scene."  The biggest is the
+     one with the largest object_volume/2; the closest the one with the smallest
+     observer_range/2, or, from the qualitative facts alone, foreground before background
+     and the centre before the sides; the first in the facts on a tie.  Facts as published
+     hold no sizes: the biggest object is then the one the caller names (start(Object),
+     `qsn3d narrate --start`), and no rule below reads a size the input does not give.
+  2. The order.  "ObjectList = [firstObject, closeObject(1), ..., closeObject(m)]" and
+     "Then, the rest of the objects are described, first considering those objects located
+     at the same proximity to the observer as the most salient object (i.e. background),
+     and then the other objects."  After the first object come the objects at its
+     distance, then the others (foreground before background); within each, the close
+     objects of the first object before the rest, then by the saliency measure (volumes,
+     ranges or the proximity labels; the order of the facts when there are no sizes).
+  3. Groups.  "If objects located at the same proximity belong to the same category, they
+     can be referred together as a group (i.e. two chairs, ...)" and Algorithm 1's "if
+     i.isInGroup() then describeGroup()".  Objects at the same distance form a group when
+     they have the same category, or when the facts state a parent that their categories
+     share: is_categorized(Category, Parent) (Table 2), or is_categorized(Object, Parent)
+     beside the object's own category (Table 7).  Nothing else makes a group: the office
+     facts state no parent for white-chair and wooden-chair, so they are never "two
+     chairs".  The parent must also be the category model's (qsn3d_categories), whose
+     words the narrative is read back with.  The group is announced when its first member
+     is reached, if two or more members are not yet described, and its members follow one
+     another.  An oriented member is then described without its observer location, as the
+     published scenes 1 and 2 do ("There is an armchair (oriented to the front).").
+  4. The deictic frame.  "if not(i.Described()) then ... describeObject_wrt_Observer(i)":
+     each object not yet described is located with the observer's frame, an oriented one
+     with its orientation.  An object is described once.
+  5. The intrinsic frame.  "if i.isOriented() then for Object j in ObjectList do
+     describeObject_wrt_CloseObject(j, i); setDescribed(j)" and "if an oriented object is
+     selected as the most salient object, the QSn3D uses the corresponding intrinsic
+     reference frame ... to describe the location of the rest of the close objects".  An
+     oriented object then lists, in its intrinsic frame, each of its close objects (a
+     close_object/2 fact with a location_wrt_close_object/3 fact) not yet described, in the
+     order of its facts, and they count as described; an oriented object it lists takes
+     its turn right after (the next of Algorithm 1's ObjectList).  The salient oriented
+     object lists all of its close objects.
+  6. The biggest oriented object.  "If there are two oriented objects, two relations are
+     created. However, the spatial relation corresponding to the biggest oriented object
+     is used."  This settles only what the salient object has not already said (rule 5):
+     when every object has a size, an oriented object other than the salient one leaves
+     an object that a bigger oriented object can also describe to the biggest such.  When
+     sizes are not known, the first oriented object to reach it in the order of rules 2
+     and 5 describes it (Algorithm 1 as written).
 
-Saliency uses object_volume/2 and observer_range/2 when every object has them.  With the
-paper's facts alone, sizes come from the category model's size rank and proximity from the
-qualitative labels (foreground before background, the centre before the sides).
+One rule is the reader's, not the paper's: after "two chairs" the next chairs mentioned
+are taken to be those two (so does qsn3d_parsing), so while an announced group still has
+members to mention, an object of the group's kind outside it is not listed by an oriented
+object, and is located by the observer when its turn comes.
 
-Groups are made with the hierarchy of the category model (qsn3d_categories), the one that
-the facts of a scene state and the parser reads groups back with; the facts' own
-is_categorized(Category, Parent) facts only help to find the most specific category of an
-object.
-
-Bad input (an object without category or distance, a category or label without words) is
-reported as error(narrative_input(Message), _).
+Bad input (an object without category or distance, a category or label without words, a
+saliency by size without sizes or a named first object) is reported as
+error(narrative_input(Message), _).
 */
 
 :- multifile prolog:error_message//1.
@@ -77,10 +104,10 @@ location_order([left, centre, right]).
 %
 %   Index holds the facts of one scene by object, for the lookups of this module and of
 %   qsn3d_grammar, with what both narratives need computed once: the saliency keys, the
-%   describer of each object and the groups.  Objects are the subjects of facts other than
+%   describer of each object (rule 6), the kind each is grouped by (rule 3) and the groups.  Objects are the subjects of facts other than
 %   is_categorized/2, and the first arguments of is_categorized/2 facts that are no
-%   category, in the order of their first fact; is_categorized(Category, Parent) facts make
-%   the hierarchy.  Throws error(narrative_input(Message), _) when an object has no
+%   category, in the order of their first fact; is_categorized(Category, Parent) facts are
+%   the hierarchy the facts state.  Throws error(narrative_input(Message), _) when an object has no
 %   category or no distance from the observer, or when a category or a label has no words
 %   in the grammar.
 
@@ -168,8 +195,9 @@ object_record(Keyed, Hierarchy, O, O-Record, P0, P) :-
                         Degrees, Close, Intrinsic)),
     most_specific(Cs, Hierarchy, O, Category),
     check_record(O, Category, Location, Distance),
+    stated_kind(Cs, Category, Hierarchy, Kind),
     Record = object(P0, Category, Location, Distance, Orientation, keys(Volume, Range),
-                    Degrees, Close, Intrinsic, _Describer).
+                    Degrees, Close, Intrinsic, _Describer, Kind).
 
 object_fields([], f([], none, none, none, none, none, [], [], [])).
 object_fields([F|Fs], Fields) :-
@@ -209,6 +237,22 @@ most_specific(Cs, Hierarchy, _, Category) :-
     ;   Cs = [Category|_]
     ).
 
+%   stated_kind(+Categories, +Category, +Hierarchy, -Kind): the kind Object is grouped by
+%   (rule 3): a parent the facts state, by is_categorized(Object, Parent) beside its own
+%   Category or by is_categorized(Category, Parent), that the category model agrees with;
+%   else Category itself.
+stated_kind(Cs, Category, Hierarchy, Kind) :-
+    (   member(Parent, Cs), Parent \== Category, model_parent(Category, Parent)
+    ->  Kind = Parent
+    ;   memberchk(Category-Parent, Hierarchy), model_parent(Category, Parent)
+    ->  Kind = Parent
+    ;   Kind = Category
+    ).
+
+model_parent(Category, Parent) :-
+    category(Parent),
+    category_is_a(Category, Parent).
+
 ancestor(Category, Hierarchy, Ancestor) :-
     parent(Category, Hierarchy, Parent),
     (   Ancestor = Parent
@@ -241,12 +285,12 @@ input_error(Format, Args) :-
     throw(error(narrative_input(Message), _)).
 
 %   saliency_keys(+Records0, -Records): keys(Size, Proximity), smaller is more salient.
-%   The volumes and ranges when every object has them; else the category model's size rank, and
-%   the qualitative distance and location.
+%   The volumes and ranges when every object has them; else no size key at all (rule 1:
+%   facts as published hold no sizes) and the qualitative distance and location.
 saliency_keys(Records0, Records) :-
     (   Records0 \== [], forall(member(_-R, Records0), ( arg(6, R, keys(V, _)), V \== none ))
     ->  Size = volume
-    ;   Size = rank
+    ;   Size = none
     ),
     (   Records0 \== [], forall(member(_-R, Records0), ( arg(6, R, keys(_, G)), G \== none ))
     ->  Proximity = range
@@ -255,26 +299,26 @@ saliency_keys(Records0, Records) :-
     maplist(record_keys(Size, Proximity), Records0, Records).
 
 record_keys(Size, Proximity, O-R0, O-R) :-
-    R0 = object(P, C, L, D, Or, keys(V, G), Dg, Cl, In, De),
-    (   Size == volume -> SizeKey is -V
-    ;   category_size_rank(C, SizeKey) -> true
-    ;   SizeKey = 99
+    R0 = object(P, C, L, D, Or, keys(V, G), Dg, Cl, In, De, K),
+    (   Size == volume -> Minus is -V, SizeKey = Minus-P
+    ;   SizeKey = none
     ),
     (   Proximity == range -> ProximityKey = G
     ;   distance_rank(D, DR),
         ( L == centre -> LR = 0 ; LR = 1 ),
         ProximityKey = DR-LR
     ),
-    R = object(P, C, L, D, Or, keys(SizeKey-P, ProximityKey-P), Dg, Cl, In, De).
+    R = object(P, C, L, D, Or, keys(SizeKey, ProximityKey-P), Dg, Cl, In, De, K).
 
 %   describers(+Records, -Describers): Object-Oriented, the describer of each object that
 %   has one (see object_describer/3): the oriented object with the smallest size key among
-%   those that have the object as a close object with an intrinsic location.
+%   those that have the object as a close object with an intrinsic location.  None when
+%   the sizes are not known (rule 6).
 describers(Records, Describers) :-
     findall(X-(Key-I),
             ( member(I-RI, Records),
               arg(5, RI, Direction), Direction \== none,
-              arg(6, RI, keys(Key, _)),
+              arg(6, RI, keys(Key, _)), Key \== none,
               arg(8, RI, Close),
               arg(9, RI, Intrinsic),
               member(X-_, Intrinsic),
@@ -291,8 +335,8 @@ smallest_key(X-Keyed, X-I) :-
 
 record_describer(Describers, O-R0, O-R) :-
     (   memberchk(O-Describer, Describers) -> true ; Describer = none ),
-    R0 = object(P, C, L, D, Or, Keys, Dg, Cl, In, _),
-    R = object(P, C, L, D, Or, Keys, Dg, Cl, In, Describer).
+    R0 = object(P, C, L, D, Or, Keys, Dg, Cl, In, _, K),
+    R = object(P, C, L, D, Or, Keys, Dg, Cl, In, Describer, K).
 
 %!  index_objects(+Index, -Objects) is det.
 %
@@ -304,27 +348,30 @@ index_objects(index(Objects, _, _, _, _), Objects).
 %
 %   Property holds of Object: category(C), location(L) (a label or none), distance(D),
 %   orientation(Dir) (a direction or none), location_degree(L, D), close(Other),
-%   intrinsic(Other, Label), describer(Oriented) (or none), saliency_key(Saliency, Key)
-%   (smaller is more salient), position(P) (its rank in the facts, from 0).
+%   intrinsic(Other, Label), describer(Oriented) (or none), kind(K) (what it is grouped
+%   by: a stated parent or its category), saliency_key(Saliency, Key) (smaller is more
+%   salient; no size key when the sizes are not known), position(P) (its rank in the
+%   facts, from 0).
 
 object_property(index(_, Records, _, _, _), O, Property) :-
     (   atom(O) -> memberchk(O-Record, Records) ; member(O-Record, Records) ),
     record_property(Property, Record).
 
-record_property(position(P),      object(P, _, _, _, _, _, _, _, _, _)).
-record_property(category(C),      object(_, C, _, _, _, _, _, _, _, _)).
-record_property(location(L),      object(_, _, L, _, _, _, _, _, _, _)).
-record_property(distance(D),      object(_, _, _, D, _, _, _, _, _, _)).
-record_property(orientation(O),   object(_, _, _, _, O, _, _, _, _, _)).
-record_property(saliency_key(size, K),      object(_, _, _, _, _, keys(K, _), _, _, _, _)).
-record_property(saliency_key(proximity, K), object(_, _, _, _, _, keys(_, K), _, _, _, _)).
-record_property(location_degree(L, D), object(_, _, _, _, _, _, Ds, _, _, _)) :-
-    member(L-D, Ds).
-record_property(close(X),         object(_, _, _, _, _, _, _, Cs, _, _)) :-
-    member(X, Cs).
-record_property(intrinsic(X, L),  object(_, _, _, _, _, _, _, _, Is, _)) :-
-    member(X-L, Is).
-record_property(describer(D),     object(_, _, _, _, _, _, _, _, _, D)).
+record_property(position(P), R)        :- arg(1, R, P).
+record_property(category(C), R)        :- arg(2, R, C).
+record_property(location(L), R)        :- arg(3, R, L).
+record_property(distance(D), R)        :- arg(4, R, D).
+record_property(orientation(O), R)     :- arg(5, R, O).
+record_property(saliency_key(size, K), R) :-
+    arg(6, R, keys(K, _)), K \== none.
+record_property(saliency_key(proximity, K), R) :-
+    arg(6, R, keys(_, K)).
+record_property(location_degree(L, D), R) :-
+    arg(7, R, Ds), member(L-D, Ds).
+record_property(close(X), R)           :- arg(8, R, Cs), member(X, Cs).
+record_property(intrinsic(X, L), R)    :- arg(9, R, Is), member(X-L, Is).
+record_property(describer(D), R)       :- arg(10, R, D).
+record_property(kind(K), R)            :- arg(11, R, K).
 
 property(Index, O, Property) :-
     object_property(Index, O, Property),
@@ -337,9 +384,19 @@ property(Index, O, Property) :-
 %!  most_salient(+Index, +Saliency, -Object) is semidet.
 %
 %   Object is the most salient object for Saliency (`size` or `proximity`): the biggest,
-%   or the closest to the observer; the first in the facts on a tie.  Fails for a scene
-%   without objects.
+%   or the closest to the observer; the first in the facts on a tie (rule 1).  Fails for a
+%   scene without objects; throws error(narrative_input(_), _) for `size` when the facts
+%   hold no sizes (object_volume/2): the caller names the biggest object then.
 
+most_salient(Index, _, _) :-
+    index_objects(Index, []),
+    !,
+    fail.
+most_salient(Index, size, _) :-
+    \+ object_property(Index, _, saliency_key(size, _)),
+    !,
+    input_error('the facts hold no sizes (object_volume/2): name the biggest object \c
+                 (start(Object), qsn3d narrate --start OBJECT_ID)', []).
 most_salient(Index, Saliency, Object) :-
     index_objects(Index, Objects),
     map_list_to_pairs(saliency_key(Index, Saliency), Objects, Keyed),
@@ -356,9 +413,10 @@ distance_rank(_, 99).
 
 %!  description_order(+Index, +Saliency, +First, -Objects) is det.
 %
-%   Objects is Algorithm 1's ObjectList: First, then the objects at First's distance, then
-%   the others (nearer distances first); within each, the close objects of First before the
-%   rest, then by Saliency.  The members of a group follow the first of them.
+%   Objects is Algorithm 1's ObjectList (rule 2): First, then the objects at First's
+%   distance, then the others (nearer distances first); within each, the close objects of
+%   First before the rest, then by Saliency (by the order of the facts for `size` when
+%   there are no sizes).  The members of a group follow the first of them.
 
 description_order(Index, Saliency, First, [First|Order]) :-
     index_objects(Index, Objects),
@@ -378,7 +436,9 @@ order_key(Index, Saliency, First, D0, O, key(Same, DR, Close, Key)) :-
     ->  Close = 0
     ;   Close = 1
     ),
-    saliency_key(Index, Saliency, O, Key).
+    (   saliency_key(Index, Saliency, O, Key0) -> Key = Key0
+    ;   property(Index, O, position(Key))
+    ).
 
 %   groups_together(+Objects, +Groups, -Ordered): each group's members moved up behind its
 %   first member.
@@ -394,9 +454,9 @@ groups_together([O|Os], Groups, [O|Ordered]) :-
 %!  object_groups(+Index, -Groups) is det.
 %
 %   Groups is a list of group(Distance, Noun, Members): two or more objects at the same
-%   distance whose categories share a parent (or are the same), Members in the order of the
-%   facts.  Noun is their category when they share it (two stools), else the parent (two
-%   chairs).
+%   distance of the same kind (rule 3: the same category, or a parent the facts state that
+%   their categories share), Members in the order of the facts.  Noun is their category
+%   when they share it (two stools), else the parent (two chairs).
 
 object_groups(index(_, _, _, _, Groups), Groups).
 
@@ -405,8 +465,7 @@ groups(Index, Groups) :-
     findall(D-K-O,
             ( member(O, Objects),
               property(Index, O, distance(D)),
-              property(Index, O, category(C)),
-              group_kind(C, K)
+              property(Index, O, kind(K))
             ),
             Triples),
     findall(group(D, Noun, Members),
@@ -416,11 +475,6 @@ groups(Index, Groups) :-
               group_noun(Index, Members, K, Noun)
             ),
             Groups).
-
-%   group_kind(+Category, -Kind): the parent a group is made by (the category itself at the
-%   top of the hierarchy).
-group_kind(Category, Kind) :-
-    (   category_parent(Category, Parent) -> Kind = Parent ; Kind = Category ).
 
 group_noun(Index, Members, Kind, Noun) :-
     maplist(object_category(Index), Members, Categories),
@@ -432,10 +486,11 @@ object_category(Index, O, Category) :- property(Index, O, category(Category)).
 
 %!  object_describer(+Index, +Object, -Oriented) is semidet.
 %
-%   Oriented is the oriented object that describes Object in its intrinsic frame: of the
-%   oriented objects that have Object as a close object with an intrinsic location, the
-%   biggest (section 5.1: "the spatial relation corresponding to the biggest oriented object
-%   is used").
+%   Oriented is the oriented object that Object is left for (rule 6): of the oriented
+%   objects that have Object as a close object with an intrinsic location, the biggest
+%   (section 5.1: "the spatial relation corresponding to the biggest oriented object is
+%   used").  Fails when the sizes are not known.  The salient object lists its close
+%   objects whatever their describer (rule 5).
 
 object_describer(Index, Object, Oriented) :-
     property(Index, Object, describer(Oriented)),
@@ -484,7 +539,7 @@ description_plan(Index, Options, Plan) :-
     ),
     description_order(Index, Saliency, First, Order),
     object_groups(Index, Groups),
-    foldl(describe(Index, Groups, Options), Order, Plan0, s([], [], []), _),
+    foldl(describe(Index, Groups, Options, First), Order, Plan0, s([], [], []), _),
     append(Plan0, Sentences),
     in_between_plan(Index, Options, Closing),
     append(Sentences, Closing, Plan).
@@ -496,24 +551,25 @@ check_start(Index, First) :-
         input_error('no object ~w in the scene (its objects: ~w)', [First, List])
     ).
 
-%   describe(+Index, +Groups, +Options, +Object, -Events, +State0, -State)
-%   One turn of Algorithm 1's loop.  State is s(Described, Considered, Pending): the objects
-%   mentioned so far, the groups already reached, and the members of the announced group
-%   that are still to be mentioned.
-describe(Index, Groups, Options, I, Events, S0, S) :-
+%   describe(+Index, +Groups, +Options, +First, +Object, -Events, +State0, -State)
+%   One turn of Algorithm 1's loop (rules 4 and 5), First the salient object.  State is
+%   s(Described, Considered, Pending): the objects mentioned so far, the groups already
+%   reached, and the members of the announced group that are still to be mentioned.
+describe(Index, Groups, Options, First, I, Events, S0, S) :-
     observe(Index, Groups, Options, I, Events, Events1, S0, S1),
-    turn(Index, I, Events1, [], S1, S).
+    turn(Index, First, I, Events1, [], S1, S).
 
-%   turn(+Index, +Oriented, -Events, ?Tail, +State0, -State)
+%   turn(+Index, +First, +Oriented, -Events, ?Tail, +State0, -State)
 %   Oriented describes its close objects; each oriented object it mentions takes its turn
-%   right after, so that the reader follows the chain, and an object whose describer is
-%   mentioned before the object is reached still gets the biggest describer's relation.
-turn(Index, I, Events, Tail, S0, S) :-
-    intrinsic(Index, I, Events, Events1, Items, S0, S1),
-    foldl(item_turn(Index), Items, Events1-S1, Tail-S).
+%   right after, so that the reader follows the chain, and an object left for a bigger
+%   describer (rule 6) that is mentioned before the object is reached still gets its
+%   relation.
+turn(Index, First, I, Events, Tail, S0, S) :-
+    intrinsic(Index, First, I, Events, Events1, Items, S0, S1),
+    foldl(item_turn(Index, First), Items, Events1-S1, Tail-S).
 
-item_turn(Index, item(X, _, _), Events-S0, Tail-S) :-
-    turn(Index, X, Events, Tail, S0, S).
+item_turn(Index, First, item(X, _, _), Events-S0, Tail-S) :-
+    turn(Index, First, X, Events, Tail, S0, S).
 
 observe(_, _, _, I, Events, Events, S, S) :-
     S = s(Described, _, _),
@@ -593,29 +649,30 @@ between_labels(Index, Options, I, Label, First, Second) :-
 neighbours(Order, A, B) :- nextto(A, B, Order), !.
 neighbours(Order, A, B) :- nextto(B, A, Order).
 
-%   intrinsic(+Index, +Oriented, -Events, ?Tail, -Items, +State0, -State)
-%   Algorithm 1's inner loop: an oriented object describes its close objects that are not
-%   yet described and whose describer it is.  While an announced group still has members
+%   intrinsic(+Index, +First, +Oriented, -Events, ?Tail, -Items, +State0, -State)
+%   Algorithm 1's inner loop (rules 5 and 6): an oriented object describes its close
+%   objects that are not yet described, except, when it is not the salient object First,
+%   those left for a bigger oriented object.  While an announced group still has members
 %   to mention, an object of the group's kind outside it waits: the reader, like the
 %   parser, takes the next chairs after "two chairs" to be those two.
-intrinsic(Index, I, Events, Tail, Items, S0, S) :-
+intrinsic(Index, First, I, Events, Tail, Items, S0, S) :-
     property(Index, I, orientation(Direction)),
     Direction \== none,
     findall(X-L, object_property(Index, I, intrinsic(X, L)), Relations),
-    intrinsic_items(Relations, Index, I, Items, S0, S1),
+    intrinsic_items(Relations, Index, First, I, Items, S0, S1),
     Items \== [],
     !,
     property(Index, I, category(Category)),
     Events = [intrinsic(I, Category, Items)|Tail],
     S = S1.
-intrinsic(_, _, Tail, Tail, [], S, S).
+intrinsic(_, _, _, Tail, Tail, [], S, S).
 
-intrinsic_items([], _, _, [], S, S).
-intrinsic_items([X-Label|Relations], Index, I, Items, S0, S) :-
+intrinsic_items([], _, _, _, [], S, S).
+intrinsic_items([X-Label|Relations], Index, First, I, Items, S0, S) :-
     S0 = s(D0, C, P0),
     (   \+ memberchk(X, D0),
         object_property(Index, I, close(X)),
-        object_describer(Index, X, I),
+        may_describe(Index, First, I, X),
         property(Index, X, category(Category)),
         \+ waits_for_group(X, Category, P0)
     ->  Items = [item(X, Category, Label)|Items1],
@@ -624,7 +681,14 @@ intrinsic_items([X-Label|Relations], Index, I, Items, S0, S) :-
     ;   Items = Items1,
         S1 = S0
     ),
-    intrinsic_items(Relations, Index, I, Items1, S1, S).
+    intrinsic_items(Relations, Index, First, I, Items1, S1, S).
+
+%   may_describe(+Index, +First, +Oriented, +Object): Oriented may list Object (rule 6).
+may_describe(_, First, I, _) :-
+    I == First,
+    !.
+may_describe(Index, _, I, X) :-
+    \+ ( object_describer(Index, X, Other), Other \== I ).
 
 waits_for_group(X, Category, pending(Noun, Remaining)) :-
     Remaining \== [],

@@ -157,6 +157,22 @@ disagreeing(6, a,
      the stool only (close_object(object_0w, object_1w)), which is not oriented, so the bin is \c
      located with the deictic frame instead.").
 
+%!  home_word_for_word(-Count, -Of) is det.
+%
+%   Count of the Of published home narratives (scenes 1-6, A and B) that the grammar says
+%   word for word from their facts and published starting objects: the README's figure.
+%   $(cat .local/swipl-path) -g "test_grammar:home_word_for_word(N, Of), format('~w of ~w~n', [N, Of])" -t halt tests/test_grammar.pl
+
+home_word_for_word(Count, Of) :-
+    findall(N-W, ( between(1, 6, N), member(W, [a, b]) ), All),
+    length(All, Of),
+    aggregate_all(count,
+                  ( member(N-W, All),
+                    generated(N, W, [], Text),
+                    published_narrative(N, W, Published),
+                    atom_string(Published, Text) ),
+                  Count).
+
 :- begin_tests(published_generation).
 
 test(agreeing_narratives_reproduced, [forall(agreeing(N, Which))]) :-
@@ -188,14 +204,27 @@ test(disagreements_are_what_the_facts_lack,
 test(every_published_narrative_accounted_for, [forall(( between(1, 6, N), member(W, [a, b]) ))]) :-
     assertion(( agreeing(N, W) ; disagreeing(N, W, _, _, _) )).
 
-test(without_start_the_saliency_rules_pick_the_published_object,
-     [forall(( between(1, 6, N), member(W, [a, b]) ))]) :-
+% From the qualitative labels alone, proximity finds the published closest object.
+test(without_start_proximity_picks_the_published_object, [forall(between(1, 6, N))]) :-
     published_facts(N, Facts),
     scene_index(Facts, Index),
-    saliency(W, Saliency),
-    most_salient(Index, Saliency, Object),
-    published_start(N, W, Start),
+    most_salient(Index, proximity, Object),
+    published_start(N, b, Start),
     assertion(Object == Start).
+
+% Rule 1 (issue 11): the published facts hold no sizes, so saliency by size needs the biggest
+% object named; no size rank of the category model stands in for it.
+test(without_start_size_needs_the_biggest_object_named, [forall(between(1, 12, N))]) :-
+    published_facts(N, Facts),
+    scene_index(Facts, Index),
+    catch(( most_salient(Index, size, _), Outcome = found ),
+          error(narrative_input(Message), _),
+          Outcome = Message),
+    assertion(sub_atom(Outcome, _, _, _, 'no sizes')).
+
+test(nine_of_twelve_home_narratives_word_for_word) :-
+    home_word_for_word(Count, Of),
+    assertion(Count-Of == 9-12).
 
 % No location_degree/3 facts, and in the three-object scenes 5 and 6 no object is in the centre
 % between one on the left and one on the right: the extended style has nothing to add.
@@ -320,10 +349,17 @@ test(generator_says_the_control_narratives) :-
 %
 %   What the rules say for the office scenes from their published facts and starting objects
 %   (the paper's Tables 8 and 9 are not in the reference copy).  The published office facts
-%   state no parent for white-chair and wooden-chair, and neither does the category model
-%   (kb/categories.pl, the one hierarchy since issue 10), so scenes 10 and 11 no longer group
-%   them as "two chairs" (the paper's office narratives never do, issue 11): each chair is
-%   located on its own ("In the background, there is a white-chair in the centre ...").
+%   state no parent for white-chair and wooden-chair, so scenes 10 and 11 do not group them
+%   as "two chairs" (rule 3 of kb/saliency.pl: a group needs a parent the facts state; the
+%   paper's office narratives never say "two chairs", issue 11): each chair is located on its
+%   own ("In the background, there is a white-chair in the centre ...").
+%
+%   In 10B, 11B and 12B the salient wooden chair lists both its close objects, the other
+%   chair and the table (rule 5, Algorithm 1: "if i.isOriented() then for Object j in
+%   ObjectList do describeObject_wrt_CloseObject(j, i); setDescribed(j)"); until issue 11 the
+%   table was left for the white chair, "bigger" by a size rank the facts do not give
+%   ("... The wooden-chair has a white-chair on the right. The white-chair has a white-table
+%   on the right.").
 
 office_narrative(7, a, "In the foreground, there is a white-table on the left. There is a \c
     wooden-chair in the centre (oriented to the back).").
@@ -340,18 +376,15 @@ office_narrative(9, b, "In the foreground, there is a white-table on the right. 
 office_narrative(10, a, "In the background, there is a white-chair in the centre (oriented to the \c
     front). The white-chair has a wooden-chair on the left and a white-table on the right.").
 office_narrative(10, b, "In the background, there is a wooden-chair on the right (oriented to the \c
-    front). The wooden-chair has a white-chair on the right. The white-chair has a white-table on \c
-    the right.").
+    front). The wooden-chair has a white-chair on the right and a white-table on the right.").
 office_narrative(11, a, "In the foreground, there is a white-chair on the right (oriented to the \c
     front left). The white-chair has a white-table on the right and a wooden-chair on the right.").
 office_narrative(11, b, "In the foreground, there is a wooden-chair in the centre (oriented to the \c
-    back). The wooden-chair has a white-chair on the right. The white-chair has a white-table on \c
-    the right.").
+    back). The wooden-chair has a white-table on the left and a white-chair on the right.").
 office_narrative(12, a, "In the background, there is a white-chair on the right (oriented to the \c
     front). The white-chair has a wooden-chair on the right and a white-table on the right.").
 office_narrative(12, b, "In the foreground, there is a wooden-chair on the left (oriented to the \c
-    back). The wooden-chair has a white-chair on the right. The white-chair has a white-table on \c
-    the right.").
+    back). The wooden-chair has a white-chair on the right and a white-table on the right.").
 
 :- begin_tests(office_scenes).
 
@@ -394,13 +427,34 @@ test(scene_10_published_closest_object_is_in_the_background) :-
     assertion(Object == object_21).
 
 % Scenes 7 and 8 disagree on sizes (the white table is the biggest in 7, the wooden chair in 8):
-% no size rank gives both, so a fact file needs --start for one of them.
+% no ranking of categories gives both, which is why no rule reads a size the facts do not give
+% (rule 1): --start names the biggest object.
 test(scenes_7_and_8_disagree_on_sizes) :-
     published_start(7, a, Start7), published_facts(7, Facts7),
     assertion(memberchk(is_categorized(Start7, 'white-table'), Facts7)),
     published_start(8, a, Start8), published_facts(8, Facts8),
-    assertion(memberchk(is_categorized(Start8, 'wooden-chair'), Facts8)),
-    category_size_rank('white-table', T), category_size_rank('wooden-chair', W),
-    assertion(T < W).
+    assertion(memberchk(is_categorized(Start8, 'wooden-chair'), Facts8)).
+
+% Rule 5: a salient oriented object lists every close object it has an intrinsic relation to.
+test(salient_oriented_object_lists_all_its_close_objects, [forall(( between(7, 12, N), member(W, [a, b]) ))]) :-
+    published_facts(N, Facts),
+    published_start(N, W, Start),
+    (   memberchk(is_oriented(yes, Start, _), Facts)
+    ->  findall(X, ( member(location_wrt_close_object(Start, X, _), Facts),
+                     memberchk(close_object(Start, X), Facts) ), Xs),
+        length(Xs, K),
+        generated(N, W, [], Text),
+        text_tokens(Text, Tokens),
+        findall(Word, member(token(Word, _), Tokens), Words),
+        once(phrase(sentences(Sentences), Words)),
+        assertion(once(( member(has(_, Items), Sentences), length(Items, K) )))
+    ;   true
+    ).
+
+test(office_facts_make_no_groups, [forall(between(7, 12, N))]) :-
+    published_facts(N, Facts),
+    scene_index(Facts, Index),
+    object_groups(Index, Groups),
+    assertion(Groups == []).
 
 :- end_tests(office_scenes).

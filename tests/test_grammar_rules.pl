@@ -22,10 +22,21 @@ Run: swipl -g run_tests -t halt tests/test_grammar_rules.pl
 %   scene(+Objects, +Relations, -Facts): the paper's facts of made-up objects
 %   o(Id, Category, Location, Distance, Direction) (Direction none: not oriented) and
 %   relations r(Oriented, Other, Label) (a close object with its intrinsic location) or
-%   c(Object, Other) (close, no intrinsic location).
+%   c(Object, Other) (close, no intrinsic location), or v(Object, Volume) (a size).  Each
+%   category's parent in the category model is stated, as qsn3d_model states it
+%   (is_categorized(armChair, chair)); scene/4 states only the parents it is given.
 scene(Objects, Relations, Facts) :-
+    findall(C-P, ( member(o(_, C, _, _, _), Objects), qsn3d_categories:category_parent(C, P) ),
+            Parents0),
+    sort(Parents0, Parents),
+    scene(Objects, Relations, Parents, Facts).
+
+scene(Objects, Relations, Parents, Facts) :-
     maplist(object_facts(Relations), Objects, Blocks),
-    append(Blocks, Facts).
+    findall(is_categorized(C, P), member(C-P, Parents), Hierarchy),
+    findall(object_volume(O, V), member(v(O, V), Relations), Volumes),
+    append([Hierarchy|Blocks], Facts0),
+    append(Facts0, Volumes, Facts).
 
 object_facts(Relations, o(O, C, L, D, Dir), Facts) :-
     findall(close_object(O, X), ( member(r(O, X, _), Relations) ; member(c(O, X), Relations) ), Close),
@@ -69,11 +80,11 @@ test(three_chairs_members_follow_each_other) :-
     scene([ o(a, armChair, left, background, front), o(s, stool, centre, foreground, none),
             o(o, officeChair, centre, background, front), o(w, chair, right, background, left) ],
           [ r(a, s, centre) ], Facts),
-    say(Facts, [saliency(size)], Text),
+    say(Facts, [start(a)], Text),
     assertion(Text == "In the background there are three chairs. There is an armchair (oriented to \c
                        the front). The armchair has a stool in the front. There is an office chair \c
                        (oriented to the front). There is a chair (oriented to the left)."),
-    assertion(round_trip(Facts, [saliency(size)])).
+    assertion(round_trip(Facts, [start(a)])).
 
 % After "two chairs", the next chairs mentioned are taken to be those two: a chair at another
 % distance that the first member could describe waits, and is located by the observer.  (A
@@ -111,6 +122,37 @@ test(groups_by_the_category_hierarchy) :-
     object_groups(Index, Groups),
     assertion(Groups == [group(background, chair, [a, o])]).
 
+% Rule 3 (issue 11): a group needs a parent the facts state.  Without is_categorized(armChair,
+% chair) and is_categorized(officeChair, chair) an armchair and an office chair are two objects.
+test(no_group_without_a_stated_parent) :-
+    Objects = [ o(a, armChair, left, background, front), o(o, officeChair, centre, background, front) ],
+    forall(member(Parents, [[], [armChair-chair], [officeChair-chair]]),
+           ( scene(Objects, [], Parents, Facts),
+             scene_index(Facts, Index),
+             object_groups(Index, Groups),
+             assertion(Groups == []),
+             say(Facts, [start(a)], Text),
+             assertion(\+ sub_string(Text, _, _, _, "there are")),
+             assertion(round_trip(Facts, [start(a)])) )).
+
+% Table 7's form, is_categorized(Object, chair) beside the object's own category, states the
+% parent too.
+test(a_parent_stated_of_the_objects) :-
+    scene([ o(a, armChair, left, background, front), o(o, officeChair, centre, background, front) ],
+          [], [], Facts0),
+    append(Facts0, [is_categorized(a, chair), is_categorized(o, chair)], Facts),
+    scene_index(Facts, Index),
+    object_groups(Index, Groups),
+    assertion(Groups == [group(background, chair, [a, o])]).
+
+% A parent the category model does not know has no words to be read back with: no group.
+test(a_stated_parent_the_model_does_not_know) :-
+    scene([ o(w, 'white-chair', left, background, front), o(d, 'wooden-chair', centre, background, front) ],
+          [], ['white-chair'-chair, 'wooden-chair'-chair], Facts),
+    scene_index(Facts, Index),
+    object_groups(Index, Groups),
+    assertion(Groups == []).
+
 :- end_tests(grouping).
 
 		 /*******************************
@@ -119,18 +161,54 @@ test(groups_by_the_category_hierarchy) :-
 
 :- begin_tests(algorithm_1).
 
-% Section 5.1: "If there are two oriented objects, two relations are created. However, the
-% spatial relation corresponding to the biggest oriented object is used."  The office chair
-% comes first, but the stool is described by the (bigger) armchair.
-test(the_biggest_oriented_object_describes) :-
+% Rule 5 (Algorithm 1: "if i.isOriented() then for Object j in ObjectList do
+% describeObject_wrt_CloseObject(j, i); setDescribed(j)"): the salient office chair lists all
+% its close objects, the stool too, although the bigger armchair could describe it.  (Until
+% issue 11 the stool was left for the armchair: "... The office chair has an armchair behind.
+% The armchair has a stool in the front.")
+test(the_salient_oriented_object_lists_all_its_close_objects) :-
     scene([ o(o, officeChair, centre, foreground, front), o(s, stool, left, foreground, none),
             o(a, armChair, left, background, front) ],
-          [ r(o, s, right), r(o, a, behind), r(a, s, centre) ], Facts),
+          [ r(o, s, right), r(o, a, behind), r(a, s, centre), v(o, 0.3), v(s, 0.05), v(a, 0.6) ],
+          Facts),
     say(Facts, [start(o)], Text),
     assertion(Text == "In the foreground, there is an office chair in the centre (oriented to the \c
-                       front). The office chair has an armchair behind. The armchair has a stool in \c
-                       the front."),
+                       front). The office chair has a stool on the right and an armchair behind."),
     assertion(round_trip(Facts, [start(o)])).
+
+% Rule 6, section 5.1: "If there are two oriented objects, two relations are created. However,
+% the spatial relation corresponding to the biggest oriented object is used."  What the salient
+% stool does not say: the bin, close to the office chair and to the bigger armchair, is left
+% for the armchair when the sizes are known; from facts without sizes, the first oriented
+% object to reach it (the office chair, at the stool's distance) describes it.
+test(the_biggest_oriented_object_describes_what_the_salient_one_does_not) :-
+    Objects = [ o(s, stool, centre, foreground, none), o(o, officeChair, left, foreground, front),
+                o(a, armChair, right, background, front), o(b, rubbishBin, centre, background, none) ],
+    Relations = [ c(s, o), r(o, b, right), r(a, b, centre) ],
+    scene(Objects, [v(s, 0.05), v(o, 0.3), v(a, 0.6), v(b, 0.03)|Relations], Sized),
+    say(Sized, [start(s)], WithSizes),
+    assertion(WithSizes == "In the foreground, there is a stool in the centre. There is an office \c
+                            chair on the left (oriented to the front). In the background, there is \c
+                            an armchair on the right (oriented to the front). The armchair has a \c
+                            rubbish bin in the front."),
+    assertion(round_trip(Sized, [start(s)])),
+    scene(Objects, Relations, Facts),
+    say(Facts, [start(s)], WithoutSizes),
+    assertion(WithoutSizes == "In the foreground, there is a stool in the centre. There is an \c
+                               office chair on the left (oriented to the front). The office chair \c
+                               has a rubbish bin on the right. In the background, there is an \c
+                               armchair on the right (oriented to the front)."),
+    assertion(round_trip(Facts, [start(s)])).
+
+% Rule 1: without sizes, saliency by size needs its first object named.
+test(size_without_sizes_needs_a_start) :-
+    published_4(Facts),
+    message_contains(narrative(Facts, [saliency(size)], _), ['no sizes', '--start']),
+    say(Facts, [saliency(size), start(object_0d)], _),
+    scene([ o(s, stool, centre, foreground, none), o(b, rubbishBin, left, foreground, none) ],
+          [ v(s, 0.05), v(b, 0.03) ], Sized),
+    say(Sized, [saliency(size)], Text),
+    assertion(sub_string(Text, 0, _, _, "In the foreground, there is a stool")).
 
 % Same distance as the salient object first, then the others; a described object is not
 % described again.
@@ -153,7 +231,7 @@ test(close_objects_of_the_first_come_first) :-
 test(every_category_round_trips, [forall(qsn3d_categories:category(C))]) :-
     scene([ o(x, C, left, background, front), o(y, C, right, background, none) ], [r(x, y, left)],
           Facts),
-    assertion(round_trip(Facts, [])),
+    assertion(round_trip(Facts, [start(x)])),
     assertion(round_trip(Facts, [saliency(proximity)])).
 
 :- end_tests(algorithm_1).
@@ -200,7 +278,7 @@ test(between_needs_the_second_label_strong_enough) :-
 test(between_the_left_and_the_centre) :-
     scene([o(s, stool, left, foreground, none)], [], F0),
     graded(F0, [location_degree(s, left, 0.55), location_degree(s, centre, 0.45)], Facts),
-    say(Facts, [style(extended)], Text),
+    say(Facts, [start(s), style(extended)], Text),
     assertion(Text == "In the foreground, there is a stool between the left and the centre.").
 
 % Section 7: scenes 11 and 12 were confused; "in between" tells them apart.  With the paper's
@@ -235,7 +313,7 @@ test(in_between_from_the_model_facts) :-
 test(no_in_between_beyond_three_objects) :-
     scene([ o(a, armChair, left, background, front), o(s, stool, centre, background, none),
             o(b, rubbishBin, right, foreground, none), o(t, stool, right, background, none) ], [], Facts),
-    say(Facts, [style(extended)], Text),
+    say(Facts, [start(a), style(extended)], Text),
     assertion(\+ sub_string(Text, _, _, _, "in between")).
 
 :- end_tests(extended_style).

@@ -30,8 +30,7 @@ Two SVCs
 A model holds one SVC over geometry and colour, for clusters with colour, and one over geometry alone, for
 clouds without colour (a depth image without its colour image, a colourless PCD or PLY) and for models
 trained on colourless views. Both are fitted on the same training set (the colourless views only train
-the second); each has its own grid-searched C and gamma. Loading fits the colour SVC; the geometry SVC is
-fitted the first time a colourless cluster comes (a second or two).
+the second); each has its own grid-searched C and gamma.
 
 A trained model is a file with its settings, not a pickle
 ------------------------------------------------------------
@@ -39,17 +38,25 @@ A trained model is a file with its settings, not a pickle
 
 - ``features`` (n, 374) float32 and ``labels`` (n,) unicode: the training set itself (raw descriptors,
   NaN colour columns for colourless views);
-- ``settings``: a JSON document with the format version (2; version 1 files, from before colour, are read
-  as colourless models), the chosen ``C`` and ``gamma`` of each SVC, the grid, the threshold, the weights,
-  the :class:`~perception.features.FeatureSettings` the features were computed with, the cross-validated
-  accuracy and confusion matrix, and the library versions that fitted it.
+- ``geometry_svc.*`` and, for a model with colour, ``colour_svc.*``: each fitted SVC as arrays
+  (:class:`FittedSVC`: standardisation and column weights, the training rows that are its support
+  vectors, dual coefficients, intercepts, gamma, the Platt sigmoid of each class);
+- ``settings``: a JSON document with the format version (3), the chosen ``C`` and ``gamma`` of each SVC,
+  the grid, the threshold, the weights, the :class:`~perception.features.FeatureSettings` the features
+  were computed with, the cross-validated accuracy and confusion matrix, and the library versions that
+  fitted it.
 
-:meth:`CategoryClassifier.load` refits the scaler and the SVC on that training set with the stored C and
-gamma (no grid search). LIBSVM with a fixed ``random_state`` is deterministic, and a fit on a few hundred
-samples takes a fraction of a second, so this is both exact and cheap. It was preferred to storing the
-SVC's fitted arrays (support vectors, dual coefficients, Platt parameters) because rebuilding an SVC from
-those means writing scikit-learn's private attributes, which change between releases; the training set
-also lets a model be retrained with other settings or extended with new categories.
+:meth:`CategoryClassifier.load` reads the SVCs back and fits nothing (tens of milliseconds, and no
+scikit-learn import: :class:`FittedSVC` evaluates the RBF kernel, the one-vs-one votes and the sigmoids
+with numpy, as scikit-learn does; its probabilities agree with scikit-learn's to about 1e-15). The arrays
+are read from the fitted scikit-learn objects' public attributes, never written into them, so a file does
+not depend on scikit-learn's private state; the training set stays in the file so that a model can be
+retrained with other settings or extended with new categories. Files of versions 1 (before colour: read
+as colourless models) and 2 (the training set only) still load: their SVCs are refitted with the stored
+C and gamma (LIBSVM with a fixed ``random_state`` is deterministic, so the refit is the fitted model; a
+second or two for each SVC, the geometry one when a colourless cluster first comes), with a note in
+``notes_``; ``qsn3d train --convert OLD -o NEW`` (:meth:`CategoryClassifier.convert`) rewrites one in
+the present format.
 """
 
 from __future__ import annotations
@@ -65,12 +72,13 @@ import numpy as np
 from qsn3d.perception.features import FEATURE_LENGTH, FeatureSettings, features
 
 __all__ = ["CLUTTER", "COLOUR_LENGTH", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "GEOMETRY_LENGTH",
-           "SHAPE_LENGTH", "CategoryClassifier", "ModelFormatError", "colour_descriptor", "descriptor",
+           "SHAPE_LENGTH", "CategoryClassifier", "FittedSVC", "ModelFormatError", "colour_descriptor", "descriptor",
            "shape_descriptor"]
 
 FORMAT = "qsn3d-category-model"
-FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)  # version 1: no colour columns (read as colourless training views)
+FORMAT_VERSION = 3
+# Version 1: no colour columns (read as colourless training views); 1 and 2: no fitted SVCs (refitted at load).
+READABLE_VERSIONS = (1, 2, 3)
 
 # Normals on a 2 cm grid need a wider radius than PCL's 3 cm on a 1 cm grid to have enough neighbours.
 # GRSD's reference normal is the nearest neighbour's, not the one PCL's search happens to find first: the
@@ -217,6 +225,145 @@ class ModelFormatError(ValueError):
     """A file that is not a category model written by :meth:`CategoryClassifier.save`."""
 
 
+# The arrays of one fitted SVC in the model file (format version 3), under "<svc>.<name>" ("colour_svc." or
+# "geometry_svc."): everything prediction needs, so that loading fits nothing.
+_SVC_ARRAYS = ("mean", "scale", "weights", "support", "n_support", "dual_coef", "intercept", "gamma",
+               "sigmoid_a", "sigmoid_b")
+
+
+class FittedSVC:
+    """One fitted probability SVC of a model as arrays, answered with numpy alone.
+
+    It is what :meth:`CategoryClassifier._pipeline` fits (Hellinger map, standardisation, column weights,
+    LIBSVM's RBF SVC, a sigmoid calibration of its one-vs-rest decisions), read from the fitted
+    scikit-learn objects' public attributes and evaluated the way scikit-learn evaluates them, so that
+    prediction needs neither a refit nor scikit-learn itself (whose import costs a few tenths of a second):
+
+    - ``mean``, ``scale``, ``weights`` (d,): the standardisation and the column weights;
+    - ``support`` (s,) int: the training-set rows that are the support vectors (the model file already
+      holds the training set; their transformed descriptors are ``support_vectors``, (s, d));
+    - ``n_support`` (k,): support vectors per class, in ``classes_`` order, as LIBSVM groups them;
+    - ``dual_coef`` (k - 1, s), ``intercept`` (k (k - 1) / 2,): scikit-learn's ``dual_coef_`` and
+      ``intercept_`` (one-vs-one pairs in LIBSVM's order); ``gamma``: the RBF kernel's;
+    - ``sigmoid_a``, ``sigmoid_b`` (k,), or (1,) for two classes: Platt's P = 1 / (1 + exp(a f + b)) of each
+      class's decision f.
+    """
+
+    def __init__(self, arrays: dict[str, np.ndarray], support_vectors: np.ndarray) -> None:
+        self.mean = np.asarray(arrays["mean"], dtype=np.float64)
+        self.scale = np.asarray(arrays["scale"], dtype=np.float64)
+        self.weights = np.asarray(arrays["weights"], dtype=np.float64)
+        self.support = np.asarray(arrays["support"], dtype=np.int64)
+        self.n_support = np.asarray(arrays["n_support"], dtype=np.int64)
+        self.dual_coef = np.asarray(arrays["dual_coef"], dtype=np.float64)
+        self.intercept = np.asarray(arrays["intercept"], dtype=np.float64)
+        self.gamma = float(arrays["gamma"])
+        self.sigmoid_a = np.asarray(arrays["sigmoid_a"], dtype=np.float64)
+        self.sigmoid_b = np.asarray(arrays["sigmoid_b"], dtype=np.float64)
+        self.support_vectors = np.ascontiguousarray(support_vectors, dtype=np.float64)
+        self._squares = np.einsum("ij,ij->i", self.support_vectors, self.support_vectors)
+        classes = len(self.n_support)
+        width = len(self.mean)
+        if (classes < 2 or self.scale.shape != (width,) or self.weights.shape != (width,)
+                or self.support_vectors.shape != (len(self.support), width)
+                or int(self.n_support.sum()) != len(self.support)
+                or self.dual_coef.shape != (classes - 1, len(self.support))
+                or self.intercept.shape != (classes * (classes - 1) // 2,)
+                or self.sigmoid_a.shape != ((1,) if classes == 2 else (classes,))
+                or self.sigmoid_b.shape != self.sigmoid_a.shape or not self.gamma > 0.0):
+            raise ValueError("the arrays of a fitted SVC do not fit together")
+
+    @classmethod
+    def from_pipeline(cls, pipeline: Any, rows: np.ndarray, training_features: np.ndarray) -> FittedSVC:
+        """The arrays of a fitted :meth:`CategoryClassifier._pipeline` (``probability=True``) whose training
+        rows were ``training_features[rows]``."""
+        calibrated = pipeline.named_steps["svc"].calibrated_classifiers_[0]  # ensemble=False: the only one
+        svc = calibrated.estimator
+        arrays = {"mean": pipeline.named_steps["scale"].mean_, "scale": pipeline.named_steps["scale"].scale_,
+                  "weights": pipeline.named_steps["weight"].kw_args["weights"],
+                  "support": np.asarray(rows)[svc.support_], "n_support": svc.n_support_,
+                  "dual_coef": svc.dual_coef_, "intercept": svc.intercept_, "gamma": np.float64(svc._gamma),
+                  "sigmoid_a": np.array([c.a_ for c in calibrated.calibrators], dtype=np.float64),
+                  "sigmoid_b": np.array([c.b_ for c in calibrated.calibrators], dtype=np.float64)}
+        fitted = cls(arrays, svc.support_vectors_)
+        if not np.array_equal(fitted.transform(training_features[arrays["support"], :len(fitted.mean)]),
+                              fitted.support_vectors):  # what load() rebuilds them from
+            raise AssertionError("the support vectors are not the transformed training rows")
+        return fitted
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], training_features: np.ndarray) -> FittedSVC:
+        """The SVC of a model file: its arrays, the support vectors rebuilt from the training set."""
+        support = np.asarray(arrays["support"])
+        if support.ndim != 1 or not np.issubdtype(support.dtype, np.integer) or (
+                len(support) and (support.min() < 0 or support.max() >= len(training_features))):
+            raise ValueError("the support vector rows are not rows of the training set")
+        width = len(np.asarray(arrays["mean"]))
+        bare = cls.__new__(cls)
+        bare.mean, bare.scale = np.asarray(arrays["mean"], np.float64), np.asarray(arrays["scale"], np.float64)
+        bare.weights = np.asarray(arrays["weights"], np.float64)
+        if width not in (GEOMETRY_LENGTH, DESCRIPTOR_LENGTH) or bare.scale.shape != (width,) \
+                or bare.weights.shape != (width,):
+            raise ValueError("the standardisation of a fitted SVC has the wrong width")
+        return cls(arrays, bare.transform(training_features[support, :width]))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """What the model file stores of this SVC (see :data:`_SVC_ARRAYS`)."""
+        return {"mean": self.mean, "scale": self.scale, "weights": self.weights,
+                "support": self.support.astype(np.int32), "n_support": self.n_support.astype(np.int32),
+                "dual_coef": self.dual_coef, "intercept": self.intercept, "gamma": np.float64(self.gamma),
+                "sigmoid_a": self.sigmoid_a, "sigmoid_b": self.sigmoid_b}
+
+    def transform(self, features_matrix: np.ndarray) -> np.ndarray:
+        """(n, d) descriptors as the SVC sees them: Hellinger map, standardised (as StandardScaler: minus
+        the mean, then divided by the scale), weighted."""
+        out = _hellinger(features_matrix)
+        out -= self.mean
+        out /= self.scale
+        return _weighted(out, self.weights)
+
+    def decision_function(self, features_matrix: np.ndarray) -> np.ndarray:
+        """(n, k) one-vs-rest decisions of scikit-learn's SVC (votes of the one-vs-one pairs, ties broken by
+        their summed confidences); (n,) for two classes."""
+        transformed = self.transform(features_matrix)
+        squared = (np.einsum("ij,ij->i", transformed, transformed)[:, None] + self._squares[None, :]
+                   - 2.0 * (transformed @ self.support_vectors.T))  # (n, s) squared distances
+        kernel = np.exp(-self.gamma * np.maximum(squared, 0.0))
+        classes = len(self.n_support)
+        if classes == 2:
+            return kernel @ self.dual_coef[0] + self.intercept[0]
+        starts = np.concatenate([[0], np.cumsum(self.n_support)])
+        votes = np.zeros((len(transformed), classes))
+        confidences = np.zeros((len(transformed), classes))
+        pair = 0
+        for i in range(classes):
+            for j in range(i + 1, classes):
+                first, second = slice(starts[i], starts[i + 1]), slice(starts[j], starts[j + 1])
+                decision = (kernel[:, first] @ self.dual_coef[j - 1, first]
+                            + kernel[:, second] @ self.dual_coef[i, second] + self.intercept[pair])
+                confidences[:, i] += decision
+                confidences[:, j] -= decision
+                votes[:, i] += decision >= 0
+                votes[:, j] += decision < 0
+                pair += 1
+        return votes + confidences / (3.0 * (np.abs(confidences) + 1.0))
+
+    def predict_proba(self, features_matrix: np.ndarray) -> np.ndarray:
+        """(n, k) calibrated probabilities: each class's sigmoid of its decision, normalised to sum 1."""
+        decisions = self.decision_function(features_matrix)
+        with np.errstate(over="ignore"):
+            if decisions.ndim == 1:
+                positive = 1.0 / (1.0 + np.exp(self.sigmoid_a[0] * decisions + self.sigmoid_b[0]))
+                probabilities = np.stack([1.0 - positive, positive], axis=1)
+            else:
+                probabilities = 1.0 / (1.0 + np.exp(self.sigmoid_a * decisions + self.sigmoid_b))
+                total = probabilities.sum(axis=1, keepdims=True)
+                uniform = np.full_like(probabilities, 1.0 / probabilities.shape[1])  # every sigmoid 0
+                probabilities = np.divide(probabilities, total, out=uniform, where=total != 0)
+        probabilities[(probabilities > 1.0) & (probabilities <= 1.0 + 1e-5)] = 1.0
+        return probabilities
+
+
 class CategoryClassifier:
     """RBF SVC over standardised cluster features, with a confidence and a rejection threshold.
 
@@ -268,6 +415,7 @@ class CategoryClassifier:
             self.C_, self.gamma_ = self.geometry_C_, self.geometry_gamma_
             self.cv_accuracy_, self.cv_confusion_ = geometry_accuracy, geometry_confusion
         self.geometry_cv_accuracy_ = geometry_accuracy
+        self.notes_: list[str] = []
         self._fit_final(features_matrix, labels)
         return self
 
@@ -292,29 +440,31 @@ class CategoryClassifier:
 
     def _fit_final(self, features_matrix: np.ndarray, labels: np.ndarray) -> None:
         """Fit the SVC used for coloured clusters now; the geometry-only one when first needed (it is not
-        needed at all for colour captures, and each fit costs a second or two)."""
+        needed at all for colour captures, and each fit costs a second or two). Both are kept as
+        :class:`FittedSVC` arrays, which :meth:`save` writes and :meth:`load` reads back unchanged."""
         self.training_features_ = features_matrix
         self.training_labels_ = labels
         self.classes_ = np.unique(labels)
-        self._geometry_pipeline: Any = None
+        self._geometry_svc: FittedSVC | None = None
         if getattr(self, "colour_", False):
-            coloured = _has_colour(features_matrix)
-            self.pipeline_ = self._pipeline(self.C_, self.gamma_, probability=True, colour=True,
-                                            labels=labels[coloured])
-            self.pipeline_.fit(features_matrix[coloured], labels[coloured])
+            rows = np.flatnonzero(_has_colour(features_matrix))
+            pipeline = self._pipeline(self.C_, self.gamma_, probability=True, colour=True, labels=labels[rows])
+            pipeline.fit(features_matrix[rows], labels[rows])
+            self.svc_ = FittedSVC.from_pipeline(pipeline, rows, features_matrix)
         else:
-            self.pipeline_ = self.geometry_pipeline()
+            self.svc_ = self.geometry_svc()
 
-    def geometry_pipeline(self) -> Any:
-        """The fitted geometry-only SVC pipeline (fitted on first use; once, when the service's threads ask
-        for it together)."""
+    def geometry_svc(self) -> FittedSVC:
+        """The geometry-only SVC (fitted on first use when it was not in the model file; once, when the
+        service's threads ask for it together)."""
         with _LAZY_FIT:
-            if self._geometry_pipeline is None:
+            if self._geometry_svc is None:
                 pipeline = self._pipeline(self.geometry_C_, self.geometry_gamma_, probability=True, colour=False,
                                           labels=self.training_labels_)
                 pipeline.fit(self.training_features_[:, :GEOMETRY_LENGTH], self.training_labels_)
-                self._geometry_pipeline = pipeline
-        return self._geometry_pipeline
+                self._geometry_svc = FittedSVC.from_pipeline(pipeline, np.arange(len(self.training_labels_)),
+                                                             self.training_features_)
+        return self._geometry_svc
 
     def _pipeline(self, C: float, gamma: float, probability: bool, colour: bool,
                   labels: np.ndarray | None = None) -> Any:
@@ -368,7 +518,7 @@ class CategoryClassifier:
     # --- answering ---------------------------------------------------------------------------------------
 
     def _check_fitted(self) -> None:
-        if not hasattr(self, "pipeline_"):
+        if not hasattr(self, "svc_"):
             raise RuntimeError("the classifier is not fitted: call fit() or load() first")
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
@@ -381,9 +531,9 @@ class CategoryClassifier:
         coloured = _has_colour(features_matrix) if self.colour_ else np.zeros(len(features_matrix), dtype=bool)
         probabilities = np.zeros((len(features_matrix), len(self.classes_)))
         if coloured.any():
-            probabilities[coloured] = self.pipeline_.predict_proba(features_matrix[coloured])
+            probabilities[coloured] = self.svc_.predict_proba(features_matrix[coloured])
         if not coloured.all():
-            probabilities[~coloured] = self.geometry_pipeline().predict_proba(
+            probabilities[~coloured] = self.geometry_svc().predict_proba(
                 features_matrix[~coloured, :GEOMETRY_LENGTH])
         return probabilities
 
@@ -474,23 +624,30 @@ class CategoryClassifier:
             else self.cv_confusion_.tolist(),
             "fitted_with": {"numpy": np.__version__, "scipy": scipy.__version__, "scikit-learn": sklearn.__version__},
         }
+        svcs = {"geometry_svc": self.geometry_svc()} | ({"colour_svc": self.svc_} if self.colour_ else {})
+        arrays = {f"{name}.{key}": value for name, svc in svcs.items() for key, value in svc.arrays().items()}
         path = Path(path)
         with open(path, "wb") as out:  # an open file keeps numpy from appending ".npz" to the name
             np.savez_compressed(out, features=self.training_features_.astype(np.float32),
                                 labels=np.asarray(self.training_labels_, dtype=str),
-                                settings=np.asarray(json.dumps(settings)))
+                                settings=np.asarray(json.dumps(settings)), **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], threshold: float | None = None) -> CategoryClassifier:
-        """Read a model file and refit its SVC with the stored C and gamma (deterministic, a second or two).
-        ``threshold`` overrides the stored rejection threshold.  Version 1 files (before colour) load as
-        models without colour."""
+        """Read a model file: its fitted SVCs as stored (nothing is fitted; tens of milliseconds).
+        ``threshold`` overrides the stored rejection threshold.  Files of versions 1 and 2 hold no fitted
+        SVCs: theirs are refitted with the stored C and gamma (deterministic, a second or two each), and
+        ``notes_`` says how to convert the file once (``qsn3d train --convert OLD -o NEW``).  Version 1
+        files (before colour) load as models without colour."""
         path = Path(path)
         try:
             with np.load(path, allow_pickle=False) as archive:
                 settings = json.loads(str(archive["settings"][()]))
                 features_matrix = np.asarray(archive["features"], dtype=np.float64)
                 labels = np.asarray(archive["labels"], dtype=str)
+                svc_arrays = {name: {key: archive[f"{name}.{key}"] for key in _SVC_ARRAYS
+                                     if f"{name}.{key}" in archive.files}
+                              for name in ("colour_svc", "geometry_svc")}
         except FileNotFoundError:
             raise ModelFormatError(f"{path}: no such model file") from None
         except (OSError, ValueError, KeyError, json.JSONDecodeError) as error:
@@ -519,13 +676,38 @@ class CategoryClassifier:
             checked_features, checked_labels = cls._checked_training_set(features_matrix, labels)
             if model.colour_ and not _trainable(checked_labels, _has_colour(checked_features)):
                 raise ValueError("it says it has colour, but its views have too little of it")
+            if version >= 3:
+                needed = ("geometry_svc", "colour_svc") if model.colour_ else ("geometry_svc",)
+                missing = [name for name in needed if len(svc_arrays[name]) != len(_SVC_ARRAYS)]
+                if missing:
+                    raise ValueError(f"no complete {' and '.join(missing)} arrays")
+                svcs = {name: FittedSVC.from_arrays(svc_arrays[name], checked_features) for name in needed}
+                if any(len(svc.n_support) != len(np.unique(checked_labels)) for svc in svcs.values()):
+                    raise ValueError("an SVC has other classes than the training set")
         except (KeyError, TypeError, ValueError) as error:
             raise ModelFormatError(f"{path}: damaged model file ({error})") from None
         model.cv_accuracy_ = settings.get("cv_accuracy")
         model.geometry_cv_accuracy_ = settings.get("geometry_cv_accuracy")
         confusion = settings.get("cv_confusion")
-        model._fit_final(checked_features, checked_labels)
+        model.notes_ = []
+        if version >= 3:
+            model.training_features_, model.training_labels_ = checked_features, checked_labels
+            model.classes_ = np.unique(checked_labels)
+            model._geometry_svc = svcs["geometry_svc"]
+            model.svc_ = svcs["colour_svc"] if model.colour_ else model._geometry_svc
+        else:
+            model._fit_final(checked_features, checked_labels)
+            model.notes_.append(f"{path} is a version {version} model file, whose SVCs are refitted at each load "
+                                f"(seconds); convert it once: qsn3d train --convert {path} -o NEW.npz")
         model.cv_confusion_ = None if confusion is None else np.asarray(confusion, dtype=int)
+        return model
+
+    @classmethod
+    def convert(cls, old: str | os.PathLike[str], new: str | os.PathLike[str]) -> CategoryClassifier:
+        """Rewrite a model file of an older format version in the present one: the SVCs the old file's
+        settings give, fitted once and stored (predictions unchanged)."""
+        model = cls.load(old)
+        model.save(new)
         return model
 
     def describe(self) -> dict[str, Any]:

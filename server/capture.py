@@ -100,7 +100,7 @@ def describe(path: str | os.PathLike[str], model: Model = None, params: dict[str
     scene = perceived.scene
     with timed(timings, "facts"):
         facts = api.derive(scene, params)["clauses"] if scene["objects"] else []
-    notes: list[str] = []
+    notes: list[str] = list(getattr(load_model(model), "notes_", []))  # loaded once: the cached model
     with timed(timings, "narratives"):
         if scene["objects"]:
             texts = narratives_of(scene, params)

@@ -47,8 +47,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     features.set_defaults(func=run_features)
 
     train = subparsers.add_parser("train", help="train the category SVM on DIR/<category>/*.pcd|*.ply views")
-    train.add_argument("directory", metavar="DIR")
+    train.add_argument("directory", metavar="DIR", nargs="?", help="the labelled views (not with --convert)")
     train.add_argument("-o", "--output", metavar="MODEL", required=True, help="the model file to write (.npz)")
+    train.add_argument("--convert", metavar="OLD", help="instead of training: rewrite the model file OLD of an "
+                       "older format (SVCs refitted at each load) in the present one (fitted SVCs stored)")
     train.add_argument("--threshold", type=float, default=0.5,
                        help="reject clusters whose confidence is below this (default 0.5)")
     train.add_argument("--cv", type=int, default=5, help="cross-validation folds (default 5)")
@@ -191,16 +193,26 @@ def run_features(args: argparse.Namespace) -> int:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    from qsn3d.perception.classifier import CategoryClassifier
+    from qsn3d.perception.classifier import FORMAT_VERSION, CategoryClassifier
     from qsn3d.perception.training import train_directory, training_report
 
+    output = Path(args.output)
+    if output.is_dir():
+        raise ValueError(f"{output}: is a directory; -o takes a model file name")
+    if args.convert is not None:
+        if args.directory is not None:
+            raise ValueError("--convert rewrites a model file; it takes no DIR of views")
+        start = time.perf_counter()
+        CategoryClassifier.convert(args.convert, output)
+        print(f"{args.convert} converted to {output} (model format version {FORMAT_VERSION}, "
+              f"{output.stat().st_size // 1024} KiB, {time.perf_counter() - start:.0f} s)")
+        return 0
+    if args.directory is None:
+        raise ValueError("train needs DIR, the labelled views (or --convert OLD)")
     if not 0.0 <= args.threshold <= 1.0:
         raise ValueError("--threshold must be in [0, 1]")
     if args.cv < 2:
         raise ValueError("--cv must be at least 2")
-    output = Path(args.output)
-    if output.is_dir():
-        raise ValueError(f"{output}: is a directory; -o takes a model file name")
     model = CategoryClassifier(threshold=args.threshold, cv=args.cv,
                                shape_weight=0.0 if args.paper_features else args.shape_weight)
     start = time.perf_counter()

@@ -61,13 +61,18 @@ def test_save_load_roundtrip_without_pickle(tmp_path: Path, toy: tuple[np.ndarra
     with np.load(path, allow_pickle=False) as archive:  # no object arrays anywhere
         settings = json.loads(str(archive["settings"][()]))
         assert archive["features"].dtype == np.float32 and archive["features"].shape == X.shape
-    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 2
+        svc_keys = {name for name in archive.files if "." in name}
+    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 3
+    assert {f"{svc}.{key}" for svc in ("colour_svc", "geometry_svc") for key in ("support", "dual_coef",
+            "intercept", "sigmoid_a", "sigmoid_b", "n_support", "gamma")} <= svc_keys
     assert settings["colour"] is True and settings["descriptor"]["colour"] == COLOUR_LENGTH
     assert settings["C"] == model.C_ and settings["threshold"] == 0.4
     assert "normal_radius" in settings["feature_settings"]
     loaded = CategoryClassifier.load(path)
     assert loaded.threshold == 0.4 and loaded.C_ == model.C_ and loaded.gamma_ == model.gamma_
-    np.testing.assert_allclose(loaded.predict_proba(X), model.predict_proba(X), atol=1e-12)
+    assert loaded.notes_ == []
+    np.testing.assert_array_equal(loaded.predict_proba(X), model.predict_proba(X))  # the same arrays, bit for bit
+    np.testing.assert_array_equal(loaded.predict_proba(_colourless(X)), model.predict_proba(_colourless(X)))
     assert CategoryClassifier.load(path, threshold=0.9).threshold == 0.9
 
 
@@ -203,10 +208,10 @@ def test_version_1_model_files_load_without_colour(tmp_path: Path, toy: tuple[np
         np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
     loaded = CategoryClassifier.load(old)
     assert not loaded.uses_colour and list(loaded.predict(X)) == list(y)
-    settings["format_version"] = 3
+    settings["format_version"] = 4
     with open(old, "wb") as out:
         np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
-    with pytest.raises(ModelFormatError, match="version 3"):
+    with pytest.raises(ModelFormatError, match="version 4"):
         CategoryClassifier.load(old)
 
 
@@ -226,13 +231,107 @@ def test_bundled_model_uses_colour_and_tells_the_chairs_apart() -> None:
     assert right >= 9
 
 
-def test_the_geometry_svc_is_fitted_once_when_threads_ask_together(toy: tuple[np.ndarray, np.ndarray],
+def _version_2_copy(path: Path, old: Path) -> None:
+    """``path`` (a model file) as the version 2 format wrote it: the training set and settings, no SVCs."""
+    with np.load(path, allow_pickle=False) as archive:
+        settings = json.loads(str(archive["settings"][()]))
+        features, labels = archive["features"], archive["labels"]
+    settings["format_version"] = 2
+    with open(old, "wb") as out:
+        np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
+
+
+def test_version_2_files_are_refitted_with_a_note_and_convert(tmp_path: Path, toy: tuple[np.ndarray, np.ndarray],
+                                                              ) -> None:
+    X, y = toy
+    path, old, new = tmp_path / "model.npz", tmp_path / "old.npz", tmp_path / "converted.npz"
+    model = small().fit(X, y)
+    model.save(path)
+    _version_2_copy(path, old)
+    loaded = CategoryClassifier.load(old)
+    assert len(loaded.notes_) == 1 and "qsn3d train --convert" in loaded.notes_[0]
+    np.testing.assert_array_equal(loaded.predict_proba(X), model.predict_proba(X))
+    CategoryClassifier.convert(old, new)
+    converted = CategoryClassifier.load(new)
+    assert converted.notes_ == []
+    for rows in (X, _colourless(X)):
+        np.testing.assert_array_equal(converted.predict_proba(rows), model.predict_proba(rows))
+
+
+def test_damaged_svc_arrays_are_refused(tmp_path: Path, toy: tuple[np.ndarray, np.ndarray]) -> None:
+    X, y = toy
+    path = tmp_path / "model.npz"
+    small().fit(X, y).save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    for name, value in (("colour_svc.support", arrays["colour_svc.support"] + 1000),
+                        ("geometry_svc.dual_coef", arrays["geometry_svc.dual_coef"][:, :2]),
+                        ("colour_svc.sigmoid_a", None)):
+        damaged = dict(arrays)
+        if value is None:
+            del damaged[name]
+        else:
+            damaged[name] = value
+        broken = tmp_path / "broken.npz"
+        with open(broken, "wb") as out:
+            np.savez(out, **damaged)
+        with pytest.raises(ModelFormatError, match="damaged"):
+            CategoryClassifier.load(broken)
+
+
+def _evaluation_descriptors(model: CategoryClassifier) -> np.ndarray:
+    """The descriptors of the clusters of the first scenes ``qsn3d evaluate --seed 2`` perceives."""
+    from qsn3d.perception import synth
+    from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, random_layout
+    from qsn3d.perception.pipeline import segment
+
+    rng = np.random.default_rng([2, 0x5EED])
+    vectors = []
+    for index in range(3):
+        rendered = synth.render_scene(random_layout(rng), int(rng.integers(TRAINING_SEED_LIMIT, 2**32)))
+        for cluster in segment(rendered.points, seed=index, colours=rendered.colours).clusters:
+            vectors.append(model.cluster_descriptor(cluster.points, colours=cluster.colours))
+    return np.stack(vectors)
+
+
+def test_the_bundled_model_predicts_as_its_refitted_svcs() -> None:
+    """The stored SVCs answer as scikit-learn's SVCs refitted from the file's training set and settings
+    (what loading did before format version 3): the same labels, probabilities to 1e-9."""
+    from qsn3d.perception.classifier import _has_colour
+
+    model = CategoryClassifier.load(BUNDLED)
+    assert model.notes_ == [] and model.uses_colour
+    features, labels = model.training_features_, model.training_labels_
+    coloured = _has_colour(features)
+    refitted = model._pipeline(model.C_, model.gamma_, probability=True, colour=True, labels=labels[coloured])
+    refitted.fit(features[coloured], labels[coloured])
+    geometry = model._pipeline(model.geometry_C_, model.geometry_gamma_, probability=True, colour=False,
+                               labels=labels)
+    geometry.fit(features[:, :GEOMETRY_LENGTH], labels)
+    clusters = _evaluation_descriptors(model)
+    assert len(clusters) >= 8 and _has_colour(clusters).all()
+    for stored, sklearn_pipeline, rows in ((model.svc_, refitted, clusters),
+                                           (model.geometry_svc(), geometry, clusters[:, :GEOMETRY_LENGTH]),
+                                           (model.svc_, refitted, features[coloured][::7])):
+        expected = sklearn_pipeline.predict_proba(rows)
+        answered = stored.predict_proba(rows)
+        np.testing.assert_allclose(answered, expected, rtol=0, atol=1e-9)
+        assert (answered.argmax(axis=1) == expected.argmax(axis=1)).all()
+        assert (sklearn_pipeline.classes_ == model.classes_).all()
+
+
+def test_the_geometry_svc_is_fitted_once_when_threads_ask_together(tmp_path: Path,
+                                                                   toy: tuple[np.ndarray, np.ndarray],
                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """A version 2 file has no stored SVCs: the geometry SVC is fitted when a colourless cluster first
+    comes, once."""
     from concurrent.futures import ThreadPoolExecutor
 
     X, y = toy
-    model = small().fit(X, y)
-    model._geometry_pipeline = None  # as after load(): not fitted yet
+    path, old = tmp_path / "model.npz", tmp_path / "old.npz"
+    small().fit(X, y).save(path)
+    _version_2_copy(path, old)
+    model = CategoryClassifier.load(old)
     built = []
     original = model._pipeline
 

@@ -66,6 +66,32 @@ def test_render_views_and_train(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert "cross-validated accuracy" in out and "confusion matrix" in out and model.exists()
     status, _, err = run(capsys, "train", str(tmp_path / "nothing"), "-o", str(model))
     assert status == 2 and "no such directory" in err
+    status, _, err = run(capsys, "train", "-o", str(model))
+    assert status == 2 and "needs DIR" in err
+
+
+def test_train_convert_rewrites_an_old_model_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A version 2 model file (the training set, no fitted SVCs) loads with a note; --convert stores its
+    SVCs, and describe answers the same with either."""
+    import numpy as np
+
+    bundled = ROOT / "models" / "qsn3d-synthetic.npz"
+    old, new = tmp_path / "old.npz", tmp_path / "new.npz"
+    with np.load(bundled, allow_pickle=False) as archive:
+        settings = json.loads(str(archive["settings"][()]))
+        settings["format_version"] = 2
+        with open(old, "wb") as out:
+            np.savez_compressed(out, features=archive["features"], labels=archive["labels"],
+                                settings=np.asarray(json.dumps(settings)))
+    status, old_out, err = run(capsys, "describe", str(LAYOUT), "--model", str(old), "--format", "json")
+    assert status == 0 and "qsn3d train --convert" in err
+    status, out, err = run(capsys, "train", "--convert", str(old), "-o", str(new))
+    assert status == 0 and "format version 3" in out, err
+    status, new_out, err = run(capsys, "describe", str(LAYOUT), "--model", str(new), "--format", "json")
+    assert status == 0 and "convert" not in err
+    assert json.loads(new_out) == json.loads(old_out)
+    status, _, err = run(capsys, "train", str(tmp_path), "--convert", str(old), "-o", str(new))
+    assert status == 2 and "no DIR" in err
 
 
 def test_render_views_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

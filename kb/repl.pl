@@ -13,6 +13,7 @@
             in_between/3,                   % ?Object, ?A, ?B
             scene_diff/3,                   % +Before, +After, -Changes
             scene_plan/3,                   % +Before, +After, -Plan
+            scene_steps/3,                  % +Before, +After, -Steps
             write_scene_file/2,             % +File, +SceneDicts
             banner/0,
             batch/0
@@ -31,6 +32,7 @@ without their scene argument ask about it:
     ?- location_wrt_observer(O, left).
     ?- use_scene(s2), close_object(stool, X).
     ?- scene_diff(s1, s2, Changes).
+    ?- scene_steps(s1, s2, Steps).
 
 The three-argument predicates of qsn3d_model (location_wrt_observer(Scene, O, L), ...) are
 re-exported for scene terms of your own.
@@ -120,6 +122,19 @@ scene_plan(BeforeId, AfterId, Plan) :-
     stored_pair(BeforeId, AfterId, Before, After),
     diff_loaded,
     qsn3d_diff:tidy_plan(Before, After, Plan).
+
+%!  scene_steps(+Before, +After, -Steps) is det.
+%
+%   The steps, in the order to carry them out, that put the stored scene After back as Before
+%   was (qsn3d_diff:scene_steps/3): remove(Object, none, none, observer),
+%   bring(Object, c(X,Y,Z), Facing, RelativeTo), move(Object, c(X,Y,Z), Facing, RelativeTo),
+%   turn(Object, none, Facing, observer).  RelativeTo is the object already in place that the
+%   step is anchored on, or `observer`; Facing is f(FX,FY,FZ), or `none` to leave it as it is.
+
+scene_steps(BeforeId, AfterId, Steps) :-
+    stored_pair(BeforeId, AfterId, Before, After),
+    diff_loaded,
+    qsn3d_diff:scene_steps(Before, After, Steps).
 
 stored_pair(BeforeId, AfterId, Before, After) :-
     (   stored_scene(BeforeId, Before) -> true ; existence_error(stored_scene, BeforeId) ),

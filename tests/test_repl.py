@@ -56,6 +56,12 @@ def test_scene_diff_on_stored_ids(data: Path) -> None:
     assert "C = [moved(armchair, armchair" in result.stdout
 
 
+def test_scene_steps_on_stored_ids(data: Path) -> None:
+    result = repl_piped(data, "scene_steps(s1, s2, Steps).\n")
+    assert result.returncode == 0, result.stderr
+    assert "Steps = [move(armchair, c(-1.1, 0.55, 3.2), f(0.0, 0.0, -1.0), office_chair)]." in result.stdout
+
+
 def test_scene_option_and_errors(data: Path) -> None:
     result = repl_piped(data, "current_scene(S).\nuse_scene(s99).\nfoo(.\ntrue.\n", "--scene", "s1")
     assert "S = s1." in result.stdout

@@ -44,9 +44,17 @@ def test_diff_of_the_untidy_living_room() -> None:
         "turn(office_chair, front).",
         "move(stool, intrinsic(armchair, left)).",
     ]
+    # The steps, in order, each with its target and anchor; the text says them one sentence a step.
+    assert [(s["action"], s["object"], s["relative_to"]) for s in result["steps"]] == [
+        ("remove", "box", None), ("bring", "bin", "armchair"), ("turn", "office_chair", None),
+        ("move", "stool", "armchair")]
+    assert result["steps"][3]["to"] == [0.1, 0.77, 2.2] and result["steps"][3]["facing"] is None
+    assert result["verified"] is True and result["unrestored"] == []
     assert result["text"].endswith(
-        "Remove the box. Bring back the rubbish bin in front of the armchair. "
-        "Turn the office chair to face the front. Move the stool to the left of the armchair."
+        "Take away the box in the centre, 1.0 m ahead of you. "
+        "Bring back the rubbish bin in front of the armchair, 2.1 m ahead of you. "
+        "Turn the office chair back to face the front, as you see it. "
+        "Put the stool back to the left of the armchair, 2.2 m ahead of you."
     )
 
 
@@ -65,7 +73,8 @@ def test_diff_options_and_bad_params() -> None:
 @given(scenes())
 def test_a_scene_diffed_with_itself_has_no_changes(scene: dict) -> None:
     result = reasoning.diff(scene, scene)
-    assert result["changes"] == [] and result["plan"] == []
+    assert result["changes"] == [] and result["plan"] == [] and result["steps"] == []
+    assert result["verified"] is True
     assert result["text"] == "Nothing changed."
 
 

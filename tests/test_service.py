@@ -274,8 +274,15 @@ def test_diff(client: httpx.Client, stored: str) -> None:
         "changes": ["moved(armchair, armchair, 2.3, [location_wrt_observer(left, right), "
                     "location_wrt_close_object(office_chair, right, left)])."],
         "plan": ["move(armchair, intrinsic(office_chair, right))."],
+        "steps": [{"action": "move", "object": "armchair", "category": "armChair", "to": [-1.1, 0.55, 3.2],
+                   "facing": [0.0, 0.0, -1.0], "relative_to": "office_chair",
+                   "text": "Put the armchair back to the right of the office chair, 3.2 m ahead of you, oriented to "
+                           "the front."}],
+        "verified": True,
+        "unrestored": [],
         "text": "The armchair moved 2.30 m (from the left to the right, relative to the office chair from its right "
-                "to its left). Move the armchair to the right of the office chair."}
+                "to its left). Put the armchair back to the right of the office chair, 3.2 m ahead of you, oriented "
+                "to the front."}
 
 
 def test_point_cloud_uploads_are_perceived_or_refused_with_a_reason(client: httpx.Client) -> None:

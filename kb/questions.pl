@@ -1,170 +1,184 @@
 :- module(qsn3d_questions,
-          [ parse_question/2,         % +Tokens, -Result
-            question//1,              % ?Question
-            answer_question/5,        % +Question, +Scene, +ScenePairs, -Tokens, -Facts
-            ask/5                     % +Text, +SceneDict, +SceneList, +Params, -Result
+          [ answer_question/5,        % +Question, +Scene, +ScenePairs, -Tokens, -Facts
+            question_suggestions/3,   % +Tokens, +Scenes, -Suggestions
+            ask/5,                    % +Text, +SceneDict, +SceneList, +Params, -Result
+            ask/6                     % +Text, +SceneDict, +SceneList, +Params, +Limit, -Result
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
-:- use_module(library(yall)).
 :- use_module(library(pairs)).
+:- use_module(library(yall)).
 :- use_module(model).
 :- use_module(params, [check_params/1]).
+:- use_module(categories, [category_plural/2]).
 :- use_module(tidy_grammar).
 :- use_module(words).
 :- use_module(janus_terms, [python_none/1, text_atom/2, fact_text/2]).
 :- use_module(history).
 :- use_module(diff).
+:- reexport(question_grammar, [question//1, parse_question/2]).
+:- use_module(question_grammar).
+:- use_module(grammar, []).
 
-/** <module> Questions in English about a scene and a history of scenes
+/** <module> Answers in English to questions about a scene and a history of scenes
 
-A DCG (question//1) over lower-case word tokens reads:
+The questions are read by qsn3d_question_grammar (question//1); this module resolves their noun
+phrases against the scene and answers them from the qualitative model (qsn3d_model,
+qsn3d_history) and, for what changed, the scene diff (qsn3d_diff).  Answers are tokens, made
+text with qsn3d_words, and come with the facts that support them.
 
-    where is the X
-    what is left of | right of | in front of | behind the X
-    is the X in front of | behind | left of | right of the Y
-    is the X on the left | in the centre | in the foreground ...
-    which objects are in the foreground | on the left ...
-    how many chairs are there
-    what changed between scenes A and B
-    how do I tidy scene B back to scene A
-    in which scenes was the X behind the Y | on the left ...
+Nouns are resolved against the scene: a category's noun phrase ("office chair"), its plural, a
+kind ("chairs" are armchairs and office chairs; "bin" is a rubbish bin) or an object id.  A noun
+the scene does not have is answered ("There is no lamp in this scene.").  Objects of the same
+category are told apart by their deictic location ("the stool on the left"), or distance, or
+both.  "left of" a non-oriented object is the observer's left (the deictic frame); for an
+oriented object it is the object's own left (the intrinsic frame, section 4.3).
 
-"left of" a non-oriented object is the observer's left (the deictic frame); for an oriented
-object it is the object's own left (the intrinsic frame, section 4.3); see
-qsn3d_history:relative_location/4.  Nouns are resolved against the scene: a category's noun
-phrase ("office chair"), its plural, a kind ("chairs" are armchairs, office chairs, wooden and
-white chairs) or an object id.  The question's text becomes words, and the answer's tokens
-text, with qsn3d_words; answers come with the facts that support them.  A question that
-does not parse is reported with the point where the parser stopped.
+A question that does not parse is reported with the point where the parser stopped and two or
+three questions of the grammar, about the nouns asked of, that are closest to it.
 */
 
 		 /*******************************
-		 *            GRAMMAR           *
+		 *             ASKING           *
 		 *******************************/
 
-%!  parse_question(+Tokens, -Result) is det.
+%!  ask(+Text, +SceneDict, +SceneList, +Params, -Result) is det.
+%!  ask(+Text, +SceneDict, +SceneList, +Params, +Limit, -Result) is det.
 %
-%   Result is question(Q) for the first reading of Tokens, or stopped(Read, At): the words read
-%   before the parser gave up and the word where it did (`end` at the end of the question).
+%   Result is answer(String, FactTexts) for the question Text about the scene SceneDict (the
+%   atom 'None' or @(none) when there is none) and the stored scenes SceneList (a list of [Id,
+%   Dict], oldest first), under the parameter overrides Params; or error(Message, Suggestions)
+%   for a question that does not parse (Suggestions are 2-3 questions of the grammar, as
+%   strings) or that names a scene that is not stored (Suggestions = []).
 
-parse_question(Tokens, Result) :-
-    length(Tokens, N),
-    nb_setval(qsn3d_question_reach, N),
-    (   phrase(question(Q), Tokens, Rest), reach(Rest, _), Rest == []
-    ->  Result = question(Q)
-    ;   nb_getval(qsn3d_question_reach, Left),
-        Read is N - Left,
-        length(Before, Read),
-        append(Before, After, Tokens),
-        ( After = [At|_] -> true ; At = end ),
-        Result = stopped(Before, At)
+ask(Text, SceneDict, SceneList, Params, Result) :-
+    ask(Text, SceneDict, SceneList, Params, 3, Result).
+
+ask(Text, SceneDict, SceneList, Params, Limit, Result) :-
+    text_words(Text, Tokens),
+    parse_question(Tokens, Parsed),
+    (   python_none(SceneDict) -> Scene = none
+    ;   scene_from_dict(SceneDict, Scene0), scene_with_params(Scene0, Params, Scene),
+        Scene = scene(_, _, P), check_params(P)
     ),
-    nb_delete(qsn3d_question_reach).
-
-% reach//0 notes how far the parser got: the shortest remainder at which a word was tried.
-reach(S, S) :-
-    (   is_list(S), nb_current(qsn3d_question_reach, Min)
-    ->  length(S, N),
-        ( N < Min -> nb_setval(qsn3d_question_reach, N) ; true )
-    ;   true
+    (   Parsed = stopped(Read, At)
+    ->  stopped_message(Tokens, Read, At, Message0),
+        ( Scene == none -> Scenes = [] ; Scenes = [Scene] ),
+        question_suggestions(Tokens, Scenes, Suggestions0),
+        length(Suggestions0, N0), N is min(N0, Limit),
+        length(Suggestions, N), append(Suggestions, _, Suggestions0),
+        suggestion_message(Message0, Suggestions, Message),
+        Result = error(Message, Suggestions)
+    ;   Parsed = question(Question),
+        (   Question \== describe, needs_history(Question)
+        ->  maplist(stored_scene(Params), SceneList, ScenePairs)
+        ;   ScenePairs = []
+        ),
+        catch(( answer_question(Question, Scene, ScenePairs, Answer, Facts),
+                answer_text(Answer, String),
+                maplist(fact_text, Facts, FactTexts),
+                Result = answer(String, FactTexts) ),
+              qsn3d_question(Message),
+              Result = error(Message, []))
     ).
 
-w(Word) --> reach, [Word].
+answer_text(text(String), String) :- !.
+answer_text(Tokens, String) :- words_text(Tokens, String).
 
-%!  question(?Question)// is nondet.
+needs_history(changes(_, _)).
+needs_history(any_change(_, _)).
+needs_history(did_change(_, _, _)).
+needs_history(was_where(_, _)).
+needs_history(tidy(_, _)).
+needs_history(history(_, _)).
+needs_history(last_seen(_, _)).
+
+stored_scene(Params, [Id0, Dict], Id-Scene) :-
+    text_atom(Id0, Id),
+    scene_from_dict(Dict, scene(_, Objects, Own)),
+    scene_with_params(scene(Id, Objects, Own), Params, Scene).
+
+stopped_message([], _, _, "the question is empty") :- !.
+stopped_message(_, Read, end, Message) :-
+    !,
+    atomic_list_concat(Read, ' ', R),
+    format(string(Message), "could not understand the question: it stops too early after \"~w\"", [R]).
+stopped_message(_, [], At, Message) :-
+    !,
+    format(string(Message), "could not understand the question: it cannot start with \"~w\"", [At]).
+stopped_message(_, Read, At, Message) :-
+    atomic_list_concat(Read, ' ', R),
+    format(string(Message), "could not understand the question after \"~w\" (stopped at \"~w\")", [R, At]).
+
+suggestion_message(Message, [], Message) :- !.
+suggestion_message(Message0, Suggestions, Message) :-
+    atomic_list_concat(Suggestions, ' / ', S),
+    format(string(Message), "~w. Did you mean: ~w", [Message0, S]).
+
+question_error(Format, Args) :-
+    format(string(Message), Format, Args),
+    throw(qsn3d_question(Message)).
+
+		 /*******************************
+		 *          SUGGESTIONS         *
+		 *******************************/
+
+%!  question_suggestions(+Tokens, +Scenes, -Suggestions) is det.
 %
-%   Question is the meaning of a question, with noun phrases as np(Words), places as
-%   place(Words) and scene ids as tokens.
+%   Suggestions are questions of the grammar (strings ending in "?"), closest first to the
+%   words Tokens: the grammar's canonical questions about the nouns Tokens name (or, when they
+%   name none, the objects of Scenes), ranked by the words they share with Tokens.
 
-question(where(X)) --> w(where), be, np(X).
-question(what_relation(Label, X)) --> w(what), be, relation(Label), np(X).
-question(which_place(Place)) --> which_things, be, place(Place).
-question(is_relation(X, Label, Y)) --> be, np(X), relation(Label), np(Y).
-question(is_place(X, Place)) --> be, np(X), place(Place).
-question(how_many(Words)) --> w(how), w(many), content_words(Words), there_are.
-question(changes(A, B)) -->
-    w(what), changed, w(between), scene_word, scene_id(A), w(and), opt_scene_word, scene_id(B).
-question(tidy(B, A)) -->
-    w(how), w(do), w(i), w(tidy), opt_up, opt_scene_word, scene_id(B), back_to,
-    opt_scene_word, scene_id(A).
-question(history_relation(X, Label, Y)) -->
-    w(in), w(which), scene_word, past_be, np(X), relation(Label), np(Y).
-question(history_place(X, Place)) -->
-    w(in), w(which), scene_word, past_be, np(X), place(Place).
+question_suggestions(Tokens, Scenes, Suggestions) :-
+    suggestion_nouns(Tokens, Scenes, Nouns),
+    findall(Q, ( suggestion_template(Q, Nouns) ), Qs),
+    findall(Score-Text,
+            ( member(Q, Qs), question_tokens(Q, Ws),
+              similarity(Tokens, Ws, Score),
+              append(Ws, ['?'], Ws1), atomic_list_concat(Ws1, ' ', T0),
+              sub_atom(T0, 0, _, 2, Stem), atom_concat(Stem, '?', T1), atom_string(T1, Text) ),
+            Scored0),
+    sort(0, @>=, Scored0, Scored),
+    pairs_values(Scored, Texts0),
+    list_to_set(Texts0, Texts),
+    ( length(Top, 3), append(Top, _, Texts) -> Suggestions = Top ; Suggestions = Texts ).
 
-be --> w(is).
-be --> w(are).
-past_be --> w(was).
-past_be --> w(were).
-past_be --> be.
+%   The nouns of the question that the scenes have (longest first), else the scene's own nouns.
+suggestion_nouns(Tokens, Scenes, Nouns) :-
+    findall(Ws, ( append(_, Rest, Tokens), append(Ws, _, Rest), Ws = [_|_], length(Ws, L), L =< 3,
+                  \+ ( member(W, Ws), question_function_word(W) ),
+                  ( Scenes == [] -> true ; resolve_kind(Scenes, Ws, _) ) ), Found0),
+    (   Found0 \== []
+    ->  list_to_set(Found0, Found), Nouns = Found
+    ;   findall(Ws, ( member(S, Scenes), is_categorized(S, _, C), category_words(C, Ws) ), Ws0),
+        list_to_set(Ws0, Nouns1),
+        ( Nouns1 == [] -> Nouns = [[chair]] ; Nouns = Nouns1 )
+    ).
 
-which_things --> w(which), w(objects).
-which_things --> w(what), w(objects).
-which_things --> w(which), w(things).
-which_things --> w(what).
+suggestion_template(Q, Nouns) :-
+    member(Ws, Nouns),
+    NP = np(Ws),
+    member(Q, [where(NP), what_is(thing, rel(close, NP)), facing(NP), exists(NP, none),
+               how_many(NP, none), what_is(thing, rel(left, NP)), what_is(thing, rel(behind, NP)),
+               did_change(moved, NP, latest), was_where(NP, latest)]).
+suggestion_template(Q, _) :-
+    member(Q, [describe, changes(changed, latest), tidy(all, latest), how_many(thing, none),
+               superlative(thing, closest), superlative(thing, biggest),
+               what_is(thing, place([left])), any_change(moved, latest)]).
 
-there_are --> be, w(there), in_the_scene.
-there_are --> be, w(in), w(the), w(scene).
-there_are --> w(in), w(the), w(scene).
-there_are --> [].
-in_the_scene --> w(in), w(the), w(scene).
-in_the_scene --> [].
+shared_word(Candidate, W, S0, S) :-
+    (   memberchk(W, Candidate)
+    ->  ( question_function_word(W) -> S is S0 + 1 ; S is S0 + 2 )
+    ;   S = S0
+    ).
 
-changed --> w(changed).
-changed --> w(has), w(changed).
-changed --> w(is), w(different).
-
-opt_up --> w(up).
-opt_up --> [].
-back_to --> w(back), w(to).
-back_to --> w(back), w(into).
-back_to --> w(to).
-back_to --> w(like).
-
-scene_word --> w(scenes).
-scene_word --> w(scene).
-opt_scene_word --> scene_word.
-opt_scene_word --> [].
-scene_id(Id) --> reach, [Id], { atom(Id), \+ function_word(Id) }.
-
-%   relation(?Label)//: the intrinsic labels of location_wrt_close_object/4.
-relation(left) --> w(left), w(of).
-relation(left) --> w(to), w(the), w(left), w(of).
-relation(left) --> w(on), w(the), w(left), w(of).
-relation(right) --> w(right), w(of).
-relation(right) --> w(to), w(the), w(right), w(of).
-relation(right) --> w(on), w(the), w(right), w(of).
-relation(centre) --> w(in), w(front), w(of).
-relation(behind) --> w(behind).
-relation(behind) --> w(at), w(the), w(back), w(of).
-
-%   place(?place(Words))//: "on the left", "in the foreground", "in the middle".
-place(place(Words)) --> preposition, w(the), label_tokens(Words).
-preposition --> w(in).
-preposition --> w(on).
-preposition --> w(at).
-label_tokens([W|Ws]) --> reach, [W], { atom(W), \+ function_word(W) }, label_more(Ws).
-label_more([W|Ws]) --> reach, [W], { atom(W), \+ function_word(W) }, label_more(Ws).
-label_more([]) --> [].
-
-np(np(Words)) --> article, content_words(Words).
-article --> w(the).
-article --> w(a).
-article --> w(an).
-article --> [].
-
-content_words([W|Ws]) --> content_word(W), content_more(Ws).
-content_more([W|Ws]) --> content_word(W), content_more(Ws).
-content_more([]) --> [].
-content_word(W) --> reach, [W], { atom(W), \+ function_word(W), \+ relation_word(W) }.
-
-function_word(W) :-
-    memberchk(W, [is, are, was, were, in, on, at, of, to, the, a, an, and, between, what,
-                  where, which, how, there, scene, scenes, many, do, i, tidy, back, into,
-                  like, changed, has, different, objects, things]).
-relation_word(W) :-
-    memberchk(W, [left, right, behind, front]).
+%   similarity(+Asked, +Candidate, -Score): shared words (content words count double), a
+%   bonus for the same first word, less a little for each word of difference in length.
+similarity(Asked, Candidate, Score) :-
+    foldl(shared_word(Candidate), Asked, 0, Shared),
+    ( Asked = [F|_], Candidate = [F|_] -> Bonus = 2 ; Bonus = 0 ),
+    length(Asked, LA), length(Candidate, LC),
+    Score is Shared + Bonus - 0.1 * abs(LA - LC).
 
 		 /*******************************
 		 *           RESOLVING          *
@@ -177,6 +191,8 @@ resolve_kind(Scenes, Words, Kind) :-
     scenes_categories(Scenes, Categories),
     noun_forms(Words, Forms),
     (   member(Ws, Forms), member(C, Categories), category_name_words(C, Ws)
+    ->  Kind = C
+    ;   member(Ws, Forms), member(C, Categories), category_plural_words(C, Ws)
     ->  Kind = C
     ;   Words = [W], member(C, Categories), downcase_atom(C, W)
     ->  Kind = C
@@ -204,233 +220,606 @@ singular(Noun, Singular) :-
     ).
 
 singular_words(Words, Singular) :-
-    (   noun_forms(Words, [_, S|_]) -> Singular = S ; Singular = Words ).
+    (   category_plural(_, Words), category_noun_of_plural(Words, S) -> Singular = S
+    ;   noun_forms(Words, [_, S|_]) -> Singular = S
+    ;   Singular = Words
+    ).
+category_noun_of_plural(Plural, Noun) :-
+    category_plural(C, Plural), category_words(C, Noun).
 
-%   resolve_place(+Scene, +Words, -Place): location(L) or distance(D) of the scene's labels.
-resolve_place(Scene, Words0, Place) :-
-    maplist(place_synonym, Words0, Words),
-    atomic_list_concat(Words, '_', Label),
-    scene_param(Scene, location_labels, Locations),
-    scene_param(Scene, distance_labels, Distances),
-    (   memberchk(Label, Locations) -> Place = location(Label)
-    ;   memberchk(Label, Distances) -> Place = distance(Label)
+%   kind_objects(+Scene, +Kind, -Objects): the objects of a question's Kind (thing or np(Words)),
+%   or fails when the words name nothing in Scene.
+kind_objects(Scene, thing, Objects) :- !,
+    findall(O, scene_object(Scene, O), Objects).
+kind_objects(Scene, np(Words), Objects) :-
+    resolve_kind([Scene], Words, Kind),
+    findall(O, object_of_kind(Scene, Kind, O), Objects),
+    Objects \== [].
+
+%   missing(+Kind, -Tokens): "There is no lamp in this scene."
+missing(np(Words), Tokens) :-
+    singular_words(Words, Singular),
+    append([[there, is, no], Singular, [in, this, scene, '.']], Tokens).
+
+no_prefix(Tokens, [no, ','|Tokens]).
+
+%   kind_noun(+Kind, -Words): the singular noun of a Kind ("object" for things).
+kind_noun(thing, [object]).
+kind_noun(np(Words), Singular) :- singular_words(Words, Singular).
+kind_plural(thing, [objects]).
+kind_plural(np(Words), Plural) :- phrase(plural(Words), Plural).
+
+plural(Words) -->
+    { (   category_plural(_, Words) -> Plural = Words
+      ;   noun_forms(Words, [_, _|_]) -> Plural = Words
+      ;   append(Front, [Head], Words),
+          category_plural_words(Head, [Heads]) -> append(Front, [Heads], Plural)
+      ;   Plural = Words
+      ) },
+    Plural.
+
+		 /*******************************
+		 *        NAMING OBJECTS        *
+		 *******************************/
+
+%   the_name(+Scene, +Id)//: "the stool", or for one of several stools "the stool on the left".
+the_name(Scene, Id) --> { name_words(Scene, Id, Ws) }, [the], Ws.
+a_name(Scene, Id) -->
+    { is_categorized(Scene, Id, C), category_words(C, Ws), article_words(a, Ws, Phrase) },
+    Phrase.
+
+name_words(Scene, Id, Words) :-
+    is_categorized(Scene, Id, C),
+    category_words(C, Noun),
+    findall(O, is_categorized(Scene, O, C), Os),
+    (   Os = [_] -> Words = Noun
+    ;   distinguishing(Scene, Id, Os, Extra) -> append(Noun, Extra, Words)
+    ;   append(Noun, ['(', Id, ')'], Words)
     ).
 
-place_synonym(center, centre) :- !.
-place_synonym(middle, centre) :- !.
-place_synonym(W, W).
+distinguishing(Scene, Id, Os, Extra) :-
+    location_wrt_observer(Scene, Id, L),
+    \+ ( member(O, Os), O \== Id, location_wrt_observer(Scene, O, L) ),
+    !,
+    phrase(location_phrase(L), Extra).
+distinguishing(Scene, Id, Os, Extra) :-
+    distance_wrt_observer(Scene, Id, D),
+    \+ ( member(O, Os), O \== Id, distance_wrt_observer(Scene, O, D) ),
+    !,
+    phrase(distance_phrase(D), Extra).
+distinguishing(Scene, Id, Os, Extra) :-
+    location_wrt_observer(Scene, Id, L), distance_wrt_observer(Scene, Id, D),
+    \+ ( member(O, Os), O \== Id, location_wrt_observer(Scene, O, L),
+         distance_wrt_observer(Scene, O, D) ),
+    phrase(( location_phrase(L), distance_phrase(D) ), Extra).
+
+names(Scene, [O]) --> !, the_name(Scene, O).
+names(Scene, [O1, O2]) --> !, the_name(Scene, O1), [and], the_name(Scene, O2).
+names(Scene, [O|Os]) --> the_name(Scene, O), [','], names(Scene, Os).
+
+a_names(Scene, [O]) --> !, a_name(Scene, O).
+a_names(Scene, [O1, O2]) --> !, a_name(Scene, O1), [and], a_name(Scene, O2).
+a_names(Scene, [O|Os]) --> a_name(Scene, O), [','], a_names(Scene, Os).
+
+be_for([_]) --> !, [is].
+be_for(_) --> [are].
 
 		 /*******************************
 		 *           ANSWERING          *
 		 *******************************/
 
-%!  ask(+Text, +SceneDict, +SceneList, +Params, -Result) is det.
-%
-%   Result is answer(String, FactTexts) for the question Text about the scene SceneDict (the
-%   atom 'None' or @(none) when there is none) and the stored scenes SceneList (a list of [Id, Dict]),
-%   under the parameter overrides Params; or error(Message) for a question that does not
-%   parse or names a scene that is not stored.
-
-ask(Text, SceneDict, SceneList, Params, Result) :-
-    text_words(Text, Tokens),
-    parse_question(Tokens, Parsed),
-    (   Parsed = stopped(Read, At)
-    ->  stopped_message(Tokens, Read, At, Message),
-        Result = error(Message)
-    ;   Parsed = question(Question),
-        (   python_none(SceneDict) -> Scene = none
-        ;   scene_from_dict(SceneDict, Scene0), scene_with_params(Scene0, Params, Scene),
-            Scene = scene(_, _, P), check_params(P)
-        ),
-        maplist(stored_scene(Params), SceneList, ScenePairs),
-        catch(( answer_question(Question, Scene, ScenePairs, Answer, Facts),
-                words_text(Answer, String),
-                maplist(fact_text, Facts, FactTexts),
-                Result = answer(String, FactTexts) ),
-              qsn3d_question(Message),
-              Result = error(Message))
-    ).
-
-stored_scene(Params, [Id0, Dict], Id-Scene) :-
-    text_atom(Id0, Id),
-    scene_from_dict(Dict, scene(_, Objects, Own)),
-    scene_with_params(scene(Id, Objects, Own), Params, Scene).
-
-stopped_message([], _, _, "the question is empty") :- !.
-stopped_message(_, Read, end, Message) :-
-    !,
-    atomic_list_concat(Read, ' ', R),
-    format(string(Message), "could not understand the question: it stops too early after \"~w\"", [R]).
-stopped_message(_, [], At, Message) :-
-    !,
-    format(string(Message), "could not understand the question: it cannot start with \"~w\"", [At]).
-stopped_message(_, Read, At, Message) :-
-    atomic_list_concat(Read, ' ', R),
-    format(string(Message), "could not understand the question after \"~w\" (stopped at \"~w\")", [R, At]).
-
-question_error(Format, Args) :-
-    format(string(Message), Format, Args),
-    throw(qsn3d_question(Message)).
-
 %!  answer_question(+Question, +Scene, +ScenePairs, -Tokens, -Facts) is det.
 %
 %   Tokens is the English answer to Question about Scene (`none` if there is none) and the
-%   Id-Scene pairs ScenePairs; Facts the facts it rests on.  Throws qsn3d_question(Message)
-%   for a scene id that is not in ScenePairs or a question that needs a missing scene.
+%   Id-Scene pairs ScenePairs (oldest first); Facts the facts it rests on.  Throws
+%   qsn3d_question(Message) for a scene id that is not in ScenePairs or a question that needs
+%   a missing scene.  Tokens may also be text(String) (a narrative).
 
 answer_question(Question, Scene, ScenePairs, Tokens, Facts) :-
-    once(answer_question_(Question, Scene, ScenePairs, Tokens, Facts)).
-
-answer_question_(Question, Scene, ScenePairs, Tokens, Facts) :-
-    (   scene_question(Question)
-    ->  (   Scene == none
-        ->  question_error("this question is about a scene, and none was given", [])
-        ;   answer(Question, Scene, ScenePairs, Tokens, Facts)
-        )
-    ;   answer(Question, Scene, ScenePairs, Tokens, Facts)
+    (   \+ needs_history(Question), Scene == none
+    ->  question_error("this question is about a scene, and none was given", [])
+    ;   once(answer(Question, Scene, ScenePairs, Tokens, Facts))
     ).
 
-scene_question(where(_)).
-scene_question(what_relation(_, _)).
-scene_question(which_place(_)).
-scene_question(is_relation(_, _, _)).
-scene_question(is_place(_, _)).
-scene_question(how_many(_)).
+% -- describe -----------------------------------------------------------------------------
+%   Narratives A and B (qsn3d_grammar); for categories the narratives' lexicon lacks, each
+%   object and where it is.
+answer(describe, Scene, _, Answer, []) :-
+    scene_facts(Scene, Paper), scene_extras(Scene, Extras), append(Paper, Extras, Facts),
+    (   catch(qsn3d_grammar:narratives(Facts, [], Narratives), _, fail)
+    ->  findall(T, member(narrative(_, _, _, T), Narratives), Texts),
+        atomic_list_concat(Texts, ' ', Joined),
+        atom_string(Joined, Text),
+        Answer = text(Text)
+    ;   findall(O, scene_object(Scene, O), Os), length(Os, N),
+        phrase(( [there, are], number_words(N), [objects, ':'], where_many(Scene, Os) ), Answer)
+    ).
 
-scene_lookup(scene(_, Objects, _), Lookup) :-
-    findall(Id-C, member(object(Id, C, _, _, _), Objects), Lookup).
-
-%   with_objects(+Scene, +np(Words), -Ids, -Missing): the objects Words name, or Missing
-%   is the tokens of "There is no ... in this scene."
-np_objects(Scene, np(Words), Ids) :-
-    resolve_kind([Scene], Words, Kind),
-    findall(Id, object_of_kind(Scene, Kind, Id), Ids),
-    Ids \== [].
-
-missing(np(Words), Tokens) :-
-    singular_words(Words, Singular),
-    article_words(a, Singular, [Article|Noun]),
-    ( Article == an -> Det = no ; Det = no ),
-    append([[there, is, Det], Noun, [in, this, scene, '.']], Tokens).
-
+% -- where --------------------------------------------------------------------------------
 answer(where(NP), Scene, _, Tokens, Facts) :-
-    (   np_objects(Scene, NP, Ids)
-    ->  scene_lookup(Scene, Lookup),
-        findall(F, ( member(Id, Ids), where_fact(Scene, Id, F) ), Facts),
+    (   kind_objects(Scene, NP, Ids)
+    ->  findall(F, ( member(Id, Ids), where_fact(Scene, Id, F) ), Facts),
         (   Ids = [Id]
-        ->  phrase(where_sentence(Scene, Lookup, Id), Tokens)
-        ;   NP = np(Words),
-            length(Ids, N),
+        ->  phrase(where_sentence(Scene, Id), Tokens)
+        ;   NP = np(Words), length(Ids, N),
             phrase(( [there, are], number_words(N), plural(Words), [':'],
-                     where_many(Scene, Lookup, Ids) ), Tokens)
+                     where_many(Scene, Ids) ), Tokens)
         )
     ;   missing(NP, Tokens), Facts = []
     ).
-answer(what_relation(Label, NP), Scene, _, Tokens, Facts) :-
-    (   np_objects(Scene, NP, Refs)
-    ->  scene_lookup(Scene, Lookup),
-        findall(F, ( member(R, Refs), relation_fact(Scene, R, _, Label, F) ), Facts),
-        foldl(relation_answer(Scene, Lookup, Label), Refs, [], Tokens)
+
+% -- facing -------------------------------------------------------------------------------
+answer(facing(NP), Scene, _, Tokens, Facts) :-
+    (   kind_objects(Scene, NP, Ids)
+    ->  findall(is_oriented(A, Id, D), ( member(Id, Ids), is_oriented(Scene, A, Id, D) ), Facts),
+        phrase(facing_sentences(Scene, Ids), Tokens)
     ;   missing(NP, Tokens), Facts = []
     ).
-answer(is_relation(XNP, Label, YNP), Scene, _, Tokens, Facts) :-
-    (   \+ np_objects(Scene, XNP, _) -> missing(XNP, Tokens), Facts = []
-    ;   \+ np_objects(Scene, YNP, _) -> missing(YNP, Tokens), Facts = []
-    ;   np_objects(Scene, XNP, Xs), np_objects(Scene, YNP, Ys),
-        scene_lookup(Scene, Lookup),
-        (   member(X, Xs), member(Y, Ys), X \== Y, relation_fact(Scene, Y, X, Label, F)
-        ->  Facts = [F],
-            phrase(( [yes, ','], object_list(Lookup, [X]), [is],
-                     placement(Lookup, intrinsic(Y, Label)), ['.'] ), Tokens)
-        ;   member(X, Xs), member(Y, Ys), X \== Y, relation_fact(Scene, Y, X, Other, F)
-        ->  Facts = [F],
-            phrase(( [no, ','], object_list(Lookup, [X]), [is],
-                     placement(Lookup, intrinsic(Y, Other)), ['.'] ), Tokens)
-        ;   Xs = [X|_], Ys = [Y|_],
-            Facts = [],
-            phrase(( [no, ','], object_list(Lookup, [X]), [is, not, close, to],
-                     object_list(Lookup, [Y]), ['.'] ), Tokens)
+
+% -- what / which ------------------------------------------------------------------------
+answer(what_is(Kind, Condition), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, Kind, _) -> missing(Kind, Tokens), Facts = []
+    ;   condition_missing(Scene, Condition, Tokens) -> Facts = []
+    ;   kind_objects(Scene, Kind, Candidates),
+        condition_refs(Scene, Condition, Refs),
+        answer_what(Scene, Kind, Candidates, Condition, Refs, Tokens, Facts)
+    ).
+
+% -- superlatives -------------------------------------------------------------------------
+answer(superlative(Kind, Measure), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, Kind, _) -> missing(Kind, Tokens), Facts = []
+    ;   Measure = closest_to(NP), \+ kind_objects(Scene, NP, _) -> missing(NP, Tokens), Facts = []
+    ;   kind_objects(Scene, Kind, Candidates0),
+        (   Measure = closest_to(NP)
+        ->  kind_objects(Scene, NP, [Ref|_]), exclude(==(Ref), Candidates0, Candidates)
+        ;   Ref = none, Candidates = Candidates0
+        ),
+        (   Candidates == []
+        ->  kind_plural(Kind, Plural), phrase(( [there, are, no, other], Plural ), Ws),
+            append(Ws, ['.'], Tokens), Facts = []
+        ;   findall(V-O, ( member(O, Candidates), measure_value(Scene, Measure, Ref, O, V) ), VOs),
+            keysort(VOs, Sorted),
+            ( measure_order(Measure, min) -> Sorted = [_-Best|_] ; last(Sorted, _-Best) ),
+            superlative_facts(Scene, Measure, Best, Facts),
+            kind_noun(Kind, Noun),
+            phrase(( the_name(Scene, Best), [is, the], measure_words(Measure, Scene, Noun), [':', it, is],
+                     where_short(Scene, Best), ['.'] ), Tokens)
         )
     ).
-answer(is_place(NP, place(Words)), Scene, _, Tokens, Facts) :-
-    (   np_objects(Scene, NP, [X|_])
-    ->  place_or_error(Scene, Words, Place),
-        scene_lookup(Scene, Lookup),
-        place_fact(Scene, Place, X, Actual, F),
-        Facts = [F],
-        (   place_label(Place, Actual)
-        ->  phrase(( [yes, ','], object_list(Lookup, [X]), [is], place_words(Place), ['.'] ), Tokens)
-        ;   same_kind(Place, Actual, ActualPlace),
-            phrase(( [no, ','], object_list(Lookup, [X]), [is], place_words(ActualPlace), ['.'] ),
+
+% -- yes-no -------------------------------------------------------------------------------
+answer(exists(Kind, Condition), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, Kind, _) -> missing(Kind, T0), no_prefix(T0, Tokens), Facts = []
+    ;   condition_missing(Scene, Condition, T0) -> no_prefix(T0, Tokens), Facts = []
+    ;   kind_objects(Scene, Kind, Candidates),
+        condition_refs(Scene, Condition, Refs),
+        matching(Scene, Candidates, Condition, Refs, Xs, Facts0),
+        (   Xs == []
+        ->  Facts = Facts0, kind_noun(Kind, Noun),
+            phrase(( [no, ',', there, is, no], Noun, condition_words(Scene, Condition, Refs), ['.'] ), Tokens)
+        ;   Condition == none
+        ->  findall(is_categorized(X, C), ( member(X, Xs), is_categorized(Scene, X, C) ), Facts),
+            length(Xs, N),
+            (   N =:= 1
+            ->  Xs = [X], phrase(( [yes, ',', there, is], a_name(Scene, X), where_short(Scene, X), ['.'] ), Tokens)
+            ;   kind_plural(Kind, Plural),
+                phrase(( [yes, ',', there, are], number_words(N), Plural, [':'], a_names(Scene, Xs), ['.'] ),
+                       Tokens)
+            )
+        ;   Facts = Facts0,
+            phrase(( [yes, ','], names(Scene, Xs), be_for(Xs), condition_words(Scene, Condition, Refs), ['.'] ),
                    Tokens)
         )
-    ;   missing(NP, Tokens), Facts = []
     ).
-answer(which_place(place(Words)), Scene, _, Tokens, Facts) :-
-    place_or_error(Scene, Words, Place),
-    place_label(Place, Label),
-    scene_lookup(Scene, Lookup),
-    findall(X-F, ( scene_object(Scene, X), place_fact(Scene, Place, X, Label, F) ), XFs),
-    pairs_keys_values(XFs, Xs, Facts),
-    (   Xs == []
-    ->  phrase(( [nothing, is], place_words(Place), ['.'] ), Tokens)
-    ;   ( Xs = [_] -> Be = is ; Be = are ),
-        phrase(( object_list(Lookup, Xs), [Be], place_words(Place), ['.'] ), Tokens)
+answer(is(NP, Condition), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, NP, _) -> missing(NP, Tokens), Facts = []
+    ;   condition_missing(Scene, Condition, Tokens) -> Facts = []
+    ;   kind_objects(Scene, NP, Xs),
+        condition_refs(Scene, Condition, Refs),
+        matching(Scene, Xs, Condition, Refs, Yes, Facts0),
+        (   Yes \== []
+        ->  Facts = Facts0,
+            phrase(( [yes, ','], names(Scene, Yes), be_for(Yes), condition_words(Scene, Condition, Refs), ['.'] ),
+                   Tokens)
+        ;   Xs = [X|_],
+            actual_condition(Scene, X, Condition, Refs, Tokens, Facts)
+        )
     ).
-answer(how_many(Words), Scene, _, Tokens, Facts) :-
-    (   resolve_kind([Scene], Words, Kind)
-    ->  findall(X, object_of_kind(Scene, Kind, X), Xs)
-    ;   Kind = none, Xs = []
+answer(is_facing(NP, Direction), Scene, _, Tokens, Facts) :-
+    (   kind_objects(Scene, NP, Xs)
+    ->  findall(X, ( member(X, Xs), is_oriented(Scene, yes, X, S), sector_towards(S, Direction) ), Yes),
+        (   Yes = [X|_]
+        ->  is_oriented(Scene, yes, X, Sector), Facts = [is_oriented(yes, X, Sector)],
+            phrase(( [yes, ','], the_name(Scene, X), [faces], sector_words(Sector), ['.'] ), Tokens)
+        ;   Xs = [X|_],
+            is_oriented(Scene, A, X, Sector), Facts = [is_oriented(A, X, Sector)],
+            (   A == yes
+            ->  phrase(( [no, ','], the_name(Scene, X), [faces], sector_words(Sector), ['.'] ), Tokens)
+            ;   phrase(( [no, ','], the_name(Scene, X), [has, no, front, ':', it, does, not, face, any, way, '.'] ),
+                       Tokens)
+            )
+        )
+    ;   missing(NP, T0), no_prefix(T0, Tokens), Facts = []
+    ).
+
+% -- how many -----------------------------------------------------------------------------
+answer(how_many(Kind, Condition), Scene, _, Tokens, Facts) :-
+    (   condition_missing(Scene, Condition, Tokens) -> Facts = []
+    ;   (   kind_objects(Scene, Kind, Candidates)
+        ->  condition_refs(Scene, Condition, Refs),
+            matching(Scene, Candidates, Condition, Refs, Xs, Facts0)
+        ;   Xs = [], Facts0 = [], Refs = []
+        ),
+        length(Xs, N),
+        findall(is_categorized(X, C), ( member(X, Xs), is_categorized(Scene, X, C) ), Cats),
+        exclude(=(is_object(_)), Facts0, Facts1),
+        append(Cats, Facts1, Facts),
+        (   N =:= 0
+        ->  kind_plural(Kind, Plural),
+            phrase(( [there, are, no], Plural, condition_words(Scene, Condition, Refs), ['.'] ), Tokens)
+        ;   N =:= 1
+        ->  kind_noun(Kind, Noun),
+            phrase(( [there, is, one], Noun, condition_words(Scene, Condition, Refs),
+                     listed(Scene, Kind, Xs), ['.'] ), Tokens)
+        ;   kind_plural(Kind, Plural),
+            phrase(( [there, are], number_words(N), Plural, condition_words(Scene, Condition, Refs),
+                     listed(Scene, Kind, Xs), ['.'] ), Tokens)
+        )
+    ).
+
+% -- changes over time --------------------------------------------------------------------
+answer(changes(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    scene_changes(Before, After, Changes0),
+    include(change_kind(Change), Changes0, Facts),
+    (   Facts == []
+    ->  phrase(nothing_changed(Change), Tokens)
+    ;   phrase(change_sentences(Before, After, Facts), Tokens)
+    ).
+answer(any_change(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    scene_changes(Before, After, Changes0),
+    include(change_kind(Change), Changes0, Facts),
+    (   Facts == []
+    ->  phrase(( [no, ','], nothing_changed(Change) ), Tokens)
+    ;   phrase(( [yes, ','], change_sentences(Before, After, Facts) ), Tokens)
+    ).
+answer(did_change(Change, NP, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    (   \+ kind_objects(Before, NP, _), \+ kind_objects(After, NP, _)
+    ->  missing(NP, Tokens), Facts = []
+    ;   scene_changes(Before, After, Changes0),
+        ( kind_objects(Before, NP, As) -> true ; As = [] ),
+        ( kind_objects(After, NP, Bs) -> true ; Bs = [] ),
+        include(change_of(As, Bs), Changes0, Mine),
+        include(object_change_kind(Change), Mine, Facts),
+        (   Facts \== []
+        ->  phrase(( [yes, ','], change_sentences(Before, After, Facts) ), Tokens)
+        ;   Bs = [B|_]
+        ->  phrase(( [no, ','], the_name(After, B), unchanged(Change), where_short(After, B), ['.'] ), Tokens)
+        ;   As = [A|_],
+            phrase(( [no, ','], the_name(Before, A), [is, not, in, the, later, scene, '.'] ), Tokens)
+        )
+    ).
+answer(was_where(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    Before = scene(IdA, _, _),
+    (   kind_objects(Before, NP, As)
+    ->  scene_correspondence(Before, After, Pairs),
+        findall(F, ( member(A, As), ( location_wrt_observer(Before, A, L), F = location_wrt_observer(A, L)
+                                    ; distance_wrt_observer(Before, A, D), F = distance_wrt_observer(A, D) ) ),
+                Facts),
+        phrase(was_sentences(Before, After, Pairs, As, IdA), Tokens)
+    ;   NP = np(Words), singular_words(Words, Noun), Facts = [],
+        append([[there, was, no], Noun, [in, scene, IdA, '.']], Tokens)
+    ).
+answer(tidy(Which, Span), Scene, ScenePairs, Tokens, Plan) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    tidy_plan(Before, After, Plan0),
+    (   Which == all -> Plan = Plan0
+    ;   ( kind_objects(After, Which, Bs) -> true ; Bs = [] ),
+        ( kind_objects(Before, Which, As) -> true ; As = [] ),
+        include(action_of(Before, As, Bs), Plan0, Plan)
     ),
-    length(Xs, N),
-    findall(is_categorized(X, C), ( member(X, Xs), is_categorized(Scene, X, C) ), Facts),
-    (   N =:= 0
-    ->  phrase(( [there, are, no], plural(Words), ['.'] ), Tokens)
-    ;   N =:= 1
-    ->  singular_words(Words, Singular),
-        phrase(( [there, is, one], Singular, kinds_listed(Scene, Kind, Xs), ['.'] ), Tokens)
-    ;   phrase(( [there, are], number_words(N), plural(Words), kinds_listed(Scene, Kind, Xs), ['.'] ),
-               Tokens)
-    ).
-answer(changes(IdA, IdB), _, ScenePairs, Tokens, Changes) :-
-    stored(ScenePairs, IdA, _, A),
-    stored(ScenePairs, IdB, _, B),
-    scene_changes(A, B, Changes),
-    diff_lookup_changes(A, B, Lookup),
-    phrase(change_summary(Lookup, Changes), Tokens).
-answer(tidy(IdB, IdA), _, ScenePairs, Tokens, Plan) :-
-    stored(ScenePairs, IdA, NameA, A),
-    stored(ScenePairs, IdB, NameB, B),
-    tidy_plan(A, B, Plan),
-    diff_lookup(A, B, Lookup),
+    diff_lookup(Before, After, Lookup),
+    Before = scene(IdA, _, _), After = scene(IdB, _, _),
     (   Plan == []
-    ->  Tokens = [scene, NameB, already, looks, like, scene, NameA, ':', there, is, nothing, to, tidy, '.']
+    ->  (   Which == all
+        ->  Tokens = [nothing, to, do, ':', scene, IdB, already, looks, like, scene, IdA, '.']
+        ;   Which = np(Words), singular_words(Words, Noun),
+            append([[nothing, to, do, ':', the], Noun, [is, where, it, was, in, scene, IdA, '.']], Tokens)
+        )
     ;   phrase(action_sentences(Lookup, Plan), Tokens)
     ).
-answer(history_relation(np(XWords), Label, np(YWords)), _, ScenePairs, Tokens, Facts) :-
-    pairs_values(ScenePairs, Scenes),
-    (   resolve_kind(Scenes, XWords, XKind), resolve_kind(Scenes, YWords, YKind)
-    ->  scenes_where(ScenePairs, relation(XKind, Label, YKind), Hits)
-    ;   Hits = []
-    ),
-    history_facts(Hits, Facts),
-    singular_words(XWords, X), singular_words(YWords, Y),
-    phrase(( [the], X, [was], relation_words(Label), [the], Y, history_scenes(ScenePairs, Hits), ['.'] ),
-           Tokens).
-answer(history_place(np(XWords), place(Words)), _, ScenePairs, Tokens, Facts) :-
-    (   ScenePairs = [_-S0|_] -> true ; S0 = scene(none, [], []) ),
-    place_or_error(S0, Words, Place),
-    pairs_values(ScenePairs, Scenes),
-    (   resolve_kind(Scenes, XWords, XKind)
-    ->  place_condition(Place, XKind, Condition),
-        scenes_where(ScenePairs, Condition, Hits)
-    ;   Hits = []
-    ),
+answer(history(np(XWords), Condition), _, ScenePairs, Tokens, Facts) :-
+    history_hits(ScenePairs, XWords, Condition, Hits, Words),
     history_facts(Hits, Facts),
     singular_words(XWords, X),
-    phrase(( [the], X, [was], place_words(Place), history_scenes(ScenePairs, Hits), ['.'] ), Tokens).
+    phrase(( [the], X, [was], Words, history_scenes(ScenePairs, Hits), ['.'] ), Tokens).
+answer(last_seen(np(XWords), Condition), _, ScenePairs, Tokens, Facts) :-
+    history_hits(ScenePairs, XWords, Condition, Hits, Words),
+    singular_words(XWords, X),
+    (   last(Hits, Id-W)
+    ->  Facts = [in_scene(Id, W)],
+        phrase(( [the], X, [was, last], Words, [in, scene, Id, '.'] ), Tokens)
+    ;   Facts = [],
+        phrase(( [the], X, [was, never], Words, history_scenes(ScenePairs, []), ['.'] ), Tokens)
+    ).
 
-stored(ScenePairs, Token, Id, Scene) :-
+		 /*******************************
+		 *          CONDITIONS          *
+		 *******************************/
+
+%   condition_missing(+Scene, +Condition, -Tokens): a reference object the scene lacks.
+condition_missing(Scene, rel(_, NP), Tokens) :- \+ kind_objects(Scene, NP, _), missing(NP, Tokens).
+condition_missing(Scene, between(A, B), Tokens) :-
+    (   \+ kind_objects(Scene, A, _) -> missing(A, Tokens)
+    ;   \+ kind_objects(Scene, B, _) -> missing(B, Tokens)
+    ).
+condition_missing(Scene, place(Labels), _) :-
+    \+ maplist(scene_label(Scene), Labels),
+    atomic_list_concat(Labels, ' ', W),
+    question_error("unknown place '~w' (not a location or distance label of the scene)", [W]).
+
+scene_label(Scene, Label) :-
+    scene_param(Scene, location_labels, Ls), scene_param(Scene, distance_labels, Ds),
+    ( memberchk(Label, Ls) ; memberchk(Label, Ds) ), !.
+
+%   condition_refs(+Scene, +Condition, -Refs): the reference objects of a condition.
+condition_refs(Scene, rel(_, NP), Refs) :- !, kind_objects(Scene, NP, Refs).
+condition_refs(Scene, between(A, B), As-Bs) :- !, kind_objects(Scene, A, As), kind_objects(Scene, B, Bs).
+condition_refs(_, _, []).
+
+%   holds(+Scene, +Condition, +Refs, +X, -Fact): X satisfies Condition.
+holds(_, none, _, X, is_object(X)).
+holds(Scene, place(Labels), _, X, Fact) :-
+    place_facts(Scene, Labels, X, Facts),
+    ( Facts = [Fact] -> true ; Fact = Facts ).
+holds(Scene, rel(close, _), Refs, X, close_object(R, X)) :-
+    member(R, Refs), R \== X, close_object(Scene, R, X).
+holds(Scene, rel(Label, _), Refs, X, Fact) :-
+    Label \== close,
+    member(R, Refs), R \== X, relation_fact(Scene, R, X, Label, Fact).
+holds(Scene, between(_, _), As-Bs, X, in_between(X, A, B)) :-
+    member(A, As), member(B, Bs), A \== B,
+    ( in_between(Scene, X, A, B) ; in_between(Scene, X, B, A) ).
+
+place_facts(Scene, Labels, X, Facts) :-
+    maplist(place_fact(Scene, X), Labels, Facts).
+place_fact(Scene, X, Label, location_wrt_observer(X, Label)) :-
+    scene_param(Scene, location_labels, Ls), memberchk(Label, Ls), !,
+    location_wrt_observer(Scene, X, Label).
+place_fact(Scene, X, Label, distance_wrt_observer(X, Label)) :-
+    distance_wrt_observer(Scene, X, Label).
+
+matching(Scene, Candidates, Condition, Refs, Xs, Facts) :-
+    findall(X-F, ( member(X, Candidates), once(holds(Scene, Condition, Refs, X, F)) ), XFs),
+    pairs_keys_values(XFs, Xs, Facts0),
+    flatten_facts(Facts0, Facts).
+
+flatten_facts(Fs0, Fs) :-
+    foldl([F, A0, A]>>( is_list(F) -> append(A0, F, A) ; append(A0, [F], A) ), Fs0, [], Fs).
+
+%   relation_fact(+Scene, +Ref, ?Other, ?Label, -Fact): Other is at Label of Ref.
+relation_fact(Scene, Ref, Other, Label, Fact) :-
+    relative_location(Scene, Ref, Other, Label),
+    (   is_oriented(Scene, yes, Ref, _)
+    ->  Fact = location_wrt_close_object(Ref, Other, Label)
+    ;   Fact = deictic_location(Ref, Other, Label)
+    ).
+
+condition_words(_, none, _) --> [].
+condition_words(_, place(Labels), _) --> place_label_words(Labels).
+condition_words(Scene, rel(Label, _), [R|_]) --> relation_words(Label), the_name(Scene, R).
+condition_words(Scene, between(_, _), [A|_]-[B|_]) --> [between], the_name(Scene, A), [and], the_name(Scene, B).
+
+place_label_words([L]) --> !, label_phrase(L).
+place_label_words([L, D]) --> label_phrase(L), [','], label_phrase(D).
+label_phrase(L) --> { memberchk(L, [foreground, background]) }, !, distance_phrase(L).
+label_phrase(L) --> { atom_concat(_, ground, L) }, !, distance_phrase(L).
+label_phrase(L) --> location_phrase(L).
+
+relation_words(left) --> [to, the, left, of].
+relation_words(right) --> [to, the, right, of].
+relation_words(centre) --> [in, front, of].
+relation_words(behind) --> [behind].
+relation_words(close) --> [near].
+
+answer_what(Scene, Kind, Candidates, Condition, Refs, Tokens, Facts) :-
+    (   Condition = rel(Label, _), Label \== close, Refs = [Ref], is_oriented(Scene, yes, Ref, _)
+    ->  exclude(==(Ref), Candidates, Cs),
+        matching(Scene, Cs, Condition, Refs, Xs, Facts),
+        (   Xs == []
+        ->  nothing_is(Kind, Ws0), phrase(( Ws0, relation_words(Label), the_name(Scene, Ref), ['.'] ), Tokens)
+        ;   phrase(( the_name(Scene, Ref), [has], names(Scene, Xs), intrinsic_words(Label), ['.'] ), Tokens)
+        )
+    ;   matching(Scene, Candidates, Condition, Refs, Xs0, Facts),
+        (   Condition = rel(_, _) -> subtract(Xs0, Refs, Xs) ; Xs = Xs0 ),
+        (   Xs == []
+        ->  nothing_is(Kind, Ws0), phrase(( Ws0, condition_words(Scene, Condition, Refs), ['.'] ), Tokens)
+        ;   Condition = rel(Label, _), Label \== close
+        ->  phrase(( names(Scene, Xs), be_for(Xs), condition_words(Scene, Condition, Refs),
+                     [',', as, seen, by, the, observer, '.'] ), Tokens)
+        ;   phrase(( names(Scene, Xs), be_for(Xs), condition_words(Scene, Condition, Refs), ['.'] ), Tokens)
+        )
+    ).
+
+nothing_is(thing, [nothing, is]).
+nothing_is(np(Words), Ws) :- singular_words(Words, Noun), append([[no], Noun, [is]], Ws).
+
+% The paper's <IntrinsicLoc> (section 5.2).
+intrinsic_words(left) --> [on, its, left].
+intrinsic_words(right) --> [on, its, right].
+intrinsic_words(centre) --> [in, front, of, it].
+intrinsic_words(behind) --> [behind, it].
+
+%   actual_condition: the "No, ..." of a yes-no question, saying what is true instead.
+actual_condition(Scene, X, place(Labels), _, Tokens, Facts) :-
+    findall(F, ( member(L, Labels), place_kind_fact(Scene, X, L, F) ), Facts),
+    findall(A, member(location_wrt_observer(_, A), Facts), As),
+    findall(D, member(distance_wrt_observer(_, D), Facts), Ds),
+    append(As, Ds, Actual),
+    phrase(( [no, ','], the_name(Scene, X), [is], place_label_words(Actual), ['.'] ), Tokens).
+actual_condition(Scene, X, rel(close, _), [Y|_], Tokens, []) :-
+    phrase(( [no, ','], the_name(Scene, X), [is, not, near], the_name(Scene, Y), ['.'] ), Tokens).
+actual_condition(Scene, X, rel(_, _), Ys, Tokens, [F]) :-
+    member(Y, Ys), Y \== X, relation_fact(Scene, Y, X, Other, F), !,
+    phrase(( [no, ','], the_name(Scene, X), [is], relation_words(Other), the_name(Scene, Y), ['.'] ), Tokens).
+actual_condition(Scene, X, rel(_, _), [Y|_], Tokens, []) :-
+    phrase(( [no, ','], the_name(Scene, X), [is, not, close, to], the_name(Scene, Y), ['.'] ), Tokens).
+actual_condition(Scene, X, between(_, _), [A|_]-[B|_], Tokens, []) :-
+    phrase(( [no, ','], the_name(Scene, X), [is, not, between], the_name(Scene, A), [and],
+             the_name(Scene, B), ['.'] ), Tokens).
+
+place_kind_fact(Scene, X, L, location_wrt_observer(X, A)) :-
+    scene_param(Scene, location_labels, Ls), memberchk(L, Ls), !,
+    location_wrt_observer(Scene, X, A).
+place_kind_fact(Scene, X, _, distance_wrt_observer(X, D)) :-
+    distance_wrt_observer(Scene, X, D).
+
+% "There are two chairs: an armchair and an office chair." (for a kind, not for a category)
+listed(Scene, Kind, Xs) -->
+    (   { Kind == thing ; Kind = np(W), resolve_kind([Scene], W, K), atom(K),
+          \+ ( member(X, Xs), is_categorized(Scene, X, K) ) }
+    ->  [':'], a_names(Scene, Xs)
+    ;   []
+    ).
+
+		 /*******************************
+		 *       WHERE AND FACING       *
+		 *******************************/
+
+where_fact(Scene, Id, location_wrt_observer(Id, L)) :- location_wrt_observer(Scene, Id, L).
+where_fact(Scene, Id, distance_wrt_observer(Id, D)) :- distance_wrt_observer(Scene, Id, D).
+where_fact(Scene, Id, is_oriented(A, Id, Dir)) :- is_oriented(Scene, A, Id, Dir).
+where_fact(Scene, Id, location_wrt_close_object(R, Id, L)) :- location_wrt_close_object(Scene, R, Id, L).
+
+where_sentence(Scene, Id) -->
+    the_name(Scene, Id), [is], where_details(Scene, Id), ['.'].
+
+where_many(Scene, [Id]) --> !, a_name(Scene, Id), [is], where_details(Scene, Id), ['.'].
+where_many(Scene, [Id|Ids]) -->
+    a_name(Scene, Id), [is], where_details(Scene, Id), [';'], where_many(Scene, Ids).
+
+where_details(Scene, Id) -->
+    where_short(Scene, Id),
+    orientation_words(Scene, Id),
+    { findall(intrinsic(R, Label), location_wrt_close_object(Scene, R, Id, Label), Ps) },
+    placements(Scene, Ps).
+
+where_short(Scene, Id) -->
+    { location_wrt_observer(Scene, Id, L), distance_wrt_observer(Scene, Id, D) },
+    location_phrase(L), [','], distance_phrase(D).
+
+orientation_words(Scene, Id) -->
+    (   { is_oriented(Scene, yes, Id, Dir) }
+    ->  ['(', oriented, to], direction_phrase(Dir), [')']
+    ;   []
+    ).
+
+placements(_, []) --> [].
+placements(Scene, [P|Ps]) --> [','], placement_words(Scene, P), more_placements(Scene, Ps).
+more_placements(_, []) --> [].
+more_placements(Scene, [P|Ps]) --> [and], placement_words(Scene, P), more_placements(Scene, Ps).
+placement_words(Scene, intrinsic(R, Label)) --> relation_words(Label), the_name(Scene, R).
+
+facing_sentences(_, []) --> [].
+facing_sentences(Scene, [Id|Ids]) --> facing_sentence(Scene, Id), facing_sentences(Scene, Ids).
+facing_sentence(Scene, Id) -->
+    (   { is_oriented(Scene, yes, Id, Sector) }
+    ->  the_name(Scene, Id), [faces], sector_words(Sector), ['(', oriented, to], direction_phrase(Sector), [')', '.']
+    ;   the_name(Scene, Id), [has, no, front, ':', it, does, not, face, any, particular, way, '.']
+    ).
+
+%   sector_words(?Sector)//: the paper's eight facing sectors seen from the observer, in words.
+sector_words(front) --> [towards, you].
+sector_words(back) --> [away, from, you].
+sector_words(left) --> [to, your, left].
+sector_words(right) --> [to, your, right].
+sector_words(front_left) --> [towards, you, and, to, your, left].
+sector_words(front_right) --> [towards, you, and, to, your, right].
+sector_words(back_left) --> [away, from, you, and, to, your, left].
+sector_words(back_right) --> [away, from, you, and, to, your, right].
+
+%   sector_towards(+Sector, +Direction): the sector faces Direction, or half-way to it.
+sector_towards(S, S) :- !.
+sector_towards(S, D) :- atomic_list_concat(Parts, '_', S), memberchk(D, Parts).
+
+		 /*******************************
+		 *          SUPERLATIVES        *
+		 *******************************/
+
+measure_order(closest, min).
+measure_order(closest_to(_), min).
+measure_order(farthest, max).
+measure_order(biggest, max).
+measure_order(smallest, min).
+measure_order(leftmost, min).
+measure_order(rightmost, max).
+
+measure_value(Scene, closest, _, O, V) :- observer_range(Scene, O, V).
+measure_value(Scene, farthest, _, O, V) :- observer_range(Scene, O, V).
+measure_value(Scene, biggest, _, O, V) :- object_volume(Scene, O, V).
+measure_value(Scene, smallest, _, O, V) :- object_volume(Scene, O, V).
+measure_value(Scene, leftmost, _, O, V) :- object_angle(Scene, O, V).
+measure_value(Scene, rightmost, _, O, V) :- object_angle(Scene, O, V).
+measure_value(Scene, closest_to(_), Ref, O, V) :-
+    Scene = scene(_, Objects, _),
+    memberchk(object(Ref, _, c(XR,_,ZR), _, _), Objects),
+    memberchk(object(O, _, c(X,_,Z), _, _), Objects),
+    V is sqrt((X-XR)**2 + (Z-ZR)**2).
+
+% The angle from the observer's left (0) to the right (180), as the LoRS of section 4.2.
+object_angle(scene(_, Objects, _), O, Angle) :-
+    memberchk(object(O, _, c(X,_,Z), _, _), Objects),
+    Angle is atan2(max(Z, 0.0), -X).
+
+superlative_facts(Scene, closest_to(_), O, [F]) :- !, where_fact(Scene, O, F).
+superlative_facts(Scene, Measure, O, [F]) :-
+    measure_value(Scene, Measure, none, O, V0), V is round(V0 * 100) / 100,
+    (   memberchk(Measure, [closest, farthest]) -> F = observer_range(O, V)
+    ;   memberchk(Measure, [biggest, smallest]) -> F = object_volume(O, V)
+    ;   location_wrt_observer(Scene, O, L), F = location_wrt_observer(O, L)
+    ).
+
+measure_words(closest, _, Noun) --> [closest], Noun, [to, you].
+measure_words(farthest, _, Noun) --> [farthest], Noun, [from, you].
+measure_words(biggest, _, Noun) --> [biggest], Noun.
+measure_words(smallest, _, Noun) --> [smallest], Noun.
+measure_words(leftmost, _, Noun) --> Noun, [farthest, to, the, left].
+measure_words(rightmost, _, Noun) --> Noun, [farthest, to, the, right].
+measure_words(closest_to(NP), Scene, Noun) -->
+    { kind_objects(Scene, NP, [Ref|_]) }, [closest], Noun, [to], the_name(Scene, Ref).
+
+		 /*******************************
+		 *            CHANGES           *
+		 *******************************/
+
+%   span_scenes(+Span, +Scene, +ScenePairs, -Before, -After): the two scenes a question about
+%   changes compares.  `latest` is the scene asked about (or the most recent stored one) and
+%   the stored scene before it.
+span_scenes(between(A, B), _, ScenePairs, Before, After) :- !,
+    stored(ScenePairs, A, Before), stored(ScenePairs, B, After).
+span_scenes(since(A), Scene, ScenePairs, Before, After) :- !,
+    stored(ScenePairs, A, Before),
+    current_scene(Scene, ScenePairs, After).
+span_scenes(latest, Scene, ScenePairs, Before, After) :-
+    current_scene(Scene, ScenePairs, After),
+    After = scene(IdB, _, _),
+    (   append(Earlier, [IdB-_|_], ScenePairs) -> true ; Earlier = ScenePairs ),
+    (   last(Earlier, _-Before0), Before0 = scene(IdA, _, _), IdA \== IdB
+    ->  Before = Before0
+    ;   question_error("there is no earlier stored scene to compare scene ~w with", [IdB])
+    ).
+
+current_scene(Scene, ScenePairs, After) :-
+    (   Scene = scene(Id, _, _), memberchk(Id-Stored, ScenePairs) -> After = Stored
+    ;   Scene = scene(_, _, _) -> After = Scene
+    ;   last(ScenePairs, _-Last) -> After = Last
+    ;   question_error("no scenes are stored", [])
+    ).
+
+stored(ScenePairs, Token, Scene) :-
     (   member(Id-Scene, ScenePairs), downcase_atom(Id, Token)
     ->  true
     ;   pairs_keys(ScenePairs, Ids),
@@ -441,117 +830,98 @@ stored(ScenePairs, Token, Id, Scene) :-
         )
     ).
 
-diff_lookup_changes(scene(_, ObjectsA, _), scene(_, ObjectsB, _), Lookup) :-
-    findall(Id-C, member(object(Id, C, _, _, _), ObjectsA), LA),
-    findall(Id-C, member(object(Id, C, _, _, _), ObjectsB), LB),
-    append(LA, LB, Lookup).
+change_kind(changed, _).
+change_kind(moved, moved(_, _, _, _)).
+change_kind(turned, turned(_, _, _, _)).
+change_kind(missing, disappeared(_)).
+change_kind(missing, replaced(_, _)).
+change_kind(new, appeared(_)).
+change_kind(new, replaced(_, _)).
+change_kind(replaced, replaced(_, _)).
 
-place_or_error(Scene, Words, Place) :-
-    (   resolve_place(Scene, Words, Place0)
-    ->  Place = Place0
-    ;   atomic_list_concat(Words, ' ', W),
-        question_error("unknown place '~w' (not a location or distance label of the scene)", [W])
-    ).
+% "Has the bin moved?" of a bin that is gone: yes, it is gone.
+object_change_kind(Change, C) :- change_kind(Change, C), !.
+object_change_kind(moved, disappeared(_)).
+object_change_kind(moved, replaced(_, _)).
 
-place_label(location(L), L).
-place_label(distance(D), D).
-same_kind(location(_), L, location(L)).
-same_kind(distance(_), D, distance(D)).
+change_of(As, Bs, Change) :-
+    (   Change = moved(A, B, _, _) ; Change = turned(A, B, _, _) ; Change = replaced(A, B)
+    ;   Change = disappeared(A), B = none ; Change = appeared(B), A = none ),
+    ( memberchk(A, As) ; memberchk(B, Bs) ), !.
 
-place_condition(location(L), Kind, location(Kind, L)).
-place_condition(distance(D), Kind, distance(Kind, D)).
+nothing_changed(changed) --> [nothing, changed, '.'].
+nothing_changed(moved) --> [nothing, moved, '.'].
+nothing_changed(turned) --> [nothing, turned, '.'].
+nothing_changed(missing) --> [nothing, is, missing, '.'].
+nothing_changed(new) --> [nothing, is, new, '.'].
+nothing_changed(replaced) --> [nothing, was, replaced, '.'].
 
-place_fact(Scene, location(_), X, L, location_wrt_observer(X, L)) :-
-    location_wrt_observer(Scene, X, L).
-place_fact(Scene, distance(_), X, D, distance_wrt_observer(X, D)) :-
-    distance_wrt_observer(Scene, X, D).
+unchanged(moved) --> [has, not, moved, ':', it, is, still].
+unchanged(turned) --> [has, not, turned, ':', it, is, still].
+unchanged(changed) --> [has, not, changed, ':', it, is, still].
 
-place_words(location(L)) --> location_phrase(L).
-place_words(distance(D)) --> distance_phrase(D).
+change_sentences(_, _, []) --> [].
+change_sentences(Before, After, [C|Cs]) --> change_sentence(Before, After, C), change_sentences(Before, After, Cs).
 
-relation_words(left) --> [to, the, left, of].
-relation_words(right) --> [to, the, right, of].
-relation_words(centre) --> [in, front, of].
-relation_words(behind) --> [behind].
+change_sentence(Before, After, moved(A, B, Metres, _)) -->
+    the_name(Before, A), [moved], metres(Metres), [':', it, is, now], where_short(After, B),
+    ['(', it, was], where_short(Before, A), [')', '.'].
+change_sentence(Before, _, turned(A, _, From, To)) -->
+    the_name(Before, A), [turned, ':', it, now], facing_now(To), ['(', it], facing_then(From), [')', '.'].
+change_sentence(Before, _, disappeared(A)) -->
+    the_name(Before, A), [is, gone, '(', it, was], where_short(Before, A), [')', '.'].
+change_sentence(_, After, appeared(B)) -->
+    a_name(After, B), [is, new, ':', it, is], where_short(After, B), ['.'].
+change_sentence(Before, After, replaced(A, B)) -->
+    the_name(Before, A), [was, replaced, by], a_name(After, B), ['('], where_short(After, B), [')', '.'].
 
-%   relation_fact(+Scene, +Ref, ?Other, ?Label, -Fact): Other is at Label of Ref.
-relation_fact(Scene, Ref, Other, Label, Fact) :-
-    relative_location(Scene, Ref, Other, Label),
-    (   is_oriented(Scene, yes, Ref, _)
-    ->  Fact = location_wrt_close_object(Ref, Other, Label)
-    ;   Fact = deictic_location(Ref, Other, Label)
-    ).
+facing_now(none) --> !, [has, no, front].
+facing_now(S) --> [faces], sector_words(S).
+facing_then(none) --> !, [had, no, front].
+facing_then(S) --> [faced], sector_words(S).
 
-relation_answer(Scene, Lookup, Label, Ref, Tokens0, Tokens) :-
-    findall(O, relative_location(Scene, Ref, O, Label), Others),
-    (   Others == []
-    ->  phrase(( [nothing, is], placement(Lookup, intrinsic(Ref, Label)), ['.'] ), Ws)
-    ;   is_oriented(Scene, yes, Ref, _)
-    ->  phrase(( object_list(Lookup, [Ref]), [has], object_list(Lookup, Others),
-                 intrinsic_words(Label), ['.'] ), Ws)
-    ;   ( Others = [_] -> Be = is ; Be = are ),
-        phrase(( object_list(Lookup, Others), [Be], placement(Lookup, intrinsic(Ref, Label)),
-                 [',', as, seen, by, the, observer, '.'] ), Ws)
+metres(Metres) --> { format(atom(M), '~2f', [Metres]) }, [M, m].
+
+was_sentences(_, _, _, [], _) --> [].
+was_sentences(Before, After, Pairs, [A|As], IdA) -->
+    the_name(Before, A), [was], where_short(Before, A), [',', in, scene, IdA],
+    (   { memberchk(A-B, Pairs) }
+    ->  [';', it, is, now], where_short(After, B)
+    ;   [';', it, is, gone, now]
     ),
-    append(Tokens0, Ws, Tokens).
+    ['.'],
+    was_sentences(Before, After, Pairs, As, IdA).
 
-% The paper's <IntrinsicLoc> (section 5.2).
-intrinsic_words(left) --> [on, its, left].
-intrinsic_words(right) --> [on, its, right].
-intrinsic_words(centre) --> [in, front, of, it].
-intrinsic_words(behind) --> [behind, it].
+action_of(_, _, Bs, Action) :-
+    (   Action = remove(B) ; Action = move(B, _) ; Action = turn(B, _) ), !,
+    memberchk(B, Bs).
+action_of(Before, As, _, bring(Category, _)) :-
+    member(A, As), is_categorized(Before, A, Category), !.
 
-where_fact(Scene, Id, location_wrt_observer(Id, L)) :- location_wrt_observer(Scene, Id, L).
-where_fact(Scene, Id, distance_wrt_observer(Id, D)) :- distance_wrt_observer(Scene, Id, D).
-where_fact(Scene, Id, is_oriented(A, Id, Dir)) :- is_oriented(Scene, A, Id, Dir).
-where_fact(Scene, Id, location_wrt_close_object(R, Id, L)) :- location_wrt_close_object(Scene, R, Id, L).
+		 /*******************************
+		 *            HISTORY           *
+		 *******************************/
 
-where_sentence(Scene, Lookup, Id) -->
-    object_list(Lookup, [Id]), [is], where_details(Scene, Lookup, Id), ['.'].
-
-where_many(Scene, Lookup, [Id]) --> !, a_phrase(Scene, Id), [is], where_details(Scene, Lookup, Id), ['.'].
-where_many(Scene, Lookup, [Id|Ids]) -->
-    a_phrase(Scene, Id), [is], where_details(Scene, Lookup, Id), [';'], where_many(Scene, Lookup, Ids).
-
-where_details(Scene, Lookup, Id) -->
-    { location_wrt_observer(Scene, Id, L), distance_wrt_observer(Scene, Id, D) },
-    location_phrase(L), [','], distance_phrase(D),
-    orientation_words(Scene, Id),
-    { findall(intrinsic(R, Label), location_wrt_close_object(Scene, R, Id, Label), Ps) },
-    placements(Lookup, Ps).
-
-orientation_words(Scene, Id) -->
-    (   { is_oriented(Scene, yes, Id, Dir) }
-    ->  ['(', oriented, to], direction_phrase(Dir), [')']
-    ;   []
+history_hits(ScenePairs, XWords, Condition, Hits, Words) :-
+    pairs_values(ScenePairs, Scenes),
+    (   Condition = rel(Label, np(YWords))
+    ->  singular_words(YWords, Y),
+        phrase(( relation_words(Label), [the], Y ), Words),
+        (   resolve_kind(Scenes, XWords, XKind), resolve_kind(Scenes, YWords, YKind)
+        ->  scenes_where(ScenePairs, relation(XKind, Label, YKind), Hits)
+        ;   Hits = []
+        )
+    ;   Condition = place([Label])
+    ->  phrase(label_phrase(Label), Words),
+        (   resolve_kind(Scenes, XWords, XKind)
+        ->  (   memberchk(Label, [foreground, background])
+            ->  scenes_where(ScenePairs, distance(XKind, Label), Hits)
+            ;   scenes_where(ScenePairs, location(XKind, Label), Hits)
+            )
+        ;   Hits = []
+        )
+    ;   question_error("this question about the stored scenes needs a relation or one place", [])
     ).
-
-placements(_, []) --> [].
-placements(Lookup, [P|Ps]) --> [','], placement(Lookup, P), more_placements(Lookup, Ps).
-more_placements(_, []) --> [].
-more_placements(Lookup, [P|Ps]) --> [and], placement(Lookup, P), more_placements(Lookup, Ps).
-
-plural(Words) -->
-    { (   noun_forms(Words, [_, _|_]) -> Plural = Words          % already plural
-      ;   append(Front, [Head], Words),
-          category_plural_words(Head, [Heads]) -> append(Front, [Heads], Plural)
-      ;   Plural = Words
-      ) },
-    Plural.
-
-% "There are two chairs: an armchair and an office chair." (for a kind, not for a category)
-kinds_listed(Scene, Kind, Xs) -->
-    (   { atom(Kind), \+ ( member(X, Xs), is_categorized(Scene, X, Kind) ) }
-    ->  [':'], a_list(Scene, Xs)
-    ;   []
-    ).
-
-a_list(Scene, [X]) --> !, a_phrase(Scene, X).
-a_list(Scene, [X1, X2]) --> !, a_phrase(Scene, X1), [and], a_phrase(Scene, X2).
-a_list(Scene, [X|Xs]) --> a_phrase(Scene, X), [','], a_list(Scene, Xs).
-a_phrase(Scene, X) -->
-    { is_categorized(Scene, X, C), category_words(C, Ws), article_words(a, Ws, Phrase) },
-    Phrase.
 
 history_facts(Hits, Facts) :-
     findall(in_scene(Id, W), member(Id-W, Hits), Facts).

@@ -98,6 +98,15 @@ def _step(step: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+class QuestionError(SceneError):
+    """A question the grammar cannot read: the message says where it stopped, ``suggestions`` are
+    two or three questions of the grammar closest to it."""
+
+    def __init__(self, message: str, suggestions: list[str]) -> None:
+        super().__init__(message)
+        self.suggestions = suggestions
+
+
 def ask(
     question: str,
     scene: dict[str, Any] | None,
@@ -106,10 +115,12 @@ def ask(
 ) -> dict[str, Any]:
     """The answer to an English ``question`` about ``scene`` and the stored ``scenes``.
 
-    ``scenes`` maps stored scene ids to scene dicts, for "what changed between scenes A and B",
-    "how do I tidy scene B back to scene A" and "in which scenes was ...".  Returns
-    ``{"answer": str, "facts": [fact, ...]}``; raises :class:`SceneError` for a question that
-    does not parse (saying where), an unknown scene id, or bad input.
+    ``scenes`` maps stored scene ids to scene dicts, oldest first: questions about changes
+    ("what changed?", "has the table moved?", "how do I put the room back?") compare ``scene``
+    (or the most recent stored one) with the stored scene before it, or the scenes they name
+    ("since s1", "between scenes s1 and s2").  Returns ``{"answer": str, "facts": [fact, ...]}``;
+    raises :class:`QuestionError` for a question that does not parse (saying where, with
+    suggestions), :class:`SceneError` for an unknown scene id or bad input.
     """
     if not isinstance(question, str) or not question.strip():
         raise SceneError("the question must be a non-empty string")
@@ -127,12 +138,16 @@ def ask(
     overrides, _ = _split_params(params)
     answer = _query(
         "qsn3d_questions:ask(Question, Scene, Scenes, Params, _Result), "
-        "( _Result = answer(Answer, Facts) -> Error = '' ; _Result = error(Error), Answer = '', Facts = [] )",
+        "( _Result = answer(Answer, Facts) -> Error = '', Suggestions = [] "
+        "; _Result = error(Error, Suggestions), Answer = '', Facts = [] )",
         Question=question,
         Scene=checked,
         Scenes=stored,
         Params=overrides,
     )
     if answer["Error"]:
+        suggestions = [str(s) for s in answer["Suggestions"]]
+        if suggestions:
+            raise QuestionError(str(answer["Error"]), suggestions)
         raise SceneError(str(answer["Error"]))
     return {"answer": str(answer["Answer"]), "facts": list(answer["Facts"])}

@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "qsn3d.server.facts_cli",        # facts
     "qsn3d.server.narrate_cli",      # narrate, parse
     "qsn3d.server.diff_cli",         # diff
+    "qsn3d.server.ask_cli",          # ask
     "qsn3d.server.perception_cli",   # describe, features, train, synth, render-views, evaluate, bench
     "qsn3d.server.serve_cli",        # serve
     "qsn3d.server.repl_cli",         # repl

@@ -97,6 +97,13 @@ class Answer(BaseModel):
     facts: list[Any]
 
 
+class AskNotUnderstood(BaseModel):
+    """A question the grammar cannot read (422)."""
+
+    detail: str = Field(description="where the parser stopped, and the suggestions")
+    suggestions: list[str] = Field(description="two or three questions of the grammar closest to the one asked")
+
+
 class QueryAnswer(BaseModel):
     bindings: list[dict[str, Any]] = Field(description="one object per answer: variable name to value")
     truncated: bool = Field(description="true when there were more answers than the cap")

@@ -1,0 +1,45 @@
+"""``qsn3d ask "QUESTION" [--scene ID] [--data DIR] [--format text|json]``: a question in English
+about the stored scenes, answered as ``POST /ask`` answers it (the same service)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from qsn3d.kb.reasoning import QuestionError
+from qsn3d.server.cli import UsageError
+from qsn3d.server.schemas import AskRequest
+from qsn3d.server.service import NotFound, SceneService
+from qsn3d.server.store import SceneStore, default_data_dir
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("ask", help="ask the stored scenes a question in English")
+    parser.add_argument("question", help='e.g. "where is the stool?", "what changed?"')
+    parser.add_argument("--scene", metavar="ID", default=None, help="the scene asked about (default the most recent)")
+    parser.add_argument("--data", metavar="DIR", default=None,
+                        help=f"the scene store's directory (default {default_data_dir()})")
+    parser.add_argument("--format", choices=["text", "json"], default="text",
+                        help="text: the answer; json: {answer, facts} as POST /ask returns it")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    data_dir = Path(args.data) if args.data else default_data_dir()
+    store = SceneStore.open(data_dir)
+    try:
+        service = SceneService(store)
+        try:
+            answer = service.ask(AskRequest(question=args.question, scene=args.scene))
+        except QuestionError as error:   # one line with the suggestions, exit status 2
+            raise UsageError(str(error)) from None
+        except NotFound as error:
+            raise UsageError(str(error)) from None
+    finally:
+        store.close()
+    if args.format == "json":
+        print(json.dumps(answer.model_dump(), ensure_ascii=False))
+    else:
+        print(answer.answer)
+    return 0

@@ -26,15 +26,17 @@ rank (1 is the biggest).
 The hierarchy is the paper's: `is_categorized(armChair, chair)` and
 `is_categorized(officeChair, chair)` are its only parent facts.  The published office facts
 categorise objects as `white-chair`, `wooden-chair` and `white-table` and state no parent, so
-those categories have none here either: the facts (qsn3d_model), the groups of a narrative
-("two chairs", qsn3d_saliency and qsn3d_grammar), the questions and the tidy plans all read
-this one hierarchy.
+those categories have none here either: the facts (qsn3d_model), the questions and the tidy
+plans all read this one hierarchy.  A narrative groups objects ("two chairs", qsn3d_saliency)
+by the parents its facts state -- for a scene JSON the ones qsn3d_model states from this
+table -- and only by parents this table agrees with, whose words the parser reads back.
 
-The size rank stands in for the objects' volumes when only the paper's facts are known (a
-published fact file): it orders the saliency by size and decides which of two oriented
-objects is the biggest (section 5.1).  It agrees with the published starting objects of
-scenes 1-6 and 9-12; scenes 7 and 8 contradict each other (the white table is the biggest
-object in scene 7, the wooden chair in scene 8), so no ranking can give both.
+The size rank is the usual size order of the categories (1 the biggest), handed to Python with
+the table.  No narrative rule reads it (issue 11): from a published fact file there are no
+sizes, and a rank cannot stand in for them -- scenes 7 and 8 contradict each other (the white
+table is the biggest object in scene 7, the wooden chair in scene 8) -- so the biggest object is
+named (`qsn3d narrate --start`); from a scene JSON the objects' own volumes decide
+(qsn3d_saliency, rule 1).
 
 Adding a category is one category/7 line.  noun_variant/2 lists other spellings that the
 parsers accept (the grammar of section 5.2 writes "wooden chair", the published tables
@@ -120,7 +122,8 @@ category_plural(Category, Words) :-
 
 %!  category_size_rank(?Category, ?Rank) is nondet.
 %
-%   Rank orders categories by their usual size, 1 the biggest.
+%   Rank orders categories by their usual size, 1 the biggest.  Not a saliency: the
+%   narratives read the objects' volumes, or a named biggest object (qsn3d_saliency).
 
 category_size_rank(Category, Rank) :-
     category(Category, _, _, _, _, _, Rank).

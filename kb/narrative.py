@@ -7,7 +7,7 @@ goes through :mod:`kb.prolog`, one query per call.
 - :func:`narratives` -- a scene JSON in, ``{"A": text, "B": text}`` out (facts derived by the model);
 - :func:`narrate` -- the same with the starting object of each narrative;
 - :func:`narrate_facts` -- from facts in the paper's format (a published fact file), where
-  ``start`` names the salient object since the facts hold no sizes;
+  ``start`` names the biggest object since the facts hold no sizes;
 - :func:`parse` -- a narrative in, the facts it states out.
 
 Bad input raises :class:`NarrativeError` (a :class:`ValueError`) with one clear line.
@@ -111,9 +111,10 @@ def narrate_facts(
 ) -> dict[str, dict[str, Any]]:
     """Narratives from facts in the paper's format (Prolog text, as published).
 
-    The published facts hold no sizes: ``start`` should name the biggest object for narrative A
-    (the lexicon's size ranks stand in otherwise); narrative B's closest object is taken from the
-    qualitative distances unless a second ``start`` names it.
+    The published facts hold no sizes: ``start`` must name the biggest object for narrative A
+    (without it, or ``object_volume/2`` facts, saliency by size raises :class:`NarrativeError`);
+    narrative B's closest object is taken from the qualitative distances unless a second
+    ``start`` names it.
     """
     options = _options(saliency, style, start)
     answer = _query(

@@ -32,7 +32,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                          help="size: narrative A; proximity: narrative B; both (default)")
     narrate.add_argument("--start", metavar="OBJECT_ID", action="append", default=[],
                          help="the salient object of the first narrative asked for (A with 'both'); "
-                         "give it twice for A and B. Needed for fact files, whose facts hold no sizes")
+                         "give it twice for A and B. Narrative A of a fact file needs it: its facts hold "
+                         "no sizes")
     narrate.add_argument("--style", choices=["paper", "extended"], default="paper",
                          help="paper: as published; extended: also 'between the centre and the right' "
                          "and, in scenes of three objects, 'in between'")

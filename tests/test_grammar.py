@@ -111,6 +111,33 @@ def test_extended_style_in_between_three_objects() -> None:
         assert "in between" not in paper[key]
 
 
+def test_the_salient_oriented_object_lists_all_its_close_objects() -> None:
+    """Issue 11's example: the stool is close to the office chair and to the bigger armchair; the
+    salient office chair (narrative B) lists both, as Algorithm 1 has it (kb/saliency.pl, rule 5),
+    where the stool used to be left for the armchair ("The armchair has a stool on the left.")."""
+    scene = {"id": "issue-11", "objects": [
+        {"id": "office_chair", "category": "officeChair", "centre": [0.0, 0.5, 1.5], "size": [0.6, 1.0, 0.6],
+         "facing": [0.0, 0.0, -1.0]},
+        {"id": "armchair", "category": "armChair", "centre": [-0.9, 0.5, 2.0], "size": [0.8, 0.9, 0.8],
+         "facing": [0.0, 0.0, -1.0]},
+        {"id": "stool", "category": "stool", "centre": [0.6, 0.5, 2.3], "size": [0.36, 0.46, 0.36],
+         "facing": None},
+    ]}
+    told = narrative.narratives(scene)
+    assert told["B"] == ("In the foreground there are two chairs. There is an office chair (oriented to the front). "
+                         "The office chair has an armchair on the right and a stool behind.")
+    assert told["A"] == ("In the foreground there are two chairs. There is an armchair (oriented to the front). "
+                         "The armchair has an office chair on the left and a stool on the left.")
+
+
+def test_facts_without_sizes_need_the_biggest_object_named() -> None:
+    facts = "\n".join(home_scene(3)["facts"])
+    with pytest.raises(narrative.NarrativeError, match="no sizes"):
+        narrative.narrate_facts(facts, saliency="size")
+    assert narrative.narrate_facts(facts, saliency="size", start="object_1z")["A"]["text"] == (
+        home_scene(3)["narrative_A"])
+
+
 def test_parse_gives_clauses_and_terms() -> None:
     parsed = narrative.parse(home_scene(3)["narrative_A"])
     assert parsed["clauses"][:3] == [
@@ -194,10 +221,11 @@ def qualitative_scenes(draw: st.DrawFn) -> tuple[str, list[str], bool]:
 def test_round_trip_on_random_facts(case: tuple[str, list[str], bool]) -> None:
     text, starts, extended = case
     style = "extended" if extended else "paper"
-    for start in ([], starts):
-        options = {"saliency": "both", "style": style, "starts": start}
+    # The facts hold no sizes: saliency by size needs its start named (kb/saliency.pl, rule 1).
+    for saliency, start, agrees in (("proximity", [], ["yes"]), ("both", starts, ["yes", "yes"])):
+        options = {"saliency": saliency, "style": style, "starts": start}
         answer = round_trip("qsn3d_facts_file:read_facts_text(Text, _Facts)", options, Text=text)
-        assert answer["Agrees"] == ["yes", "yes"], (text, start, answer["Texts"])
+        assert answer["Agrees"] == agrees, (text, start, answer["Texts"])
         for told in answer["Texts"]:
             assert told.endswith(".") and told[0].isupper()
             if not extended:

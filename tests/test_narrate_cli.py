@@ -79,6 +79,46 @@ def test_narrate_office_facts_with_unquoted_white_table(capsys: pytest.CaptureFi
                            "There is a wooden-chair in the centre (oriented to the back).")
 
 
+def starting_object(scene: dict, key: str) -> str:
+    """The object the published salient_A/B ("a white-chair") names: the one of that category."""
+    category = scene[key].split(" ", 1)[1]
+    [obj] = [f.split("(")[1].split(",")[0] for f in scene["facts"]
+             if f.startswith("is_categorized(object") and f.split(",")[1].strip(" ).") == category]
+    return obj
+
+
+@pytest.mark.parametrize("number", [7, 8, 9, 10, 11, 12])
+@pytest.mark.parametrize(("saliency", "key"), [("size", "salient_A"), ("proximity", "salient_B")])
+def test_narrate_office_fact_files_as_published(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, number: int, saliency: str, key: str
+) -> None:
+    """The office scenes from their facts and published starting objects, as the issue 11 check runs
+    them: no "two chairs" (the facts state no parent), a salient oriented object lists all its
+    close objects, and the narrative parses back."""
+    scene = published(OFFICE, number)
+    start = starting_object(scene, key)
+    status, out, err = run(capsys, "narrate", str(fact_file(tmp_path, scene)), "--saliency", saliency,
+                           "--start", start, "--style", "paper")
+    assert status == 0, err
+    text = out.strip()
+    assert "there are" not in text.lower()
+    listed = [f for f in scene["facts"] if f.startswith(f"location_wrt_close_object({start},")]
+    oriented = f"is_oriented(yes, {start}," in "\n".join(scene["facts"])
+    if oriented and listed:
+        has = next(s for s in text.split(". ") if s.startswith("The "))
+        assert has.count(" a ") == len(listed), text
+    status, _, err = run(capsys, "parse", text)
+    assert status == 0, err
+
+
+def test_narrate_a_fact_file_without_start_needs_it_for_size(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    status, out, err = run(capsys, "narrate", str(fact_file(tmp_path, published(OFFICE, 10))))
+    assert status == 2 and out == ""
+    assert "no sizes" in err and "--start" in err
+
+
 def test_narrate_reads_stdin(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("sys.stdin", io.StringIO(LIVING_ROOM.read_text()))
     status, out, _ = run(capsys, "narrate", "-", "--saliency", "size")

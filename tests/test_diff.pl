@@ -119,4 +119,80 @@ test(options_threshold) :-
     scene_changes(A, B, [move_threshold=0.5], Quiet), assertion(Quiet == []),
     scene_changes(A, B, [move_threshold=0.1], Loud), assertion(Loud = [moved(a, a, _, _)]).
 
+test(identity_by_id_and_category_first) :-
+    % By place the two stools did not move; by their ids they swapped places.
+    two_stools(A),
+    B = scene(t, [ object(a, stool, c(1.0,0.7,2.0), s(0.4,0.5,0.4), none),
+                   object(b, stool, c(-1.0,0.7,2.0), s(0.4,0.5,0.4), none) ], []),
+    scene_correspondence(A, B, Pairs),
+    assertion(Pairs == [a-a, b-b]).
+
+test(steps_of_the_untidy_room) :-
+    living_room(A), untidy(B),
+    tidy_steps(A, B, [], Steps, Unrestored),
+    assertion(Unrestored == []),
+    assertion(Steps = [ step(remove, o4, box, none, none, observer, _),
+                        step(bring, bin, rubbishBin, c(-1.0,0.82,2.1), none, o1, _),
+                        step(turn, o2, officeChair, none, f(-0.38,0.0,-0.92), observer, sector(front)),
+                        step(move, o3, stool, c(0.1,0.77,2.2), none, o1, _) ]),
+    restored_scene(A, B, Steps, Restored),
+    qsn3d_model:scene_facts(A, FA), qsn3d_model:scene_facts(Restored, FR),
+    msort(FA, SA), msort(FR, SR),
+    assertion(SA == SR).
+
+test(steps_never_anchored_on_an_object_still_to_be_moved) :-
+    % Each chair moved, and in the tidy room each is close to the other.
+    A = scene(a, [ object(ac, armChair, c(-0.5,0.5,3.0), s(0.8,0.9,0.8), f(0.0,0.0,-1.0)),
+                   object(oc, officeChair, c(0.5,0.5,3.0), s(0.6,1.0,0.6), f(0.0,0.0,-1.0)) ], []),
+    B = scene(b, [ object(ac, armChair, c(1.5,0.5,3.0), s(0.8,0.9,0.8), f(0.0,0.0,-1.0)),
+                   object(oc, officeChair, c(-1.5,0.5,3.0), s(0.6,1.0,0.6), f(0.0,0.0,-1.0)) ], []),
+    scene_steps(A, B, Steps),
+    assertion(Steps == [ move(ac, c(-0.5,0.5,3.0), f(0.0,0.0,-1.0), observer),
+                         move(oc, c(0.5,0.5,3.0), f(0.0,0.0,-1.0), ac) ]).
+
+test(no_step_for_a_small_displacement) :-
+    two_stools(A),
+    B = scene(t, [ object(a, stool, c(-0.98,0.7,2.01), s(0.4,0.5,0.4), none),
+                   object(b, stool, c(1.0,0.7,2.0), s(0.4,0.5,0.4), none) ], []),
+    tidy_steps(A, B, [], Steps, Unrestored),
+    assertion(Steps == []), assertion(Unrestored == []).
+
+test(a_small_displacement_that_changes_a_fact_gets_a_step) :-
+    % 5 cm, no change scene_changes/4 reports, but the stools 2.0 m apart are no longer close.
+    two_stools(A),
+    B = scene(t, [ object(a, stool, c(-1.05,0.7,2.02), s(0.4,0.5,0.4), none),
+                   object(b, stool, c(1.0,0.7,2.0), s(0.4,0.5,0.4), none) ], []),
+    scene_changes(A, B, Changes), assertion(Changes == []),
+    tidy_steps(A, B, [], Steps, Unrestored),
+    assertion(Steps = [step(move, a, stool, c(-1.0,0.7,2.0), none, observer, _)]),
+    assertion(Unrestored == []).
+
+test(removal_before_the_bring_it_makes_room_for) :-
+    A = scene(a, [object(s, stool, c(0.0,0.7,2.0), s(0.4,0.5,0.4), none)], []),
+    B = scene(b, [object(r, rubbishBin, c(0.1,0.8,2.0), s(0.3,0.35,0.3), none)], []),
+    tidy_steps(A, B, [], Steps, []),
+    assertion(Steps = [step(remove, r, rubbishBin, none, none, observer, replacing(stool, _)),
+                       step(bring, s, stool, c(0.0,0.7,2.0), none, observer, _)]),
+    maplist([S, T]>>( phrase(qsn3d_tidy_grammar:step_sentence(S), W), qsn3d_words:words_text(W, T) ),
+            Steps, Texts),
+    assertion(Texts == ["Take away the rubbish bin in the centre, 2.0 m ahead of you: it replaced the stool.",
+                        "Bring back the stool in the centre, 2.0 m ahead of you."]).
+
+test(a_brought_back_object_whose_id_is_taken) :-
+    % The later scene's chair x is the tidy room's chair y; the tidy room's stool x is missing.
+    A = scene(a, [ object(x, stool, c(0.0,0.7,2.0), s(0.4,0.5,0.4), none),
+                   object(y, officeChair, c(1.0,0.5,3.0), s(0.6,1.0,0.6), f(0.0,0.0,-1.0)) ], []),
+    B = scene(b, [ object(x, officeChair, c(1.0,0.5,3.0), s(0.6,1.0,0.6), f(0.0,0.0,-1.0)) ], []),
+    tidy_steps(A, B, [], Steps, Unrestored),
+    assertion(Unrestored == []),
+    assertion(Steps = [step(bring, x_2, stool, c(0.0,0.7,2.0), none, x, _)]).
+
+test(what_cannot_be_restored_is_said) :-
+    % The tidy stool had no front; the later one has one, and no step takes a front away.
+    A = scene(a, [object(s, stool, c(0.0,0.7,2.0), s(0.4,0.5,0.4), none)], []),
+    B = scene(b, [object(s, stool, c(0.0,0.7,2.0), s(0.4,0.5,0.4), f(1.0,0.0,0.0))], []),
+    tidy_steps(A, B, [], Steps, Unrestored),
+    assertion(Steps == []),
+    assertion(Unrestored == [missing(is_oriented(no, s, none)), extra(is_oriented(yes, s, right))]).
+
 :- end_tests(diff).

@@ -34,7 +34,8 @@ one of
     history(NP, Condition)          in which scenes was the stool behind the armchair
     last_seen(NP, Condition)        when was the stool last on the left
 
-where NP is np(Words) (the noun's words as asked: "chairs", "office chair", "lamp"), Kind is
+where NP is np(Words) (the noun's words as asked: "chairs", "office chair", "lamp") or, when
+parsing, np(Words, Labels) ("the stool on the left"), Kind is
 `thing` or an NP, Condition is `none`, rel(Label, NP) (Label left, right, centre -- in front
 --, behind or close), between(NP, NP) or place(Labels) (deictic labels: left, centre, right,
 foreground, background), Measure closest, farthest, biggest, smallest, leftmost, rightmost or
@@ -622,8 +623,15 @@ thing_word --> w(item).
 thing_word --> w(furniture).
 thing_word --> w(pieces), w(of), w(furniture).
 
-np(NP) --> article, noun(NP).
-np(NP) --> [], noun(NP).
+np(NP) --> article, noun(NP0), np_place(NP0, NP).
+np(NP) --> [], noun(NP0), np_place(NP0, NP).
+
+% "the stool on the left": np(Words, Labels), read when parsing only (generated, it would read
+% back as a question about a place).
+np_place(NP, NP) --> [].
+np_place(np(Words), np(Words, Labels), S0, S) :-
+    nonvar(S0),
+    place(Labels, S0, S).
 
 article --> w(the).
 article --> w(a).

@@ -235,19 +235,29 @@ kind_objects(Scene, np(Words), Objects) :-
     resolve_kind([Scene], Words, Kind),
     findall(O, object_of_kind(Scene, Kind, O), Objects),
     Objects \== [].
+kind_objects(Scene, np(Words, Labels), Objects) :-
+    kind_objects(Scene, np(Words), Objects0),
+    include([O]>>place_facts(Scene, Labels, O, _), Objects0, Objects),
+    Objects \== [].
 
 %   missing(+Kind, -Tokens): "There is no lamp in this scene."
 missing(np(Words), Tokens) :-
     singular_words(Words, Singular),
     append([[there, is, no], Singular, [in, this, scene, '.']], Tokens).
+missing(np(Words, Labels), Tokens) :-
+    singular_words(Words, Singular),
+    phrase(place_label_words(Labels), Place),
+    append([[there, is, no], Singular, Place, [in, this, scene, '.']], Tokens).
 
 no_prefix(Tokens, [no, ','|Tokens]).
 
 %   kind_noun(+Kind, -Words): the singular noun of a Kind ("object" for things).
 kind_noun(thing, [object]).
 kind_noun(np(Words), Singular) :- singular_words(Words, Singular).
+kind_noun(np(Words, _), Singular) :- singular_words(Words, Singular).
 kind_plural(thing, [objects]).
 kind_plural(np(Words), Plural) :- phrase(plural(Words), Plural).
+kind_plural(np(Words, _), Plural) :- phrase(plural(Words), Plural).
 
 plural(Words) -->
     { (   category_plural(_, Words) -> Plural = Words
@@ -341,7 +351,7 @@ answer(where(NP), Scene, _, Tokens, Facts) :-
     ->  findall(F, ( member(Id, Ids), where_fact(Scene, Id, F) ), Facts),
         (   Ids = [Id]
         ->  phrase(where_sentence(Scene, Id), Tokens)
-        ;   NP = np(Words), length(Ids, N),
+        ;   arg(1, NP, Words), length(Ids, N),
             phrase(( [there, are], number_words(N), plural(Words), [':'],
                      where_many(Scene, Ids) ), Tokens)
         )
@@ -510,7 +520,7 @@ answer(was_where(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
                                     ; distance_wrt_observer(Before, A, D), F = distance_wrt_observer(A, D) ) ),
                 Facts),
         phrase(was_sentences(Before, After, Pairs, As, IdA), Tokens)
-    ;   NP = np(Words), singular_words(Words, Noun), Facts = [],
+    ;   arg(1, NP, Words), singular_words(Words, Noun), Facts = [],
         append([[there, was, no], Noun, [in, scene, IdA, '.']], Tokens)
     ).
 answer(tidy(Which, Span), Scene, ScenePairs, Tokens, Plan) :-
@@ -526,7 +536,7 @@ answer(tidy(Which, Span), Scene, ScenePairs, Tokens, Plan) :-
     (   Plan == []
     ->  (   Which == all
         ->  Tokens = [nothing, to, do, ':', scene, IdB, already, looks, like, scene, IdA, '.']
-        ;   Which = np(Words), singular_words(Words, Noun),
+        ;   arg(1, Which, Words), singular_words(Words, Noun),
             append([[nothing, to, do, ':', the], Noun, [is, where, it, was, in, scene, IdA, '.']], Tokens)
         )
     ;   phrase(action_sentences(Lookup, Plan), Tokens)
@@ -645,7 +655,7 @@ answer_what(Scene, Kind, Candidates, Condition, Refs, Tokens, Facts) :-
     ).
 
 nothing_is(thing, [nothing, is]).
-nothing_is(np(Words), Ws) :- singular_words(Words, Noun), append([[no], Noun, [is]], Ws).
+nothing_is(NP, Ws) :- arg(1, NP, Words), singular_words(Words, Noun), append([[no], Noun, [is]], Ws).
 
 % The paper's <IntrinsicLoc> (section 5.2).
 intrinsic_words(left) --> [on, its, left].

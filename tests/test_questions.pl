@@ -93,7 +93,7 @@ test(how_many_none) :-
 
 test(changes_between_scenes) :-
     answer("what changed between scenes s1 and s2", A, F),
-    assertion(sub_string(A, 0, _, _, "The office chair turned from the front to the right")),
+    assertion(sub_string(A, 0, _, _, "The office chair turned: it now faces to your right (it faced towards you).")),
     assertion(memberchk(disappeared(bin), F)).
 
 test(tidy) :-

@@ -104,12 +104,12 @@ location_order([left, centre, right]).
 %
 %   Index holds the facts of one scene by object, for the lookups of this module and of
 %   qsn3d_grammar, with what both narratives need computed once: the saliency keys, the
-%   describer of each object (rule 6), the kind each is grouped by (rule 3) and the groups.  Objects are the subjects of facts other than
-%   is_categorized/2, and the first arguments of is_categorized/2 facts that are no
-%   category, in the order of their first fact; is_categorized(Category, Parent) facts are
-%   the hierarchy the facts state.  Throws error(narrative_input(Message), _) when an object has no
-%   category or no distance from the observer, or when a category or a label has no words
-%   in the grammar.
+%   describer of each object (rule 6), the kind each is grouped by (rule 3) and the groups.
+%   Objects are the subjects of facts other than is_categorized/2, and the first arguments
+%   of is_categorized/2 facts that are no category, in the order of their first fact;
+%   is_categorized(Category, Parent) facts are the hierarchy the facts state.  Throws
+%   error(narrative_input(Message), _) when an object has no category or no distance from
+%   the observer, or when a category or a label has no words in the grammar.
 
 scene_index(Facts, index(Objects, Records, InBetween, Quantitative, Groups)) :-
     must_be(list, Facts),

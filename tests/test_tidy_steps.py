@@ -109,6 +109,12 @@ def overlaps(centre: list[float], size: list[float], other: list[float], other_s
             and abs(centre[2] - other[2]) < (size[2] + other_size[2]) / 2)
 
 
+def blocked(objects: dict[str, Any], movers: list[str], target: list[float], size: list[float], own: str) -> bool:
+    """An object still to be moved, other than ``own``, stands on the place ``target``."""
+    return any(overlaps(target, size, objects[o]["centre"], objects[o]["size"])
+               for o in movers if o != own and o in objects)
+
+
 def carry_out(tidy: dict[str, Any], later: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str, Any]:
     """The later scene with the steps carried out, one after the other, checking each as it goes."""
     scene = copy.deepcopy(later)
@@ -132,16 +138,11 @@ def carry_out(tidy: dict[str, Any], later: dict[str, Any], steps: list[dict[str,
         if action in ("move", "bring"):
             # the place is free, unless no pending placement had a free place (a swap)
             size = objects[identifier]["size"] if action == "move" else tidy_objects[identifier]["size"]
-            pending_movers = [s["object"] for s in steps[i:] if s["action"] == "move"]   # not yet in place
-
-            def blocked(target: list[float], target_size: list[float], own: str) -> bool:
-                return any(overlaps(target, target_size, objects[o]["centre"], objects[o]["size"])
-                           for o in pending_movers if o != own and o in objects)
-
-            if blocked(step["to"], size, identifier):
+            movers = [s["object"] for s in steps[i:] if s["action"] == "move"]   # not yet in place
+            if blocked(objects, movers, step["to"], size, identifier):
                 others = [s for s in steps[i + 1:] if s["action"] in ("move", "bring")]
                 assert all(
-                    blocked(s["to"], objects[s["object"]]["size"] if s["action"] == "move"
+                    blocked(objects, movers, s["to"], objects[s["object"]]["size"] if s["action"] == "move"
                             else tidy_objects[s["object"]]["size"], s["object"]) for s in others), \
                     (step, "its place is taken, though another step's place was free")
         if action == "bring":

@@ -65,7 +65,8 @@ text, and text tokens, with qsn3d_words.
 %   of description_plan/3 (saliency(size|proximity), start(Object), between(Bool),
 %   in_between(Bool), between_degree(D)) and style(paper|extended): `paper` (the default)
 %   is the paper's style, `extended` turns on between and in_between unless the options
-%   set them.
+%   set them.  Facts without object_volume/2 (as published) hold no sizes: saliency by
+%   size then needs start(Object), else error(narrative_input(_), _) says so.
 
 narrative(Facts, Options, Text) :-
     narrative_sentences(Facts, Options, Sentences),

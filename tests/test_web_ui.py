@@ -142,6 +142,8 @@ def test_upload_narratives_ask_and_diff(browser_page: tuple[Any, Server], tmp_pa
     expect(page.locator("#diff-text")).to_have_text(diff["text"])
     expect(page.locator("#diff-plan")).to_have_text("\n".join(diff["plan"]))
     expect(page.locator("#diff-changes")).to_contain_text("moved(armchair")
+    expect(page.locator("#diff-steps li")).to_have_text([step["text"] for step in diff["steps"]])
+    expect(page.locator("#diff-verified")).to_contain_text("Checked")
     wait_for_pictures(page, "diff-picture-before", "diff-picture-after")
     page.screenshot(path=str(ARTIFACTS / "web-ui-diff.png"), full_page=True)
 

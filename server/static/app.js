@@ -313,7 +313,34 @@ async function showDiff(before, after) {
   $("diff-text").textContent = result.text || "Nothing changed.";
   $("diff-changes").textContent = listing(result.changes);
   $("diff-plan").textContent = listing(result.plan);
+  showSteps(result);
   $("diff-result").hidden = false;
+}
+
+// The steps in the order to carry them out, and whether the knowledge base checked them.
+function showSteps(result) {
+  let list = $("diff-steps");
+  if (!list) {
+    const card = document.createElement("article");
+    card.className = "card";
+    const heading = document.createElement("h3");
+    heading.textContent = "Steps, in order";
+    list = document.createElement("ol");
+    list.id = "diff-steps";
+    const verdict = document.createElement("p");
+    verdict.id = "diff-verified";
+    card.append(heading, list, verdict);
+    $("diff-result").append(card);
+  }
+  list.replaceChildren(...(result.steps || []).map((step) => {
+    const item = document.createElement("li");
+    item.textContent = step.text;
+    return item;
+  }));
+  $("diff-verified").textContent = result.verified
+    ? (result.steps || []).length ? "Checked: carried out, these steps give back the earlier scene's facts."
+      : "Nothing to do."
+    : `Not verified: ${(result.unrestored || []).join(" ")}`;
 }
 
 function compare(event) {

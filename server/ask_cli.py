@@ -7,8 +7,6 @@ import argparse
 import json
 from pathlib import Path
 
-from qsn3d.kb.reasoning import QuestionError
-from qsn3d.server.cli import UsageError
 from qsn3d.server.schemas import AskRequest
 from qsn3d.server.service import NotFound, SceneService
 from qsn3d.server.store import SceneStore, default_data_dir
@@ -30,12 +28,12 @@ def run(args: argparse.Namespace) -> int:
     store = SceneStore.open(data_dir)
     try:
         service = SceneService(store)
+        # A question it cannot read is a ValueError (kb.reasoning.QuestionError) whose one line ends
+        # with the suggestions: the command line prints it and exits with status 2.
         try:
             answer = service.ask(AskRequest(question=args.question, scene=args.scene))
-        except QuestionError as error:   # one line with the suggestions, exit status 2
-            raise UsageError(str(error)) from None
         except NotFound as error:
-            raise UsageError(str(error)) from None
+            raise ValueError(str(error)) from None
     finally:
         store.close()
     if args.format == "json":

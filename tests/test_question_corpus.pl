@@ -38,7 +38,8 @@ asked(SceneName, Question, Answer) :-
     atom_string(Key, SceneName), get_dict(Key, D, Scene),
     ask(Question, Scene, [["t1", D.t1], ["t2", D.t2]], [], Result),
     (   Result = answer(Answer, _) -> true
-    ;   Result = error(Message, _), format(string(Answer), "ERROR ~w", [Message])
+    ;   Result = error(Message, _), format(user_error, "~n~w: ~q~n  refused: ~w~n", [SceneName, Question, Message]),
+        fail
     ).
 
 satisfies(Answer, Must) :-
@@ -70,17 +71,11 @@ test(answer, [forall(corpus_case(Scene, Question, Must, MustNot))]) :-
 
 %   Each kind of question the grammar has, generated (at most 40 wordings each), parses back
 %   to the same term as its first reading.
-template(Q) :-
-    clause(qsn3d_question_grammar:body(Q0, _, _), _),
-    copy_term(Q0, Q).
-
-test(generated_questions_parse_back, [forall(template(T))]) :-
-    forall(limit(40, phrase(question(T), Tokens)),
-           (   parse_question(Tokens, Parsed),
-               (   Parsed == question(T) -> true
-               ;   format(user_error, "~n~q~n  parses as ~q~n", [Tokens, Parsed]), fail
-               )
-           )).
+test(generated_questions_parse_back, [forall(generated_question(T, Tokens))]) :-
+    parse_question(Tokens, Parsed),
+    (   Parsed == question(T) -> true
+    ;   format(user_error, "~n~q~n  parses as ~q~n", [Tokens, Parsed]), fail
+    ).
 
 test(canonical_wording) :-
     question_tokens(where(np([stool])), Ws),

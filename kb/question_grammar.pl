@@ -25,6 +25,7 @@ one of
     exists(Kind, Condition)         is there a lamp / are there chairs on the right
     is(NP, Condition)               is the bin behind the sofa / is the stool on the left
     is_facing(NP, Direction)        is the armchair facing me
+    which_of(NP, Condition, Condition)  is the stool on the left or on the right
     how_many(Kind, Condition)       how many chairs are there on the left
     describe                        describe the scene / what do you see
     changes(Change, Span)           what changed / what moved / what's gone / what's new
@@ -273,6 +274,7 @@ body(exists(Kind, C)) --> do_you, see_verb, any_kind(Kind), opt_condition(C).
 body(exists(Kind, C)) --> w(do), w(we), w(have), any_kind(Kind), opt_condition(C).
 body(is_facing(NP, D)) --> be, np(NP), facing_verb, direction(D).
 body(is_facing(NP, D)) --> w(does), np(NP), face_verb, direction(D).
+body(which_of(NP, C1, C2)) --> be, np(NP), condition(C1), w(or), condition(C2).
 body(is(NP, C)) --> be, np(NP), opt_still, condition(C).
 
 opt_still --> [].
@@ -700,4 +702,4 @@ function_word(W) :-
                   seen, when, why, who, it, way, direction, closest, nearest, farthest, furthest,
                   biggest, largest, smallest, tiniest, leftmost, rightmost, most, one, room, with,
                   foreground, background, centre, center, middle, go, gone, use, used, missing,
-                  new, away, far, than, or, not, no, then, currently, moment, all, side]).
+                  new, away, far, than, or, not, yes, no, then, currently, moment, all, side]).

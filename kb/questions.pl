@@ -2,7 +2,8 @@
           [ answer_question/5,        % +Question, +Scene, +ScenePairs, -Tokens, -Facts
             question_suggestions/3,   % +Tokens, +Scenes, -Suggestions
             ask/5,                    % +Text, +SceneDict, +SceneList, +Params, -Result
-            ask/6                     % +Text, +SceneDict, +SceneList, +Params, +Limit, -Result
+            ask/6,                    % +Text, +SceneDict, +SceneList, +Params, +Limit, -Result
+            scene_ask/5               % +Text, +Scene, +ScenePairs, +Limit, -Result
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
@@ -55,12 +56,27 @@ ask(Text, SceneDict, SceneList, Params, Result) :-
     ask(Text, SceneDict, SceneList, Params, 3, Result).
 
 ask(Text, SceneDict, SceneList, Params, Limit, Result) :-
-    text_words(Text, Tokens),
-    parse_question(Tokens, Parsed),
     (   python_none(SceneDict) -> Scene = none
     ;   scene_from_dict(SceneDict, Scene0), scene_with_params(Scene0, Params, Scene),
         Scene = scene(_, _, P), check_params(P)
     ),
+    scene_ask(Text, Scene, pairs_of(Params, SceneList), Limit, Result0),
+    (   Result0 = answer(String, Facts)
+    ->  maplist(fact_text, Facts, FactTexts),
+        Result = answer(String, FactTexts)
+    ;   Result = Result0
+    ).
+
+%!  scene_ask(+Text, +Scene, +ScenePairs, +Limit, -Result) is det.
+%
+%   As ask/6 for scene terms: Scene (or `none`) and the stored scenes ScenePairs, a list of
+%   Id-Scene (oldest first) or pairs_of(Params, SceneList) to make them from dicts only when the
+%   question needs them.  Result is answer(String, Facts) with the facts as terms, or
+%   error(Message, Suggestions) with at most Limit suggestions.
+
+scene_ask(Text, Scene, ScenePairs0, Limit, Result) :-
+    text_words(Text, Tokens),
+    parse_question(Tokens, Parsed),
     (   Parsed = stopped(Read, At)
     ->  stopped_message(Tokens, Read, At, Message0),
         ( Scene == none -> Scenes = [] ; Scenes = [Scene] ),
@@ -70,14 +86,14 @@ ask(Text, SceneDict, SceneList, Params, Limit, Result) :-
         suggestion_message(Message0, Suggestions, Message),
         Result = error(Message, Suggestions)
     ;   Parsed = question(Question),
-        (   Question \== describe, needs_history(Question)
+        (   \+ needs_history(Question) -> ScenePairs = []
+        ;   ScenePairs0 = pairs_of(Params, SceneList)
         ->  maplist(stored_scene(Params), SceneList, ScenePairs)
-        ;   ScenePairs = []
+        ;   ScenePairs = ScenePairs0
         ),
         catch(( answer_question(Question, Scene, ScenePairs, Answer, Facts),
                 answer_text(Answer, String),
-                maplist(fact_text, Facts, FactTexts),
-                Result = answer(String, FactTexts) ),
+                Result = answer(String, Facts) ),
               qsn3d_question(Message),
               Result = error(Message, []))
     ).
@@ -237,8 +253,10 @@ kind_objects(Scene, np(Words), Objects) :-
     Objects \== [].
 kind_objects(Scene, np(Words, Labels), Objects) :-
     kind_objects(Scene, np(Words), Objects0),
-    include([O]>>place_facts(Scene, Labels, O, _), Objects0, Objects),
+    include(at_place(Scene, Labels), Objects0, Objects),
     Objects \== [].
+
+at_place(Scene, Labels, O) :- place_facts(Scene, Labels, O, _).
 
 %   missing(+Kind, -Tokens): "There is no lamp in this scene."
 missing(np(Words), Tokens) :-
@@ -452,6 +470,18 @@ answer(is_facing(NP, Direction), Scene, _, Tokens, Facts) :-
     ;   missing(NP, T0), no_prefix(T0, Tokens), Facts = []
     ).
 
+answer(which_of(NP, C1, C2), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, NP, _) -> missing(NP, Tokens), Facts = []
+    ;   kind_objects(Scene, NP, [X|_]),
+        (   member(C, [C1, C2]), \+ condition_missing(Scene, C, _),
+            condition_refs(Scene, C, Refs), once(holds(Scene, C, Refs, X, F))
+        ->  flatten_facts([F], Facts),
+            phrase(( the_name(Scene, X), [is], condition_words(Scene, C, Refs), ['.'] ), Tokens)
+        ;   condition_refs(Scene, C1, Refs),
+            actual_condition(Scene, X, C1, Refs, [no, ','|Tokens], Facts)
+        )
+    ).
+
 % -- how many -----------------------------------------------------------------------------
 answer(how_many(Kind, Condition), Scene, _, Tokens, Facts) :-
     (   condition_missing(Scene, Condition, Tokens) -> Facts = []
@@ -484,7 +514,8 @@ answer(changes(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
     include(change_kind(Change), Changes0, Facts),
     (   Facts == []
     ->  phrase(nothing_changed(Change), Tokens)
-    ;   phrase(change_sentences(Before, After, Facts), Tokens)
+    ;   maplist(change_seen_as(Change), Facts, Seen),
+        phrase(change_sentences(Before, After, Seen), Tokens)
     ).
 answer(any_change(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
     span_scenes(Span, Scene, ScenePairs, Before, After),
@@ -492,7 +523,8 @@ answer(any_change(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
     include(change_kind(Change), Changes0, Facts),
     (   Facts == []
     ->  phrase(( [no, ','], nothing_changed(Change) ), Tokens)
-    ;   phrase(( [yes, ','], change_sentences(Before, After, Facts) ), Tokens)
+    ;   maplist(change_seen_as(Change), Facts, Seen),
+        phrase(( [yes, ','], change_sentences(Before, After, Seen) ), Tokens)
     ).
 answer(did_change(Change, NP, Span), Scene, ScenePairs, Tokens, Facts) :-
     span_scenes(Span, Scene, ScenePairs, Before, After),
@@ -503,7 +535,10 @@ answer(did_change(Change, NP, Span), Scene, ScenePairs, Tokens, Facts) :-
         ( kind_objects(After, NP, Bs) -> true ; Bs = [] ),
         include(change_of(As, Bs), Changes0, Mine),
         include(object_change_kind(Change), Mine, Facts),
-        (   Facts \== []
+        (   Facts \== [], forall(member(F, Facts), new_object(F, As))
+        ->  Facts = [F|_], ( F = appeared(B) ; F = replaced(_, B) ), !,
+            phrase(( [no, ','], the_name(After, B), [is, new, ':', it, is], where_short(After, B), ['.'] ), Tokens)
+        ;   Facts \== []
         ->  phrase(( [yes, ','], change_sentences(Before, After, Facts) ), Tokens)
         ;   Bs = [B|_]
         ->  phrase(( [no, ','], the_name(After, B), unchanged(Change), where_short(After, B), ['.'] ), Tokens)
@@ -848,6 +883,15 @@ change_kind(missing, replaced(_, _)).
 change_kind(new, appeared(_)).
 change_kind(new, replaced(_, _)).
 change_kind(replaced, replaced(_, _)).
+
+% "What is gone?" of a replaced object: it is gone; "what is new?": its replacement is new.
+change_seen_as(missing, replaced(A, _), disappeared(A)) :- !.
+change_seen_as(new, replaced(_, B), appeared(B)) :- !.
+change_seen_as(_, C, C).
+
+% "Has the table moved?" of a table that is new: no, it is new.
+new_object(appeared(_), _).
+new_object(replaced(A, _), As) :- \+ memberchk(A, As).
 
 % "Has the bin moved?" of a bin that is gone: yes, it is gone.
 object_change_kind(Change, C) :- change_kind(Change, C), !.

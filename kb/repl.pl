@@ -14,6 +14,7 @@
             scene_diff/3,                   % +Before, +After, -Changes
             scene_plan/3,                   % +Before, +After, -Plan
             scene_steps/3,                  % +Before, +After, -Steps
+            ask/1,                          % +Question
             write_scene_file/2,             % +File, +SceneDicts
             banner/0,
             batch/0
@@ -33,6 +34,7 @@ without their scene argument ask about it:
     ?- use_scene(s2), close_object(stool, X).
     ?- scene_diff(s1, s2, Changes).
     ?- scene_steps(s1, s2, Steps).
+    ?- ask("what changed?").
 
 The three-argument predicates of qsn3d_model (location_wrt_observer(Scene, O, L), ...) are
 re-exported for scene terms of your own.
@@ -136,6 +138,31 @@ scene_steps(BeforeId, AfterId, Steps) :-
     diff_loaded,
     qsn3d_diff:scene_steps(Before, After, Steps).
 
+%!  ask(+Question) is det.
+%
+%   Prints the English answer to Question (a string, as POST /ask takes it) about the current
+%   scene and the stored scenes (qsn3d_questions), or where the question could not be read
+%   and the questions closest to it.
+
+ask(Question) :-
+    questions_loaded,
+    scene(Scene),
+    findall(Id-S, stored_scene(Id, S), ScenePairs),
+    qsn3d_questions:scene_ask(Question, Scene, ScenePairs, 3, Result),
+    (   Result = answer(Answer, _)
+    ->  format("~w~n", [Answer])
+    ;   Result = error(Message, _),
+        format("Not understood: ~w~n", [Message])
+    ).
+
+questions_loaded :-
+    current_predicate(qsn3d_questions:scene_ask/5),
+    !.
+questions_loaded :-
+    kb_directory(Dir),
+    directory_file_path(Dir, 'questions.pl', File),
+    use_module(File, []).
+
 stored_pair(BeforeId, AfterId, Before, After) :-
     (   stored_scene(BeforeId, Before) -> true ; existence_error(stored_scene, BeforeId) ),
     (   stored_scene(AfterId, After) -> true ; existence_error(stored_scene, AfterId) ).
@@ -179,7 +206,7 @@ banner :-
                [N, Id])
     ;   format("qsn3d: no stored scenes yet (POST some to qsn3d serve).~n", [])
     ),
-    format("Try: location_wrt_observer(O, left).  close_object(O1, O2).  facts.  scene_diff(s1, s2, C).~n", []).
+    format("Try: location_wrt_observer(O, left).  close_object(O1, O2).  facts.  scene_diff(s1, s2, C).  ask(\"what changed?\").~n", []).
 
 %!  batch is det.
 %

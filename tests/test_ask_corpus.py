@@ -146,3 +146,20 @@ def test_generated_questions_parse_back_to_the_same_term() -> None:
         " format(string(BadText), '~q', [_Bad])")
     assert answer["Count"] > 500
     assert answer["BadText"] == "[]"
+
+
+def test_ask_in_the_repl(tmp_path: Path) -> None:
+    from qsn3d.kb.scene_format import validate_scene
+    from qsn3d.server.store import SceneStore
+
+    store = SceneStore.open(tmp_path)
+    for name in ("t1", "t2"):
+        store.add(validate_scene(SCENES[name]))
+    store.close()
+    queries = 'ask("what is gone?").\nuse_scene(s1), ask("where is the stool on the right").\nask("wher is it").\n'
+    run = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "repl", "--data", str(tmp_path)], input=queries,
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "The rubbish bin is gone (it was in the centre, in the foreground).\ntrue." in run.stdout
+    assert "The stool on the right is on the right, in the foreground, to the left of the office chair." in run.stdout
+    assert 'Not understood: could not understand the question: it cannot start with "wher"' in run.stdout

@@ -11,7 +11,12 @@ const state = {
 
 // --- talking to the API ------------------------------------------------------------------------
 
-class ApiError extends Error {}
+class ApiError extends Error {
+  constructor(message, body = null) {
+    super(message);
+    this.body = body;   // the error's JSON body, e.g. POST /ask's {"detail", "suggestions"}
+  }
+}
 
 // The text of an error body's "detail": a string, or FastAPI's list of validation errors.
 function detailText(detail) {
@@ -33,7 +38,7 @@ async function api(path, options = {}) {
   const body = type.includes("json") ? await response.json() : await response.text();
   if (!response.ok) {
     const detail = body && typeof body === "object" && "detail" in body ? detailText(body.detail) : String(body);
-    throw new ApiError(`${response.status}: ${detail}`);
+    throw new ApiError(`${response.status}: ${detail}`, body);
   }
   return body;
 }
@@ -251,6 +256,33 @@ function showBindings(reply, result) {
   if (named) reply.append(bindingsTable(result.bindings));
 }
 
+// A question the grammar could not read: where it stopped, and the questions it suggests, each a
+// button that asks it.
+function showSuggestions(reply, body) {
+  reply.replaceChildren();
+  const stopped = document.createElement("p");
+  stopped.textContent = String(body.detail).split(". Did you mean:")[0] + ".";
+  const label = document.createElement("p");
+  label.className = "muted";
+  label.textContent = "Did you mean:";
+  const list = document.createElement("ul");
+  list.className = "suggestions";
+  for (const suggestion of body.suggestions) {
+    const item = document.createElement("li");
+    const button = document.createElement("button");
+    button.type = "button";
+    button.className = "suggestion";
+    button.textContent = suggestion;
+    button.addEventListener("click", () => {
+      $("ask-input").value = suggestion;
+      $("ask-form").requestSubmit();
+    });
+    item.append(button);
+    list.append(item);
+  }
+  reply.append(stopped, label, list);
+}
+
 async function ask(event) {
   event.preventDefault();
   clearError();
@@ -268,9 +300,13 @@ async function ask(event) {
     reply.replaceChildren();
     (kind === "question" ? showEnglishAnswer : showBindings)(reply, result);
   } catch (error) {
-    reply.textContent = error.message;
     reply.classList.add("refused");
-    showError(error);
+    if (kind === "question" && error.body && Array.isArray(error.body.suggestions)) {
+      showSuggestions(reply, error.body);
+    } else {
+      reply.textContent = error.message;
+      showError(error);
+    }
   } finally {
     $("ask-button").disabled = false;
   }

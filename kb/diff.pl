@@ -64,6 +64,13 @@ qsn3d_model:
    is placed relative to; among those ready, brought-back objects first, then oriented before
    non-oriented, bigger before smaller.
 
+4. tidy_steps/5 gives the same plan as steps a robot can carry out: in the order to carry
+   them out, each with the place to put the object at (its centre and facing in Before),
+   anchored on an object already in place that no later step touches (or the observer), for
+   no object whose facts did not change and which moved less than `move_threshold`, and
+   checked: carried out on After, they must give Before's facts (restored_scene/4), or the
+   facts they could not restore are listed.  diff_answer/5 is the whole answer of GET /diff.
+
 Options are a list of Name=Value (or a dict): move_threshold (metres, default 0.15),
 replace_distance (metres, default 0.5), max_exact (default 8).
 */
@@ -805,7 +812,11 @@ diff_answer(BeforeDict, AfterDict, Params, Options, Answer) :-
     maplist(unrestored_text, Unrestored, UnrestoredTexts),
     ( Unrestored == [] -> Verified = true ; Verified = false ),
     change_lookup(Before, After, Lookup),
-    phrase(change_summary(Lookup, Changes), Summary),
+    (   Changes == [], Steps \== []
+    ->  Summary = [nothing, moved, or, turned, enough, to, count, ',', but, not, every, fact, is, as,
+                   it, was, '.']
+    ;   phrase(change_summary(Lookup, Changes), Summary)
+    ),
     phrase(step_sentences(Steps), StepWords),
     append(Summary, StepWords, Tokens),
     words_text(Tokens, Text),

@@ -10,14 +10,17 @@ it was built against (``SWI_HOME_DIR``): with an older system SWI-Prolog also in
 engine would otherwise load that one's boot file and abort with "incompatible VM-signature".
 
 janus gives each Python thread that calls Prolog its own engine, so calls from several threads
-work; loading the knowledge base happens once, under a lock, before the first query.
+work. A goal loads, once and under a lock, the modules it names (``qsn3d_model:...`` loads
+``kb/model.pl`` and what that uses): ``qsn3d facts`` starts without compiling the grammar, the
+questions and the sandbox (a third of a second). A goal that names no module of the knowledge base,
+and :func:`load`, load all of :data:`KB_MODULES`. Every module loads what it calls with
+``use_module`` (tests/test_startup.py checks each alone with ``list_undefined``).
 """
 
 from __future__ import annotations
 
 import os
 import re
-import subprocess
 import threading
 from pathlib import Path
 from typing import Any
@@ -41,6 +44,7 @@ class PrologError(RuntimeError):
 def _home_from_extension() -> str | None:
     """The home of the libswipl that janus_swi's extension links against (read with ldd)."""
     import importlib.util
+    import subprocess
 
     spec = importlib.util.find_spec("janus_swi")
     if spec is None or spec.submodule_search_locations is None:
@@ -75,13 +79,23 @@ def swi_home() -> str | None:
 
 _import_lock = threading.Lock()
 _janus: Any = None
-_loaded = False
+_loaded: set[str] = set()  # the files of KB_MODULES (and others named by goals) loaded so far
+_MODULE_PREFIX = re.compile(r"\bqsn3d_(\w+):")
 
 
-def _engine() -> Any:
-    """janus_swi, imported once with the right home, with the knowledge base loaded."""
-    global _janus, _loaded
-    if _loaded:
+def _modules_of(goal: str | None) -> tuple[str, ...]:
+    """The knowledge-base files ``goal`` needs: those of the ``qsn3d_<name>:`` modules it names, else all."""
+    named = tuple(dict.fromkeys(_MODULE_PREFIX.findall(goal or "")))
+    if named and all((KB_DIR / f"{name}.pl").is_file() for name in named):
+        return named
+    return tuple(KB_MODULES)
+
+
+def _engine(goal: str | None = None) -> Any:
+    """janus_swi, imported once with the right home, with the modules ``goal`` needs loaded."""
+    global _janus
+    needed = _modules_of(goal)
+    if _janus is not None and _loaded.issuperset(needed):
         return _janus
     with _import_lock:
         if _janus is None:
@@ -91,15 +105,15 @@ def _engine() -> Any:
             import janus_swi
 
             _janus = janus_swi
-        if not _loaded:
-            for name in KB_MODULES:
+        for name in needed:
+            if name not in _loaded:
                 _call(_janus.query_once, "ensure_loaded(File)", {"File": str(KB_DIR / f"{name}.pl")})
-            _loaded = True
+                _loaded.add(name)
     return _janus
 
 
 def load() -> None:
-    """Load the knowledge base (idempotent; also done by the first query)."""
+    """Load the whole knowledge base (idempotent; a query loads what it names)."""
     _engine()
 
 
@@ -122,7 +136,7 @@ def query_once(goal: str, /, **inputs: Any) -> dict[str, Any] | None:
 
     Returns None when the goal fails.
     """
-    janus = _engine()
+    janus = _engine(goal)
     answer = _call(janus.query_once, goal, inputs)
     if answer.get("truth") is False:
         return None
@@ -132,7 +146,7 @@ def query_once(goal: str, /, **inputs: Any) -> dict[str, Any] | None:
 
 def query_all(goal: str, /, limit: int | None = None, **inputs: Any) -> list[dict[str, Any]]:
     """All answers of ``goal`` (at most ``limit``), each a dict of its variables."""
-    janus = _engine()
+    janus = _engine(goal)
     answers: list[dict[str, Any]] = []
     try:
         query = janus.query(goal, inputs)

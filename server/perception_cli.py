@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -291,6 +290,8 @@ def bench_describe(scene: str, model: str | None = None, repeat: int = 5, option
 
     The model is loaded (and the knowledge base started) once before timing, as a long-running service would.
     """
+    import statistics
+
     from qsn3d.server.capture import describe, load_model
 
     if repeat < 1:

@@ -3,7 +3,8 @@
             question_suggestions/3,   % +Tokens, +Scenes, -Suggestions
             ask/5,                    % +Text, +SceneDict, +SceneList, +Params, -Result
             ask/6,                    % +Text, +SceneDict, +SceneList, +Params, +Limit, -Result
-            scene_ask/5               % +Text, +Scene, +ScenePairs, +Limit, -Result
+            scene_ask/5,              % +Text, +Scene, +ScenePairs, +Limit, -Result
+            question_needs_scenes/2   % +Text, -Needs
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
@@ -97,6 +98,15 @@ scene_ask(Text, Scene, ScenePairs0, Limit, Result) :-
               qsn3d_question(Message),
               Result = error(Message, []))
     ).
+
+%!  question_needs_scenes(+Text, -Needs) is det.
+%
+%   Needs is `true` when the question Text reads as one about the stored scenes (what changed,
+%   where something was, how to tidy up), else `false`: the caller then need not hand them over.
+
+question_needs_scenes(Text, Needs) :-
+    text_words(Text, Tokens),
+    (   parse_question(Tokens, question(Q)), needs_history(Q) -> Needs = true ; Needs = false ).
 
 answer_text(text(String), String) :- !.
 answer_text(Tokens, String) :- words_text(Tokens, String).

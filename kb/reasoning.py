@@ -128,6 +128,11 @@ def ask(
         raise SceneError("the question is longer than 500 characters")
     checked = validate_scene(scene) if scene is not None else None
     stored: list[list[Any]] = []
+    # Most questions are about one scene: the stored ones are checked and handed over only to
+    # the questions about them (a parse of the question decides, in well under a millisecond).
+    needs = _query("qsn3d_questions:question_needs_scenes(Question, Needs)", Question=question)["Needs"]
+    if needs != "true":
+        scenes = {}
     for scene_id, stored_scene in (scenes or {}).items():
         if not isinstance(scene_id, str) or not scene_id:
             raise SceneError("stored scene ids must be non-empty strings")

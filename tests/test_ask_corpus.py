@@ -12,8 +12,8 @@ from pathlib import Path
 
 import httpx
 import pytest
-
 from qsn3d.kb import prolog, reasoning
+
 from tests.support import Server
 
 ROOT = Path(__file__).resolve().parent.parent

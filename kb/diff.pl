@@ -12,7 +12,7 @@
             diff_report/7,            % +BeforeDict, +AfterDict, +Params, +Options, -Changes, -Plan, -Text
             tidy_steps/5,             % +Before, +After, +Options, -Steps, -Unrestored
             restored_scene/4,         % +Before, +After, +Steps, -Restored
-            scene_steps/3,            % +Before, +After, -Steps
+            tidy_step_terms/3,        % +Before, +After, -Steps
             diff_answer/5             % +BeforeDict, +AfterDict, +Params, +Options, -Answer
           ]).
 :- use_module(library(ordsets)).
@@ -777,12 +777,12 @@ item_step(_, Rest, W1, item(_, O, Kind, Target, Facing, Size),
         Where = observer(Location)
     ).
 
-%!  scene_steps(+Before, +After, -Steps) is det.
+%!  tidy_step_terms(+Before, +After, -Steps) is det.
 %
 %   The steps of tidy_steps/5 (default options) as Action(Object, To, Facing, RelativeTo)
 %   terms: remove(box, none, none, observer), move(stool, c(0.1,0.77,2.2), none, armchair).
 
-scene_steps(Before, After, Steps) :-
+tidy_step_terms(Before, After, Steps) :-
     tidy_steps(Before, After, [], Steps0, _),
     maplist([step(Action, O, _, To, Facing, R, _), Step]>>( Step =.. [Action, O, To, Facing, R] ),
             Steps0, Steps).

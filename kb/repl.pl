@@ -128,7 +128,7 @@ scene_plan(BeforeId, AfterId, Plan) :-
 %!  scene_steps(+Before, +After, -Steps) is det.
 %
 %   The steps, in the order to carry them out, that put the stored scene After back as Before
-%   was (qsn3d_diff:scene_steps/3): remove(Object, none, none, observer),
+%   was (qsn3d_diff:tidy_step_terms/3): remove(Object, none, none, observer),
 %   bring(Object, c(X,Y,Z), Facing, RelativeTo), move(Object, c(X,Y,Z), Facing, RelativeTo),
 %   turn(Object, none, Facing, observer).  RelativeTo is the object already in place that the
 %   step is anchored on, or `observer`; Facing is f(FX,FY,FZ), or `none` to leave it as it is.
@@ -136,7 +136,7 @@ scene_plan(BeforeId, AfterId, Plan) :-
 scene_steps(BeforeId, AfterId, Steps) :-
     stored_pair(BeforeId, AfterId, Before, After),
     diff_loaded,
-    qsn3d_diff:scene_steps(Before, After, Steps).
+    qsn3d_diff:tidy_step_terms(Before, After, Steps).
 
 %!  ask(+Question) is det.
 %

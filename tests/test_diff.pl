@@ -146,7 +146,7 @@ test(steps_never_anchored_on_an_object_still_to_be_moved) :-
                    object(oc, officeChair, c(0.5,0.5,3.0), s(0.6,1.0,0.6), f(0.0,0.0,-1.0)) ], []),
     B = scene(b, [ object(ac, armChair, c(1.5,0.5,3.0), s(0.8,0.9,0.8), f(0.0,0.0,-1.0)),
                    object(oc, officeChair, c(-1.5,0.5,3.0), s(0.6,1.0,0.6), f(0.0,0.0,-1.0)) ], []),
-    scene_steps(A, B, Steps),
+    tidy_step_terms(A, B, Steps),
     assertion(Steps == [ move(ac, c(-0.5,0.5,3.0), f(0.0,0.0,-1.0), observer),
                          move(oc, c(0.5,0.5,3.0), f(0.0,0.0,-1.0), ac) ]).
 

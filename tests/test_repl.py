@@ -58,7 +58,7 @@ def test_scene_diff_on_stored_ids(data: Path) -> None:
 
 def test_scene_steps_on_stored_ids(data: Path) -> None:
     result = repl_piped(data, "scene_steps(s1, s2, Steps).\n")
-    assert result.returncode == 0, result.stderr
+    assert result.returncode == 0 and "ERROR" not in result.stderr, result.stderr
     assert "Steps = [move(armchair, c(-1.1, 0.55, 3.2), f(0.0, 0.0, -1.0), office_chair)]." in result.stdout
 
 

@@ -87,9 +87,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     evaluate.set_defaults(func=run_evaluate)
 
     bench = subparsers.add_parser("bench", help="time the whole chain from file to both narratives")
-    bench.add_argument("scene", metavar="SCENE")
+    bench.add_argument("scene", metavar="SCENE", nargs="?", help="one capture, described --repeat times")
+    bench.add_argument("--frames", metavar="DIR", help="instead of SCENE: a live loop over the captures in DIR "
+                       "(each once, by name; or one capture file, --repeat times, default 30), the model and "
+                       "the knowledge base loaded once: frames per second")
     _model_options(bench)
-    bench.add_argument("--repeat", type=int, default=5, metavar="N")
+    bench.add_argument("--repeat", type=int, default=None, metavar="N",
+                       help="runs of SCENE (default 5), or of the one --frames file (default 30)")
     bench.add_argument("--json", action="store_true")
     bench.set_defaults(func=run_bench)
 
@@ -314,8 +318,74 @@ def bench_describe(scene: str, model: str | None = None, repeat: int = 5, option
                          "max": round(max(totals), 2)}}
 
 
+def frame_files(frames: str | Path, repeat: int | None = None) -> list[Path]:
+    """The captures of a live loop: the capture files in a directory (by name; not the ``*.json``
+    intrinsics or ground truth beside them, only ``*.layout.json`` layouts), or one file ``repeat`` times."""
+    from qsn3d.perception.capture import DEPTH_SUFFIXES, LAYOUT_SUFFIX
+
+    path = Path(frames)
+    if path.is_file():
+        count = 30 if repeat is None else repeat
+        if count < 1:
+            raise ValueError("--repeat must be at least 1")
+        return [path] * count
+    if not path.is_dir():
+        raise ValueError(f"{path}: no such directory or file")
+    files = sorted(candidate for candidate in path.iterdir() if candidate.is_file() and (
+        candidate.suffix.lower() in (".pcd", ".ply") or candidate.name.lower().endswith(LAYOUT_SUFFIX)
+        or (candidate.suffix.lower() in DEPTH_SUFFIXES and "_colo" not in candidate.name
+            and "_rgb" not in candidate.name)))
+    if not files:
+        raise ValueError(f"{path}: no capture files (.pcd, .ply, depth images, *.layout.json)")
+    return files * (1 if repeat is None else max(1, repeat))
+
+
+def bench_frames(frames: str | Path, model: str | None = None, repeat: int | None = None,
+                 options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A robot's loop: each capture of :func:`frame_files`, file to narratives, one after the other, with the
+    model loaded and the knowledge base started once before (and one untimed warm-up frame, the first).
+    Frames per second over the whole loop, per-frame and per-stage medians (ms)."""
+    import statistics
+
+    from qsn3d.server.capture import describe, load_model
+
+    files = frame_files(frames, repeat)
+    classifier = load_model(model)
+    describe(files[0], classifier, options=options, details=True)  # warm-up: Prolog, lazy imports, caches
+    stages: dict[str, list[float]] = {}
+    per_frame = []
+    start = time.perf_counter()
+    for path in files:
+        begin = time.perf_counter()
+        result = describe(path, classifier, options=options, details=True)
+        per_frame.append(1000.0 * (time.perf_counter() - begin))
+        for stage, milliseconds in result["timings"].items():
+            stages.setdefault(stage, []).append(milliseconds)
+    seconds = time.perf_counter() - start
+    return {"frames": len(files), "distinct_files": len(set(files)), "seconds": round(seconds, 3),
+            "frames_per_second": round(len(files) / seconds, 2),
+            "frame_ms": {"min": round(min(per_frame), 2), "median": round(statistics.median(per_frame), 2),
+                         "max": round(max(per_frame), 2)},
+            "stages_ms": {stage: round(statistics.median(values), 2) for stage, values in stages.items()}}
+
+
 def run_bench(args: argparse.Namespace) -> int:
-    result = bench_describe(args.scene, args.model, args.repeat, _options(args))
+    if (args.scene is None) == (args.frames is None):
+        raise ValueError("bench takes SCENE or --frames DIR (one of the two)")
+    if args.frames is not None:
+        loop = bench_frames(args.frames, args.model, args.repeat, _options(args))
+        if args.json:
+            json.dump(loop, sys.stdout)
+            sys.stdout.write("\n")
+        else:
+            frame = loop["frame_ms"]
+            print(f"{loop['frames']} frames ({loop['distinct_files']} files) in {loop['seconds']:.2f} s: "
+                  f"{loop['frames_per_second']:.1f} frames per second")
+            print(f"  frame        {frame['median']:8.1f} ms median ({frame['min']:.1f} min, {frame['max']:.1f} max)")
+            for stage, value in loop["stages_ms"].items():
+                print(f"  {stage:<12} {value:8.1f} ms (median)")
+        return 0
+    result = bench_describe(args.scene, args.model, 5 if args.repeat is None else args.repeat, _options(args))
     if args.json:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")

@@ -108,6 +108,25 @@ def test_bench_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert set(result["total_ms"]) == {"min", "median", "max"}
 
 
+def test_bench_frames_live_loop(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--frames: a folder of captures (each once) or one capture repeated, the model loaded once."""
+    (tmp_path / "a.layout.json").write_text(LAYOUT.read_text())
+    (tmp_path / "b.layout.json").write_text(LAYOUT.read_text())
+    (tmp_path / "truth.json").write_text("{}")  # not a capture: left out
+    status, out, err = run(capsys, "bench", "--frames", str(tmp_path), "--json")
+    assert status == 0, err
+    loop = json.loads(out)
+    assert loop["frames"] == 2 and loop["distinct_files"] == 2 and loop["frames_per_second"] > 0
+    assert {"read", "classify", "narratives"} <= set(loop["stages_ms"]) and set(loop["frame_ms"]) == {
+        "min", "median", "max"}
+    status, out, _ = run(capsys, "bench", "--frames", str(LAYOUT), "--repeat", "2")
+    assert status == 0 and "2 frames (1 files)" in out and "frames per second" in out
+    status, _, err = run(capsys, "bench", str(LAYOUT), "--frames", str(tmp_path))
+    assert status == 2 and "one of the two" in err
+    status, _, err = run(capsys, "bench", "--frames", str(tmp_path / "nothing"))
+    assert status == 2 and "no such directory" in err
+
+
 # A held-out seed: the model, its features, the clutter class and colour were chosen on seeds 1 and 5, and
 # the published figures are seeds 1, 2 and 3 (models/README.md); seed 7 was never looked at before this
 # floor was set. Its first 6 scenes (23 objects, all visible, about 9 s) measured: category 100 % (23 of

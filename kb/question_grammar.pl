@@ -43,7 +43,8 @@ parsing, np(Words, Labels) ("the stool on the left"), Kind is
 foreground, background), Measure closest, farthest, biggest, smallest, leftmost, rightmost or
 closest_to(NP), Direction front (towards the observer), back, left or right, Change changed,
 moved, turned, missing, new or replaced, Which `all` or an NP, and Span latest (the most recent
-scene against the one before), since(Id) or between(Id, Id).
+scene against the one before), since(Id), between(Id, Id) or since_time(Time) (Time yesterday,
+morning or clock(Hour): the stored scene of that time, by the scenes' time stamps).
 
 Nouns are read as any words that are not words of the grammar (so that "lamp" is read, and
 answered "There is no lamp in this scene."); when generating, they come from the category table
@@ -518,6 +519,8 @@ as_it_was --> w(together).
 % span(?Span): which two scenes are compared.
 span(latest) --> [].
 span(S) --> span_explicit(S).
+span_explicit(since_time(T)) --> w(since), time_phrase(T).
+span_explicit(since_time(T)) --> w(from), time_phrase(T), w(to), w(now).
 span_explicit(since(Id)) --> w(since), opt_scene_word, scene_id(Id).
 span_explicit(between(A, B)) --> w(between), opt_scene_word, scene_id(A), w(and), opt_scene_word, scene_id(B).
 span_explicit(between(A, B)) --> w(from), opt_scene_word, scene_id(A), w(to), opt_scene_word, scene_id(B).
@@ -530,6 +533,32 @@ span_explicit(latest) --> w(since), w(the), w(previous), scene_word.
 span_explicit(latest) --> w(since), w(earlier).
 span_explicit(latest) --> w(recently).
 span_explicit(latest) --> w(lately).
+
+%   time_phrase(?Time)//: yesterday, this morning, clock(Hour) ("10 o'clock", "10 am", "3pm",
+%   "10:30" read as 10), as the stored scenes' times (UTC) say.
+time_phrase(yesterday) --> w(yesterday).
+time_phrase(morning) --> w(this), w(morning).
+time_phrase(morning) --> w(the), w(morning).
+time_phrase(clock(H)) --> hour(H), opt_oclock.
+time_phrase(clock(H)) --> hour_pm(H).
+time_phrase(clock(H)) --> hour(H0), w(pm), { H is H0 + 12 }.
+time_phrase(clock(H)) --> hour(H), w(am).
+
+opt_oclock --> [].
+opt_oclock --> w('o\'clock').
+opt_oclock --> minutes.
+
+hour(H, S0, S) :-
+    (   var(S0) -> ( var(H) -> H = 10 ; true ), atom_number(A, H), S0 = [A|S]
+    ;   reach(S0, _), S0 = [A|S], atom(A), atom_number(A, H), integer(H), between(0, 23, H)
+    ).
+hour_pm(H, S0, S) :-            % "3pm", "10am"
+    nonvar(S0), reach(S0, _), S0 = [A|S], atom(A),
+    (   atom_concat(N, pm, A), atom_number(N, H0), integer(H0), H0 < 12 -> H is H0 + 12
+    ;   atom_concat(N, am, A), atom_number(N, H), integer(H), H =< 12
+    ).
+minutes(S0, S) :-
+    nonvar(S0), S0 = [A|S], atom(A), atom_number(A, M), integer(M), between(0, 59, M).
 
 opt_up --> w(up).
 opt_up --> [].
@@ -547,7 +576,7 @@ opt_seen --> [].
 scene_id(Id, S0, S) :-
     (   var(S0)
     ->  member(Id, [s1, s2]), S0 = [Id|S]
-    ;   reach(S0, _), S0 = [Id|S], atom(Id), \+ question_function_word(Id)
+    ;   reach(S0, _), S0 = [Id|S], atom(Id), \+ question_function_word(Id), \+ atom_number(Id, _)
     ).
 
 		 /*******************************
@@ -702,4 +731,4 @@ function_word(W) :-
                   seen, when, why, who, it, way, direction, closest, nearest, farthest, furthest,
                   biggest, largest, smallest, tiniest, leftmost, rightmost, most, one, room, with,
                   foreground, background, centre, center, middle, go, gone, use, used, missing,
-                  new, away, far, than, or, not, yes, no, then, currently, moment, all, side]).
+                  new, away, far, than, or, not, yes, yesterday, morning, am, pm, no, then, currently, moment, all, side]).

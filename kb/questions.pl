@@ -86,13 +86,15 @@ scene_ask(Text, Scene, ScenePairs0, Limit, Result) :-
         length(Suggestions, N), append(Suggestions, _, Suggestions0),
         suggestion_message(Message0, Suggestions, Message),
         Result = error(Message, Suggestions)
-    ;   Parsed = question(Question),
-        (   \+ needs_history(Question) -> ScenePairs = []
+    ;   Parsed = question(Question0),
+        (   \+ needs_history(Question0) -> ScenePairs = [], Times = []
         ;   ScenePairs0 = pairs_of(Params, SceneList)
-        ->  maplist(stored_scene(Params), SceneList, ScenePairs)
-        ;   ScenePairs = ScenePairs0
+        ->  maplist(stored_scene(Params), SceneList, ScenePairs),
+            convlist(stored_time, SceneList, Times)
+        ;   ScenePairs = ScenePairs0, Times = []
         ),
-        catch(( answer_question(Question, Scene, ScenePairs, Answer, Facts),
+        catch(( time_span(Question0, Times, Question),
+                answer_question(Question, Scene, ScenePairs, Answer, Facts),
                 answer_text(Answer, String),
                 Result = answer(String, Facts) ),
               qsn3d_question(Message),
@@ -119,7 +121,37 @@ needs_history(tidy(_, _)).
 needs_history(history(_, _)).
 needs_history(last_seen(_, _)).
 
-stored_scene(Params, [Id0, Dict], Id-Scene) :-
+stored_time([Id0, _, Time], Id-Time) :-
+    number(Time),
+    text_atom(Id0, Id).
+
+%   time_span(+Question0, +Times, -Question): a span since_time(When) made since(Id), Id the
+%   stored scene of that time: the last one stored at or before it (else the first one).
+%   Times are Id-Stamp (seconds since the epoch, UTC); hours are the latest scene's day's.
+time_span(Q0, Times, Q) :-
+    Q0 =.. L0,
+    append(Front, [since_time(When)], L0),
+    !,
+    (   Times == [] -> question_error("the stored scenes have no times to compare with", []) ; true ),
+    aggregate_all(max(T), member(_-T, Times), Latest),
+    stamp_date_time(Latest, date(Y, M, D, _, _, _, _, _, _), 'UTC'),
+    date_time_stamp(date(Y, M, D, 0, 0, 0, 0, -, -), Midnight),
+    reference_time(When, Midnight, Latest, Reference),
+    (   findall(T-Id, ( member(Id-T, Times), T =< Reference ), Earlier), Earlier \== []
+    ->  max_member(_-Id, Earlier)
+    ;   findall(T-I, member(I-T, Times), All), min_member(_-Id, All)
+    ),
+    append(Front, [since(Id)], L),
+    Q =.. L.
+time_span(Q, _, Q).
+
+reference_time(yesterday, Midnight, _, Reference) :- Reference is Midnight - 1.
+reference_time(morning, Midnight, _, Reference) :- Reference is Midnight + 6 * 3600.
+reference_time(clock(H), Midnight, Latest, Reference) :-
+    R0 is Midnight + H * 3600,
+    ( R0 > Latest -> Reference is R0 - 86400 ; Reference = R0 ).
+
+stored_scene(Params, [Id0, Dict|_], Id-Scene) :-
     text_atom(Id0, Id),
     scene_from_dict(Dict, scene(_, Objects, Own)),
     scene_with_params(scene(Id, Objects, Own), Params, Scene).

@@ -112,13 +112,15 @@ def ask(
     scene: dict[str, Any] | None,
     scenes: dict[str, dict[str, Any]] | None = None,
     params: dict[str, Any] | None = None,
+    times: dict[str, float] | None = None,
 ) -> dict[str, Any]:
     """The answer to an English ``question`` about ``scene`` and the stored ``scenes``.
 
     ``scenes`` maps stored scene ids to scene dicts, oldest first: questions about changes
     ("what changed?", "has the table moved?", "how do I put the room back?") compare ``scene``
     (or the most recent stored one) with the stored scene before it, or the scenes they name
-    ("since s1", "between scenes s1 and s2").  Returns ``{"answer": str, "facts": [fact, ...]}``;
+    ("since s1", "between scenes s1 and s2", or "since 10 o'clock", "since yesterday" by ``times``,
+    the stored scenes' time stamps in seconds since the epoch).  Returns ``{"answer": str, "facts": [fact, ...]}``;
     raises :class:`QuestionError` for a question that does not parse (saying where, with
     suggestions), :class:`SceneError` for an unknown scene id or bad input.
     """
@@ -137,7 +139,11 @@ def ask(
         if not isinstance(scene_id, str) or not scene_id:
             raise SceneError("stored scene ids must be non-empty strings")
         try:
-            stored.append([scene_id, validate_scene(stored_scene)])
+            entry = [scene_id, validate_scene(stored_scene)]
+            stamp = (times or {}).get(scene_id)
+            if isinstance(stamp, int | float) and not isinstance(stamp, bool) and math.isfinite(stamp):
+                entry.append(float(stamp))
+            stored.append(entry)
         except SceneError as error:
             raise SceneError(f"stored scene {scene_id!r}: {error}") from None
     overrides, _ = _split_params(params)

@@ -184,8 +184,9 @@ class SceneService:
         target = self._target(request.scene)
         if request.query is not None:
             return QueryAnswer(**query.run_query(request.query, target.scene, self.query_limits))
-        scenes = {s.id: s.scene for s in self.store.all()}
-        result = reasoning.ask(request.question, target.scene, scenes=scenes)
+        every = self.store.all()
+        scenes = {s.id: s.scene for s in every}
+        result = reasoning.ask(request.question, target.scene, scenes=scenes, times={s.id: s.time for s in every})
         return Answer(answer=result["answer"], facts=list(result.get("facts", [])))
 
     def diff(self, before: str, after: str) -> DiffOut:

@@ -163,3 +163,20 @@ def test_ask_in_the_repl(tmp_path: Path) -> None:
     assert "The rubbish bin is gone (it was in the centre, in the foreground).\ntrue." in run.stdout
     assert "The stool on the right is on the right, in the foreground, to the left of the office chair." in run.stdout
     assert 'Not understood: could not understand the question: it cannot start with "wher"' in run.stdout
+
+
+def test_changes_since_a_time_of_day_use_the_stored_times() -> None:
+    evening = 1_700_000_000.0                   # 2023-11-14 22:13:20 UTC
+    third = json.loads(json.dumps(SCENES["t2"]))
+    third["id"] = "t3"
+    third["objects"] = [o for o in third["objects"] if o["id"] != "stool_a"]
+    scenes = {"t1": SCENES["t1"], "t2": SCENES["t2"], "t3": third}
+    times = {"t1": evening, "t2": evening + 3 * 3600, "t3": evening + 5 * 3600}   # 01:13 and 03:13 the next day
+    since_yesterday = reasoning.ask("what changed since yesterday?", third, scenes, times=times)
+    assert "white-chair" in since_yesterday["answer"] and "stool on the left" in since_yesterday["answer"]
+    since_two = reasoning.ask("what's gone since 2 o'clock", third, scenes, times=times)
+    assert since_two["answer"] == "The stool on the left is gone (it was on the left, in the foreground)."
+    since_one = reasoning.ask("what has been removed since 1am?", third, scenes, times=times)
+    assert "rubbish bin" in since_one["answer"] and "stool" in since_one["answer"]
+    with pytest.raises(reasoning.SceneError, match="no times"):
+        reasoning.ask("what changed since yesterday", third, scenes)

@@ -511,8 +511,10 @@ diff_report(BeforeDict, AfterDict, Params, Options, ChangeTexts, PlanTexts, Text
 %   - Ordered: removals first; then an object is placed when no object still to be moved
 %     stands on its place (its footprint), and when the object it is placed relative to in
 %     Before is already in place; among those, brought-back objects first, then oriented
-%     before non-oriented, bigger before smaller.  A cycle (two objects that swapped places)
-%     is broken by the best of the rest.
+%     before non-oriented, bigger before smaller.  When every pending place is taken (two
+%     objects that swapped places), the object on the best one's place is first moved out of
+%     the way (a move step with Where = aside(Place), to a place nothing stands on and no
+%     pending step needs), and put in its own place later.
 %   - Checked: the steps are applied to After (restored_scene/4) and the facts of the result,
 %     its objects named by their ids in Before, are compared with Before's.  Unrestored is []
 %     when they are equal, else missing(Fact) for a fact of Before not restored and
@@ -715,19 +717,55 @@ place_items(Items, Before, W0, [Step|Steps], W) :-
     ),
     map_list_to_pairs(item_rank(Before), Candidates, Ranked),
     keysort(Ranked, [_-Item|_]),
-    selectchk(Item, Items, Rest),
-    apply_item(Before, Item, W0, W1),
-    item_step(Before, Rest, W1, Item, Step),
-    place_items(Rest, Before, W1, Steps, W).
+    (   Free == [],
+        aside_step(Items, W0, Item, Step0, W1)
+    ->  % Objects that took each other's places: one of them is moved out of the way first.
+        Step = Step0,
+        place_items(Items, Before, W1, Steps, W)
+    ;   selectchk(Item, Items, Rest),
+        apply_item(Before, Item, W0, W1),
+        item_step(Before, Rest, W1, Item, Step),
+        place_items(Rest, Before, W1, Steps, W)
+    ).
+
+%   aside_step(+Items, +W0, +Item, -Step, -W)
+%   Every pending place is taken: the object still to be moved that stands on Item's place is
+%   moved out of the way, 1 to 3 m from where it stands, to a place that no object stands on
+%   and that no pending step needs, in front of the observer.
+aside_step(Items, W0, item(A, _, _, Target, _, Size), Step, W) :-
+    W0 = scene(_, Objects, _),
+    member(item(A2, O, move, _, _, _), Items), A2 \== A,
+    memberchk(object(O, Category, Centre, SizeO, _), Objects),
+    footprints_overlap(Target, Size, Centre, SizeO),
+    !,
+    Centre = c(X, Y, Z),
+    member(Metres, [1.0, 1.5, 2.0, 3.0]),
+    member(Degrees, [0, 180, 90, 270, 45, 135, 225, 315]),
+    X1 is X + Metres * cos(Degrees * pi / 180),
+    Z1 is Z + Metres * sin(Degrees * pi / 180),
+    Z1 >= 0.5,
+    Spot = c(X1, Y, Z1),
+    \+ ( member(object(O2, _, C2, S2, _), Objects), O2 \== O,
+         footprints_overlap(Spot, SizeO, C2, S2) ),
+    \+ ( member(item(_, O3, Kind, T3, _, S3), Items), Kind \== turn, O3 \== O,
+         footprints_overlap(Spot, SizeO, T3, S3) ),
+    !,
+    maplist(placed(O, Spot, none), Objects, Objects1),
+    W0 = scene(Id, _, P), W = scene(Id, Objects1, P),
+    location_wrt_observer(W, O, Location),
+    Step = step(move, O, Category, Spot, none, observer, aside(place(observer(Location), Z1, none, SizeO))).
+
+footprints_overlap(c(X1,_,Z1), s(W1,_,D1), c(X2,_,Z2), s(W2,_,D2)) :-
+    abs(X1 - X2) < (W1 + W2) / 2,
+    abs(Z1 - Z2) < (D1 + D2) / 2.
 
 % No object still to be moved stands on the place of Item (their footprints overlap).
 place_free(_, _, item(_, _, turn, _, _, _)) :- !.
-place_free(Items, W, item(A, _, _, c(X,_,Z), _, s(Wd,_,D))) :-
+place_free(Items, W, item(A, _, _, Target, _, Size)) :-
     W = scene(_, Objects, _),
     \+ ( member(item(A2, O, move, _, _, _), Items), A2 \== A,
-         memberchk(object(O, _, c(X2,_,Z2), s(Wd2,_,D2), _), Objects),
-         abs(X - X2) < (Wd + Wd2) / 2,
-         abs(Z - Z2) < (D + D2) / 2 ).
+         memberchk(object(O, _, Centre, SizeO, _), Objects),
+         footprints_overlap(Target, Size, Centre, SizeO) ).
 
 % Item is placed relative to an object in Before that is still to be placed.
 waiting(Before, Items, item(A, _, Kind, _, _, _)) :-

@@ -311,6 +311,7 @@ placement(_, deictic(Location, Distance)) -->
 %       Bring back the rubbish bin in front of the armchair, 2.1 m ahead of you.
 %       Put the armchair back on your right, 3.2 m ahead of you, oriented to the front.
 %       Turn the office chair back to face the front, as you see it.
+%       Move the stool out of the way for now, on your left, 2.0 m ahead of you.
 
 step_sentence(step(remove, _, Category, _, _, _, replacing(Replaced, Place))) -->
     !,
@@ -320,6 +321,9 @@ step_sentence(step(remove, _, Category, _, _, _, Place)) -->
     [take, away, the], noun(Category), step_place(Place), ['.'].
 step_sentence(step(bring, _, Category, _, _, _, Place)) -->
     [bring, back, the], noun(Category), step_place(Place), ['.'].
+step_sentence(step(move, _, Category, _, _, _, aside(Place))) -->
+    !,
+    [move, the], noun(Category), [out, of, the, way, for, now, ','], step_place(Place), ['.'].
 step_sentence(step(move, _, Category, _, _, _, Place)) -->
     [put, the], noun(Category), [back], step_place(Place), ['.'].
 step_sentence(step(turn, _, Category, _, _, _, sector(Sector))) -->

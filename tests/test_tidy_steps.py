@@ -9,8 +9,8 @@ disordered scene, and its facts derived as ``qsn3d facts`` derives them (kb.api)
 - no step touches an undisturbed object;
 - every anchor (``relative_to``) is another object, in place before the step and touched by no
   later step; a step without one is anchored on the observer;
-- removals come first, and a step that needs a place that a later step frees is taken only when
-  no pending step had a free place (two objects that swapped places);
+- removals come first, and no step puts an object on a place that an object still to be moved
+  stands on (two objects that swapped places: one is first moved out of the way);
 - the English text is the steps' sentences in the steps' order.
 """
 
@@ -136,15 +136,10 @@ def carry_out(tidy: dict[str, Any], later: dict[str, Any], steps: list[dict[str,
             continue
         seen_placement = True
         if action in ("move", "bring"):
-            # the place is free, unless no pending placement had a free place (a swap)
+            # the place is free: no object still to be moved stands on it
             size = objects[identifier]["size"] if action == "move" else tidy_objects[identifier]["size"]
-            movers = [s["object"] for s in steps[i:] if s["action"] == "move"]   # not yet in place
-            if blocked(objects, movers, step["to"], size, identifier):
-                others = [s for s in steps[i + 1:] if s["action"] in ("move", "bring")]
-                assert all(
-                    blocked(objects, movers, s["to"], objects[s["object"]]["size"] if s["action"] == "move"
-                            else tidy_objects[s["object"]]["size"], s["object"]) for s in others), \
-                    (step, "its place is taken, though another step's place was free")
+            movers = [s["object"] for s in steps[i:] if s["action"] == "move"]
+            assert not blocked(objects, movers, step["to"], size, identifier), (step, "its place is taken")
         if action == "bring":
             assert identifier not in objects
             source = tidy_objects[identifier]
@@ -208,8 +203,22 @@ def test_identity_by_id_before_place() -> None:
     later = copy.deepcopy(tidy)
     later["objects"][0]["centre"], later["objects"][1]["centre"] = [1.0, 0.7, 2.0], [-1.0, 0.7, 2.0]
     result = reasoning.diff(tidy, later)
-    assert sorted(s["object"] for s in result["steps"]) == ["a", "b"]
+    assert {s["object"] for s in result["steps"]} == {"a", "b"}     # one of them out of the way first
     assert result["verified"] is True
+
+
+def test_objects_that_took_each_others_places_one_goes_out_of_the_way_first() -> None:
+    tidy = {"objects": [
+        {"id": "s", "category": "stool", "centre": [-1.0, 0.7, 2.0], "size": [0.4, 0.5, 0.4], "facing": None},
+        {"id": "b", "category": "rubbishBin", "centre": [1.0, 0.7, 2.0], "size": [0.3, 0.4, 0.3], "facing": None}]}
+    later = copy.deepcopy(tidy)
+    later["objects"][0]["centre"], later["objects"][1]["centre"] = [1.0, 0.7, 2.0], [-1.0, 0.7, 2.0]
+    result = reasoning.diff(tidy, later)
+    assert [(s["action"], s["object"]) for s in result["steps"]] == [("move", "b"), ("move", "s"), ("move", "b")]
+    assert result["steps"][0]["text"] == "Move the rubbish bin out of the way for now, in the centre, 2.0 m ahead " \
+                                         "of you."
+    assert result["verified"] is True
+    assert sorted(api.fact_clauses(carry_out(tidy, later, result["steps"]))) == sorted(api.fact_clauses(tidy))
 
 
 def test_a_replacement_is_removed_before_the_missing_object_comes_back() -> None:

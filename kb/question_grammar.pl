@@ -158,6 +158,20 @@ body(describe) --> w(what), be, w(in), w(here).
 body(describe) --> w(tell), w(me), w(about), room_det, room.
 body(describe) --> w(tell), w(me), w(what), w(you), see_verb.
 body(describe) --> w(describe), w(what), w(you), see_verb.
+body(how_many(thing, none)) --> w(what), thing_word, do_you, see_verb.
+body(how_many(thing, none)) --> w(what), thing_word, be, w(there).
+body(how_many(thing, none)) --> list_verb, w(the), thing_word.
+body(how_many(thing, none)) --> list_verb, w(everything).
+body(where(thing)) --> w(where), be, everything.
+body(where(thing)) --> w(where), be, w(the), thing_word.
+
+list_verb --> w(list).
+list_verb --> w(name).
+list_verb --> w(show), w(me).
+everything --> w(everything).
+everything --> w(each), w(object).
+everything --> w(each), w(thing).
+everything --> w(all), w(the), thing_word.
 
 opt_the_scene --> room_det, room.
 opt_the_scene --> [].
@@ -259,6 +273,43 @@ me --> w(the), w(observer).
 me --> w(the), w(camera).
 me --> w(the), w(robot).
 
+% -- comparisons and distances ------------------------------------------------------------
+body(compare(M, A, B)) --> w(which), be, comparative(M), opt_comma_and, np(A), w(or), np(B).
+body(compare(M, A, B)) --> w(which), w(one), be, comparative(M), opt_comma_and, np(A), w(or), np(B).
+body(compare(M, A, B)) --> w(what), be, comparative(M), opt_comma_and, np(A), w(or), np(B).
+body(is_more(M, A, B)) --> be, np(A), comparative(M), opt_to_me, w(than), np(B).
+body(how_far(NP, none)) --> w(how), w(far), be, np(NP), opt_away.
+body(how_far(NP, Other)) --> w(how), w(far), be, np(NP), w(from), np(Other).
+body(how_far(NP, Other)) --> w(how), w(far), w(apart), be, np(NP), w(and), np(Other).
+
+% comparative(?Measure)//: "bigger", "closer", "further away".
+comparative(biggest) --> w(bigger).
+comparative(biggest) --> w(larger).
+comparative(smallest) --> w(smaller).
+comparative(closest) --> w(closer).
+comparative(closest) --> w(nearer).
+comparative(farthest) --> w(farther).
+comparative(farthest) --> w(further).
+comparative(farthest) --> w(further), w(away).
+comparative(farthest) --> w(farther), w(away).
+opt_to_me --> [].
+opt_to_me --> w(to), me.
+opt_to_me --> w(from), me.
+opt_away --> [].
+opt_away --> w(away).
+opt_away --> w(from), me.
+opt_away --> w(away), w(from), me.
+
+body(what_faces(thing, D)) --> w(what), be, facing_verb, direction(D).
+body(what_faces(Kind, D)) --> w(which), kind(Kind), be, facing_verb, direction(D).
+body(what_faces(Kind, D)) --> w(which), kind(Kind), face_verbs, direction(D).
+body(what_faces(thing, D)) --> w(what), face_verbs, direction(D).
+body(what_faces(thing, D)) --> w(what), be, w(turned), direction(D).
+face_verbs --> w(faces).
+face_verbs --> w(face).
+face_verbs --> w(points).
+face_verbs --> w(point).
+
 % -- what / which -------------------------------------------------------------------------
 body(what_is(thing, C)) --> w(what), be, condition(C).
 body(what_is(Kind, C)) --> w(which), kind(Kind), be, condition(C).
@@ -268,6 +319,28 @@ body(what_is(thing, C)) --> w(what), do_you, see_verb, condition(C).
 body(what_is(thing, C)) --> w(which), w(one), be, condition(C).
 body(what_is(thing, C)) --> w(what), w(can), w(be), w(found), condition(C).
 body(what_is(thing, C)) --> w(what), be, w(standing), condition(C).
+body(what_is(thing, rel(close, NP))) --> w(what), be, np(NP), near_word.
+body(exists(thing, C)) --> be, anything_word, condition(C).
+body(stayed(NP, Span)) --> be, np(NP), opt_still, w(where), it_was, span(Span).
+body(stayed(NP, Span)) --> be, np(NP), opt_still, w(in), w(the), w(same), w(place), span(Span).
+body(stayed(NP, Span)) --> be, np(NP), opt_still, w(in), w(its), w(place), span(Span).
+body(same(Span)) --> be, the_room, w(the), w(same), span(Span).
+body(same(Span)) --> be, w(everything), w(where), it_was, span(Span).
+body(same(Span)) --> be, w(everything), w(in), w(place), span(Span).
+body(same(Span)) --> be, w(everything), w(still), w(in), w(place), span(Span).
+body(same(Span)) --> be, w(everything), w(still), w(where), it_was, span(Span).
+body(same(Span)) --> be, w(everything), w(as), w(before), span(Span).
+
+it_was --> w(it), w(was).
+it_was --> w(they), w(were).
+it_was --> w(it), w(used), w(to), w(be).
+it_was --> w(it), w(should), w(be).
+near_word --> w(near).
+near_word --> w(next), w(to).
+near_word --> w(close), w(to).
+near_word --> w(beside).
+anything_word --> w(anything).
+anything_word --> w(something).
 
 % -- yes-no -------------------------------------------------------------------------------
 body(exists(Kind, C)) --> be, w(there), any_kind(Kind), opt_condition(C).
@@ -328,9 +401,19 @@ body(was_where(NP, Span)) --> w(where), w(was), np(NP), before_word, span(Span).
 body(was_where(NP, Span)) --> w(where), w(did), np(NP), use_to_be, span(Span).
 body(was_where(NP, Span)) --> w(where), w(was), np(NP), span_explicit(Span).
 body(was_where(NP, Span)) --> w(where), w(used), np(NP), w(to), w(be), span(Span).
+body(was_where(NP, latest)) --> w(where), be, np(NP), opt_now, w(compared), to_with, w(before).
+opt_now --> [].
+opt_now --> w(now).
+to_with --> w(to).
+to_with --> w(with).
 body(did_change(moved, NP, Span)) --> w(where), w(did), np(NP), w(go), span(Span).
 body(did_change(moved, NP, Span)) --> w(where), w(has), np(NP), w(gone), span(Span).
 body(tidy(Which, Span)) --> how_do_i, tidy_phrase(Which), span(Span).
+body(tidy(all, Span)) --> w(what), w(should), w(i), w(move), span(Span).
+body(tidy(all, Span)) --> w(what), w(should), w(i), w(do), span(Span).
+body(tidy(all, Span)) --> w(what), w(needs), w(to), w(be), w(moved), w(back), span(Span).
+body(tidy(all, Span)) --> w(what), w(needs), w(to), w(be), w(done), span(Span).
+body(tidy(all, Span)) --> w(what), w(needs), w(to), w(be), w(moved), span(Span).
 body(changes(Change, between(A, B))) -->
     w(what), change_phrase(Change), w(between), scene_word, scene_id(A), w(and), opt_scene_word,
     scene_id(B).
@@ -482,6 +565,10 @@ how_do_i --> w(how), w(can), w(we).
 how_do_i --> w(how), w(to).
 how_do_i --> w(what), w(should), w(i), w(do), w(to).
 how_do_i --> w(what), w(do), w(i), w(do), w(to).
+how_do_i --> w(what), w(do), w(i), w(need), w(to), w(do), w(to).
+how_do_i --> w(what), w(do), w(i), w(have), w(to), w(do), w(to).
+how_do_i --> w(what), w(should), w(i), w(do), w(to).
+how_do_i --> w(what), w(must), w(i), w(do), w(to).
 
 % tidy_phrase(?Which): "put the room back", "tidy up", "put the stool back".
 tidy_phrase(all) --> w(put), the_room, w(back), as_it_was.
@@ -533,6 +620,15 @@ span_explicit(latest) --> w(since), w(the), w(previous), scene_word.
 span_explicit(latest) --> w(since), w(earlier).
 span_explicit(latest) --> w(recently).
 span_explicit(latest) --> w(lately).
+span_explicit(latest) --> w(from), w(before).
+span_explicit(latest) --> w(than), w(before).
+span_explicit(latest) --> w(compared), to_with, w(before).
+span_explicit(latest) --> w(in), w(the), w(last), scene_word.
+span_explicit(latest) --> w(in), w(the), w(previous), scene_word.
+span_explicit(first) --> w(in), w(the), w(first), scene_word.
+span_explicit(first) --> w(since), w(the), w(first), scene_word.
+span_explicit(first) --> w(at), w(first).
+span_explicit(first) --> w(at), w(the), w(start).
 
 %   time_phrase(?Time)//: yesterday, this morning, clock(Hour) ("10 o'clock", "10 am", "3pm",
 %   "10:30" read as 10), as the stored scenes' times (UTC) say.
@@ -621,10 +717,13 @@ opt_side --> w(side).
 opt_side --> w(hand), w(side).
 
 %   place(?Labels)//: one or two deictic labels (LoRS, then DRS), "on the left in the foreground".
-place([L, D]) --> location_place(L), opt_comma_and, distance_place(D).
-place([L]) --> location_place(L).
-place([D]) --> distance_place(D).
-place([L, D]) --> distance_place(D), opt_comma_and, location_place(L).
+place([L, D]) --> location_place(L), opt_comma_and, distance_place(D), of_the_room.
+place([L]) --> location_place(L), of_the_room.
+place([D]) --> distance_place(D), of_the_room.
+place([L, D]) --> distance_place(D), opt_comma_and, location_place(L), of_the_room.
+
+of_the_room --> [].
+of_the_room --> w(of), room_det, room.
 
 opt_comma_and --> [].
 opt_comma_and --> w(and).
@@ -634,6 +733,8 @@ location_place(centre) --> w(in), w(the), w(centre).
 location_place(right) --> side_prep, w(the), w(right), opt_side.
 location_place(centre) --> w(in), w(the), w(center).
 location_place(centre) --> w(in), w(the), w(middle).
+location_place(left) --> w(on), w(your), w(left).
+location_place(right) --> w(on), w(your), w(right).
 location_place(centre) --> w(at), w(the), w(centre).
 location_place(centre) --> w(straight), w(ahead).
 location_place(left) --> w(on), w(my), w(left).
@@ -641,6 +742,7 @@ location_place(right) --> w(on), w(my), w(right).
 location_place(left) --> w(left).
 location_place(right) --> w(right).
 
+distance_place(foreground) --> w(in), w(front), w(of), me.
 distance_place(foreground) --> w(in), w(the), w(foreground).
 distance_place(background) --> w(in), w(the), w(background).
 distance_place(foreground) --> w(at), w(the), w(front).
@@ -715,11 +817,15 @@ content_word(W) --> reach, [W], { atom(W), \+ question_function_word(W) }.
 
 %!  question_function_word(?Word) is nondet.
 %
-%   Word is a word of the grammar that cannot be part of a noun.
+%   Word is a word of the grammar (every word a rule reads with w//1, collected from the rules
+%   themselves when the module is loaded, and a few more), which cannot be part of a noun.
 
 question_function_word(W) :-
     function_word(W).
 
+function_word(W) :-
+    grammar_word(W),
+    !.
 function_word(W) :-
     memberchk(W, [is, are, was, were, be, been, in, on, at, of, to, the, a, an, and, between, what,
                   where, which, how, there, scene, scenes, many, do, does, did, i, tidy, back, into,
@@ -731,4 +837,20 @@ function_word(W) :-
                   seen, when, why, who, it, way, direction, closest, nearest, farthest, furthest,
                   biggest, largest, smallest, tiniest, leftmost, rightmost, most, one, room, with,
                   foreground, background, centre, center, middle, go, gone, use, used, missing,
-                  new, away, far, than, or, not, yes, yesterday, morning, am, pm, no, then, currently, moment, all, side]).
+                  new, away, far, than, or, not, yes, apart, compared, first, its, your, each, everything, list, name, yesterday, morning, am, pm, no, then, currently, moment, all, side]).
+
+:- dynamic grammar_word/1.
+
+%   The words of the rules: each w(Word) of a grammar rule (w/3 once translated).
+collect_grammar_words :-
+    retractall(grammar_word(_)),
+    forall(( current_predicate(qsn3d_question_grammar:Name/Arity), Arity >= 2,
+             functor(Head, Name, Arity), \+ predicate_property(qsn3d_question_grammar:Head, dynamic),
+             clause(qsn3d_question_grammar:Head, Body), body_word(Body, Word), atom(Word),
+             \+ grammar_word(Word) ),
+           assertz(grammar_word(Word))).
+
+body_word(Body, Word) :-
+    sub_term(Sub, Body), compound(Sub), Sub = w(Word, _, _).
+
+:- initialization(collect_grammar_words).

@@ -20,6 +20,8 @@
 :- use_module(diff).
 :- reexport(question_grammar, [question//1, parse_question/2]).
 :- use_module(question_grammar).
+
+:- discontiguous answer/5.
 :- use_module(grammar, []).
 
 /** <module> Answers in English to questions about a scene and a history of scenes
@@ -120,6 +122,8 @@ needs_history(was_where(_, _)).
 needs_history(tidy(_, _)).
 needs_history(history(_, _)).
 needs_history(last_seen(_, _)).
+needs_history(stayed(_, _)).
+needs_history(same(_)).
 
 stored_time([Id0, _, Time], Id-Time) :-
     number(Time),
@@ -411,8 +415,8 @@ answer(where(NP), Scene, _, Tokens, Facts) :-
     ->  findall(F, ( member(Id, Ids), where_fact(Scene, Id, F) ), Facts),
         (   Ids = [Id]
         ->  phrase(where_sentence(Scene, Id), Tokens)
-        ;   arg(1, NP, Words), length(Ids, N),
-            phrase(( [there, are], number_words(N), plural(Words), [':'],
+        ;   kind_plural(NP, Plural), length(Ids, N),
+            phrase(( [there, are], number_words(N), Plural, [':'],
                      where_many(Scene, Ids) ), Tokens)
         )
     ;   missing(NP, Tokens), Facts = []
@@ -491,10 +495,31 @@ answer(is(NP, Condition), Scene, _, Tokens, Facts) :-
         ->  Facts = Facts0,
             phrase(( [yes, ','], names(Scene, Yes), be_for(Yes), condition_words(Scene, Condition, Refs), ['.'] ),
                    Tokens)
+        ;   Condition = rel(Label, _), Label \== close, Refs = [Y|_], Xs = [X|_], X \== Y,
+            far_relation(Scene, Y, X, Label)
+        ->  Facts = [],
+            phrase(( [yes, ','], the_name(Scene, X), [is], relation_words(Label), the_name(Scene, Y),
+                     ['(', though, not, close, to, it, ')', '.'] ), Tokens)
         ;   Xs = [X|_],
             actual_condition(Scene, X, Condition, Refs, Tokens, Facts)
         )
     ).
+
+%   far_relation(+Scene, +Ref, +X, ?Label): X is at Label of Ref although the two are not close
+%   objects: the sectors of relative_location/4 (the intrinsic frame of an oriented Ref, else
+%   the observer's) over any distance, for a yes-no question about two objects far apart.
+far_relation(Scene, Ref, X, Label) :-
+    Scene = scene(_, Objects, _),
+    memberchk(object(Ref, _, c(XR,_,ZR), _, Facing), Objects),
+    memberchk(object(X, _, c(XO,_,ZO), _, _), Objects),
+    VX is XO - XR, VZ is ZO - ZR,
+    (   Facing = f(FX,_,FZ)
+    ->  Ahead is VX*FX + VZ*FZ, Leftward is VX*(-FZ) + VZ*FX
+    ;   Range is sqrt(XR*XR + ZR*ZR), Range > 0,
+        DX is XR / Range, DZ is ZR / Range,
+        Ahead is -(VX*DX + VZ*DZ), Leftward is VX*(-DZ) + VZ*DX
+    ),
+    direction_label(Scene, Ahead, Leftward, Label).
 answer(is_facing(NP, Direction), Scene, _, Tokens, Facts) :-
     (   kind_objects(Scene, NP, Xs)
     ->  findall(X, ( member(X, Xs), is_oriented(Scene, yes, X, S), sector_towards(S, Direction) ), Yes),
@@ -523,6 +548,75 @@ answer(which_of(NP, C1, C2), Scene, _, Tokens, Facts) :-
             actual_condition(Scene, X, C1, Refs, [no, ','|Tokens], Facts)
         )
     ).
+
+% -- comparisons, distances, facing ------------------------------------------------------
+answer(compare(M, A, B), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, A, _) -> missing(A, Tokens), Facts = []
+    ;   \+ kind_objects(Scene, B, _) -> missing(B, Tokens), Facts = []
+    ;   kind_objects(Scene, A, [X|_]), kind_objects(Scene, B, [Y|_]),
+        compared(Scene, M, X, Y, More, Less, Facts),
+        phrase(( the_name(Scene, More), [is], comparative_words(M), the_name(Scene, Less), ['.'] ), Tokens)
+    ).
+answer(is_more(M, A, B), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, A, _) -> missing(A, Tokens), Facts = []
+    ;   \+ kind_objects(Scene, B, _) -> missing(B, Tokens), Facts = []
+    ;   kind_objects(Scene, A, [X|_]), kind_objects(Scene, B, [Y|_]),
+        compared(Scene, M, X, Y, More, Less, Facts),
+        ( More == X -> Yes = yes ; Yes = no ),
+        phrase(( [Yes, ','], the_name(Scene, More), [is], comparative_words(M), the_name(Scene, Less), ['.'] ),
+               Tokens)
+    ).
+answer(how_far(NP, Other), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, NP, _) -> missing(NP, Tokens), Facts = []
+    ;   Other \== none, \+ kind_objects(Scene, Other, _) -> missing(Other, Tokens), Facts = []
+    ;   kind_objects(Scene, NP, Xs),
+        (   Other == none
+        ->  findall(observer_range(X, R), ( member(X, Xs), observer_range(Scene, X, R0), R is round(R0*10)/10 ), Facts),
+            phrase(far_sentences(Scene, Facts), Tokens)
+        ;   kind_objects(Scene, Other, [Y|_]), Xs = [X|_],
+            measure_value(Scene, closest_to(_), Y, X, D0), D is round(D0*10)/10,
+            ( close_object(Scene, X, Y) -> Close = [',', so, they, are, close] ; Close = [] ),
+            Facts = [floor_distance(X, Y, D)],
+            format(atom(DA), '~1f', [D]),
+            phrase(( the_name(Scene, X), [is, DA, m, from], the_name(Scene, Y), Close, ['.'] ), Tokens)
+        )
+    ).
+answer(what_faces(Kind, D), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, Kind, _) -> missing(Kind, Tokens), Facts = []
+    ;   kind_objects(Scene, Kind, Xs),
+        findall(X-is_oriented(yes, X, S), ( member(X, Xs), is_oriented(Scene, yes, X, S), sector_towards(S, D) ), XFs),
+        pairs_keys_values(XFs, Ys, Facts),
+        (   Ys == []
+        ->  nothing_is(Kind, Ws0), phrase(( Ws0, [facing], direction_words(D), ['.'] ), Tokens)
+        ;   phrase(( names(Scene, Ys), be_for(Ys), [facing], direction_words(D), ['.'] ), Tokens)
+        )
+    ).
+
+compared(Scene, M, X, Y, More, Less, [F1, F2]) :-
+    measure_value(Scene, M, none, X, VX), measure_value(Scene, M, none, Y, VY),
+    superlative_fact(M, X, VX, F1), superlative_fact(M, Y, VY, F2),
+    (   measure_order(M, max) -> ( VX >= VY -> More = X, Less = Y ; More = Y, Less = X )
+    ;   ( VX =< VY -> More = X, Less = Y ; More = Y, Less = X )
+    ).
+superlative_fact(M, O, V0, F) :-
+    V is round(V0 * 100) / 100,
+    ( memberchk(M, [closest, farthest]) -> F = observer_range(O, V) ; F = object_volume(O, V) ).
+
+comparative_words(biggest) --> [bigger, than].
+comparative_words(smallest) --> [smaller, than].
+comparative_words(closest) --> [closer, to, you, than].
+comparative_words(farthest) --> [farther, from, you, than].
+
+direction_words(front) --> [towards, you].
+direction_words(back) --> [away, from, you].
+direction_words(left) --> [to, your, left].
+direction_words(right) --> [to, your, right].
+
+far_sentences(_, []) --> [].
+far_sentences(Scene, [observer_range(X, R)|Fs]) -->
+    { format(atom(RA), '~1f', [R]), distance_wrt_observer(Scene, X, D) },
+    the_name(Scene, X), [is, about, RA, m, from, you, '('], distance_phrase(D), [')', '.'],
+    far_sentences(Scene, Fs).
 
 % -- how many -----------------------------------------------------------------------------
 answer(how_many(Kind, Condition), Scene, _, Tokens, Facts) :-
@@ -587,6 +681,17 @@ answer(did_change(Change, NP, Span), Scene, ScenePairs, Tokens, Facts) :-
         ;   As = [A|_],
             phrase(( [no, ','], the_name(Before, A), [is, not, in, the, later, scene, '.'] ), Tokens)
         )
+    ).
+answer(stayed(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
+    answer(did_change(moved, NP, Span), Scene, ScenePairs, Tokens0, Facts),
+    (   Tokens0 = [yes, ','|Rest] -> Tokens = [no, ','|Rest]
+    ;   Tokens0 = [no, ','|Rest] -> Tokens = [yes, ','|Rest]
+    ;   Tokens = Tokens0
+    ).
+answer(same(Span), Scene, ScenePairs, Tokens, Facts) :-
+    answer(any_change(changed, Span), Scene, ScenePairs, Tokens0, Facts),
+    (   Tokens0 = [yes, ','|Rest] -> Tokens = [no, ','|Rest]
+    ;   Tokens0 = [no, ','|Rest] -> Tokens = [yes, ','|Rest]
     ).
 answer(was_where(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
     span_scenes(Span, Scene, ScenePairs, Before, After),
@@ -889,6 +994,9 @@ span_scenes(between(A, B), _, ScenePairs, Before, After) :- !,
     stored(ScenePairs, A, Before), stored(ScenePairs, B, After).
 span_scenes(since(A), Scene, ScenePairs, Before, After) :- !,
     stored(ScenePairs, A, Before),
+    current_scene(Scene, ScenePairs, After).
+span_scenes(first, Scene, ScenePairs, Before, After) :- !,
+    (   ScenePairs = [_-Before|_] -> true ; question_error("no scenes are stored", []) ),
     current_scene(Scene, ScenePairs, After).
 span_scenes(latest, Scene, ScenePairs, Before, After) :-
     current_scene(Scene, ScenePairs, After),

@@ -232,3 +232,14 @@ def test_a_replacement_is_removed_before_the_missing_object_comes_back() -> None
                                          "the stool."
     assert result["steps"][1]["text"] == "Bring back the stool in the centre, 2.0 m ahead of you."
     assert result["verified"] is True
+
+
+def test_what_the_steps_cannot_restore_is_listed() -> None:
+    # The tidy stool had no front; the later one has one: no step takes a front away.
+    tidy = {"objects": [{"id": "s", "category": "stool", "centre": [0.0, 0.7, 2.0], "size": [0.4, 0.5, 0.4],
+                         "facing": None}]}
+    later = copy.deepcopy(tidy)
+    later["objects"][0]["facing"] = [1.0, 0.0, 0.0]
+    result = reasoning.diff(tidy, later)
+    assert result["verified"] is False and result["steps"] == []
+    assert result["unrestored"] == ["missing: is_oriented(no, s, none).", "extra: is_oriented(yes, s, right)."]

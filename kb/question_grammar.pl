@@ -8,6 +8,7 @@
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 :- use_module(categories).
+:- use_module(words, [noun_synonym/2]).
 
 :- discontiguous body//1.
 
@@ -31,6 +32,7 @@ one of
     changes(Change, Span)           what changed / what moved / what's gone / what's new
     any_change(Change, Span)        did anything move / is anything missing
     did_change(Change, NP, Span)    has the table moved / did the chair turn
+    moved_to(NP, Span)              where did the stool go
     was_where(NP, Span)             where did the stool use to be
     tidy(Which, Span)               how do I put the room back / how do I put the stool back
     history(NP, Condition)          in which scenes was the stool behind the armchair
@@ -140,6 +142,8 @@ trailer --> w(at), w(the), w(moment).
 trailer --> w(in), room_det, room.
 trailer --> w(in), w(here).
 trailer --> w(at), w(all).
+trailer --> w(from), room_det, room.
+trailer --> w(and), w(where), w(to).
 room_det --> w(the).
 room_det --> w(this).
 room_det --> w(my).
@@ -320,6 +324,32 @@ body(what_is(thing, C)) --> w(which), w(one), be, condition(C).
 body(what_is(thing, C)) --> w(what), w(can), w(be), w(found), condition(C).
 body(what_is(thing, C)) --> w(what), be, w(standing), condition(C).
 body(what_is(thing, rel(close, NP))) --> w(what), be, np(NP), near_word.
+body(what_is(thing, rel(centre, NP))) --> w(what), be, np(NP), facing_verb.
+body(what_is(thing, rel(centre, NP))) --> w(what), w(does), np(NP), face_verb.
+body(relative(NP, Other)) --> w(where), be, np(NP), relative_to, np(Other).
+body(count_is(Cmp, N, Kind, C)) --> be, w(there), count(Cmp, N), kind(Kind), opt_condition(C).
+body(still_there(NP, Span)) --> be, np(NP), w(still), still_place, span(Span).
+body(was_facing(NP, Span)) --> which_way, w(was), np(NP), facing_verb, before_word, span(Span).
+body(was_facing(NP, Span)) --> w(how), w(was), np(NP), facing_verb, before_word, span(Span).
+body(was_facing(NP, Span)) --> w(where), w(was), np(NP), facing_verb, before_word, span(Span).
+body(how_many_changed(Change, Span)) --> w(how), w(many), kind(thing), change_phrase(Change), span(Span).
+
+relative_to --> w(relative), w(to).
+relative_to --> w(compared), to_with.
+relative_to --> w(in), w(relation), w(to).
+relative_to --> w(with), w(respect), w(to).
+still_place --> w(there).
+still_place --> w(here).
+still_place --> w(in), room_det, room.
+still_place --> w(around).
+
+% count(?Comparison, ?N)//: "two", "more than one", "at least two".
+count(exactly, N) --> number(N).
+count(more, N) --> w(more), w(than), number(N).
+count(at_least, N) --> w(at), w(least), number(N).
+count(more, 1) --> w(several).
+count(more, 1) --> w(many).
+number(N) --> { nth1(N, [one, two, three, four, five, six, seven, eight, nine, ten], W) }, w(W).
 body(exists(thing, C)) --> be, anything_word, condition(C).
 body(stayed(NP, Span)) --> be, np(NP), opt_still, w(where), it_was, span(Span).
 body(stayed(NP, Span)) --> be, np(NP), opt_still, w(in), w(the), w(same), w(place), span(Span).
@@ -406,10 +436,19 @@ opt_now --> [].
 opt_now --> w(now).
 to_with --> w(to).
 to_with --> w(with).
-body(did_change(moved, NP, Span)) --> w(where), w(did), np(NP), w(go), span(Span).
-body(did_change(moved, NP, Span)) --> w(where), w(has), np(NP), w(gone), span(Span).
+body(moved_to(NP, Span)) --> w(where), w(did), np(NP), w(go), opt_to, span(Span).
+body(moved_to(NP, Span)) --> w(where), w(did), np(NP), w(move), opt_to, span(Span).
+body(moved_to(NP, Span)) --> w(where), perfect, np(NP), moved_word, opt_to, span(Span).
+body(moved_to(NP, Span)) --> w(where), w(has), np(NP), w(been), moved_word, opt_to, span(Span).
+body(moved_to(NP, Span)) --> w(where), w(did), someone, w(put), np(NP), span(Span).
+body(moved_to(NP, Span)) --> w(where), w(did), someone, w(move), np(NP), opt_to, span(Span).
+opt_to --> [].
+opt_to --> w(to).
+body(moved_to(NP, Span)) --> w(where), w(has), np(NP), w(gone), span(Span).
 body(tidy(Which, Span)) --> how_do_i, tidy_phrase(Which), span(Span).
 body(tidy(all, Span)) --> w(what), w(should), w(i), w(move), span(Span).
+body(tidy(Which, Span)) --> tidy_phrase(Which), span(Span).
+body(tidy(Which, Span)) --> w(tell), w(me), w(how), w(to), tidy_phrase(Which), span(Span).
 body(tidy(all, Span)) --> w(what), w(should), w(i), w(do), span(Span).
 body(tidy(all, Span)) --> w(what), w(needs), w(to), w(be), w(moved), w(back), span(Span).
 body(tidy(all, Span)) --> w(what), w(needs), w(to), w(be), w(done), span(Span).
@@ -533,6 +572,9 @@ did_object(turned, NP) --> w(did), np(NP), w(turn).
 did_object(turned, NP) --> w(has), np(NP), w(been), turned_word.
 did_object(turned, NP) --> w(was), np(NP), turned_word.
 did_object(turned, NP) --> w(did), someone, w(turn), np(NP).
+did_object(turned, NP) --> w(did), np(NP), w(rotate).
+did_object(turned, NP) --> w(has), np(NP), w(rotated).
+did_object(turned, NP) --> w(did), someone, w(rotate), np(NP).
 did_object(changed, NP) --> w(has), np(NP), w(changed).
 did_object(changed, NP) --> w(did), np(NP), w(change).
 did_object(changed, NP) --> w(has), w(anything), w(happened), w(to), np(NP).
@@ -805,7 +847,12 @@ noun(np(Words), S0, S) :-
     ->  ( var(Words) -> generated_noun(Words) ; true ),
         append(Words, S, S0)
     ;   content_words(Words, S0, S)
+    ;   lexicon_noun(Words), append(Words, S, S0)    % "trash can": a noun with a grammar word
     ).
+
+lexicon_noun(Words) :-
+    (   noun_synonym(Words, _) ; category_name(_, Words) ; category_plural(_, Words) ),
+    member(W, Words), function_word(W), !.
 
 generated_noun(Words) :-
     (   category_noun(_, Words) ; category_plural(_, Words) ; Words = [bin] ; Words = [lamp] ).
@@ -837,7 +884,7 @@ function_word(W) :-
                   seen, when, why, who, it, way, direction, closest, nearest, farthest, furthest,
                   biggest, largest, smallest, tiniest, leftmost, rightmost, most, one, room, with,
                   foreground, background, centre, center, middle, go, gone, use, used, missing,
-                  new, away, far, than, or, not, yes, apart, compared, first, its, your, each, everything, list, name, yesterday, morning, am, pm, no, then, currently, moment, all, side]).
+                  new, away, far, than, or, not, yes, two, three, four, five, several, relative, apart, compared, first, its, your, each, everything, list, name, yesterday, morning, am, pm, no, then, currently, moment, all, side]).
 
 :- dynamic grammar_word/1.
 

@@ -124,6 +124,10 @@ needs_history(history(_, _)).
 needs_history(last_seen(_, _)).
 needs_history(stayed(_, _)).
 needs_history(same(_)).
+needs_history(moved_to(_, _)).
+needs_history(still_there(_, _)).
+needs_history(was_facing(_, _)).
+needs_history(how_many_changed(_, _)).
 
 stored_time([Id0, _, Time], Id-Time) :-
     number(Time),
@@ -250,6 +254,11 @@ similarity(Asked, Candidate, Score) :-
 %   or a parent kind -- that Words name in one of Scenes; fails when they name nothing there.
 %   Categories and kinds come before object ids, which differ from scene to scene.
 resolve_kind(Scenes, Words, Kind) :-
+    (   resolve_kind_(Scenes, Words, Kind0) -> Kind = Kind0
+    ;   noun_synonym(Words, Noun), Noun \== Words, resolve_kind_(Scenes, Noun, Kind0) -> Kind = Kind0
+    ).
+
+resolve_kind_(Scenes, Words, Kind) :-
     scenes_categories(Scenes, Categories),
     noun_forms(Words, Forms),
     (   member(Ws, Forms), member(C, Categories), category_name_words(C, Ws)
@@ -618,6 +627,72 @@ far_sentences(Scene, [observer_range(X, R)|Fs]) -->
     the_name(Scene, X), [is, about, RA, m, from, you, '('], distance_phrase(D), [')', '.'],
     far_sentences(Scene, Fs).
 
+answer(relative(NP, Other), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, NP, _) -> missing(NP, Tokens), Facts = []
+    ;   \+ kind_objects(Scene, Other, _) -> missing(Other, Tokens), Facts = []
+    ;   kind_objects(Scene, NP, [X|_]), kind_objects(Scene, Other, Ys),
+        exclude(==(X), Ys, [Y|_]),
+        (   relation_fact(Scene, Y, X, Label, F)
+        ->  Facts = [F],
+            phrase(( the_name(Scene, X), [is], relation_words(Label), the_name(Scene, Y), ['.'] ), Tokens)
+        ;   far_relation(Scene, Y, X, Label)
+        ->  Facts = [],
+            phrase(( the_name(Scene, X), [is], relation_words(Label), the_name(Scene, Y),
+                     ['(', though, not, close, to, it, ')', '.'] ), Tokens)
+        )
+    ).
+answer(count_is(Cmp, N, Kind, Condition), Scene, ScenePairs, Tokens, Facts) :-
+    answer(how_many(Kind, Condition), Scene, ScenePairs, Tokens0, Facts),
+    (   kind_objects(Scene, Kind, Candidates), \+ condition_missing(Scene, Condition, _)
+    ->  condition_refs(Scene, Condition, Refs),
+        matching(Scene, Candidates, Condition, Refs, Xs, _), length(Xs, Count)
+    ;   Count = 0
+    ),
+    (   count_holds(Cmp, Count, N) -> Yes = yes ; Yes = no ),
+    Tokens = [Yes, ','|Tokens0].
+answer(still_there(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    (   kind_objects(After, NP, [B|_])
+    ->  findall(F, where_fact(After, B, F), Facts0), include(observer_fact, Facts0, Facts),
+        phrase(( [yes, ','], the_name(After, B), [is, still, here, ':', it, is], where_short(After, B), ['.'] ), Tokens)
+    ;   kind_objects(Before, NP, [A|_])
+    ->  Facts = [disappeared(A)],
+        phrase(( [no, ','], the_name(Before, A), [is, gone, '(', it, was], where_short(Before, A), [')', '.'] ), Tokens)
+    ;   missing(NP, T0), no_prefix(T0, Tokens), Facts = []
+    ).
+answer(was_facing(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    Before = scene(IdA, _, _),
+    (   kind_objects(Before, NP, [A|_])
+    ->  is_oriented(Before, Oriented, A, Sector), Facts = [is_oriented(Oriented, A, Sector)],
+        scene_correspondence(Before, After, Pairs),
+        (   memberchk(A-B, Pairs), is_oriented(After, _, B, Now) -> true ; Now = gone ),
+        phrase(( the_name(Before, A), facing_then(Sector), [in, scene, IdA], now_facing(Now), ['.'] ), Tokens)
+    ;   arg(1, NP, Words), singular_words(Words, Noun), Facts = [],
+        append([[there, was, no], Noun, [in, scene, IdA, '.']], Tokens)
+    ).
+answer(how_many_changed(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
+    span_scenes(Span, Scene, ScenePairs, Before, After),
+    scene_changes(Before, After, Changes0),
+    include(change_kind(Change), Changes0, Facts),
+    length(Facts, N),
+    (   N =:= 0
+    ->  phrase(nothing_changed(Change), Tokens)
+    ;   maplist(change_seen_as(Change), Facts, Seen),
+        ( N =:= 1 -> Objects = [object] ; Objects = [objects] ),
+        phrase(( number_words(N), Objects, [':'], change_sentences(Before, After, Seen) ), Tokens)
+    ).
+
+observer_fact(location_wrt_observer(_, _)).
+observer_fact(distance_wrt_observer(_, _)).
+
+count_holds(exactly, Count, N) :- Count =:= N.
+count_holds(more, Count, N) :- Count > N.
+count_holds(at_least, Count, N) :- Count >= N.
+
+now_facing(gone) --> !, [';', it, is, gone, now].
+now_facing(S) --> [';', it, now], facing_now(S).
+
 % -- how many -----------------------------------------------------------------------------
 answer(how_many(Kind, Condition), Scene, _, Tokens, Facts) :-
     (   condition_missing(Scene, Condition, Tokens) -> Facts = []
@@ -686,6 +761,12 @@ answer(stayed(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
     answer(did_change(moved, NP, Span), Scene, ScenePairs, Tokens0, Facts),
     (   Tokens0 = [yes, ','|Rest] -> Tokens = [no, ','|Rest]
     ;   Tokens0 = [no, ','|Rest] -> Tokens = [yes, ','|Rest]
+    ;   Tokens = Tokens0
+    ).
+answer(moved_to(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
+    answer(did_change(moved, NP, Span), Scene, ScenePairs, Tokens0, Facts),
+    (   Tokens0 = [yes, ','|Tokens] -> true
+    ;   Tokens0 = [no, ','|Tokens] -> true
     ;   Tokens = Tokens0
     ).
 answer(same(Span), Scene, ScenePairs, Tokens, Facts) :-

@@ -1,7 +1,8 @@
 :- module(qsn3d_words,
           [ text_tokens/2,              % +Text, -Tokens
             text_words/2,               % +Text, -Words
-            words_text/2                % +Words, -String
+            words_text/2,               % +Words, -String
+            noun_synonym/2              % ?Words, ?Noun
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
@@ -139,3 +140,32 @@ join_rest(Prev, [T|Ts]) -->
     ),
     atom_codes_dcg(T), join_rest(T, Ts).
 atom_codes_dcg(T, Codes, Tail) :- atom_codes(T, Cs), append(Cs, Tail, Codes).
+
+%!  noun_synonym(?Words, ?Noun) is nondet.
+%
+%   Words are what people also call the thing that the category model's noun Noun names ("trash
+%   can" for "rubbish bin"): read when a question names an object, never generated.  The nouns
+%   themselves are the category table's (qsn3d_categories).
+
+noun_synonym([trash, can], [rubbish, bin]).
+noun_synonym([trash, bin], [rubbish, bin]).
+noun_synonym([trash], [rubbish, bin]).
+noun_synonym([waste, bin], [rubbish, bin]).
+noun_synonym([wastebasket], [rubbish, bin]).
+noun_synonym([waste, basket], [rubbish, bin]).
+noun_synonym([wastepaper, basket], [rubbish, bin]).
+noun_synonym([dustbin], [rubbish, bin]).
+noun_synonym([garbage, can], [rubbish, bin]).
+noun_synonym([garbage, bin], [rubbish, bin]).
+noun_synonym([litter, bin], [rubbish, bin]).
+noun_synonym([desk, chair], [office, chair]).
+noun_synonym([swivel, chair], [office, chair]).
+noun_synonym([computer, chair], [office, chair]).
+noun_synonym([easy, chair], [armchair]).
+noun_synonym([armchairs], [armchairs]).
+noun_synonym([seat], [chair]).
+noun_synonym([seats], [chairs]).
+noun_synonym([desk], [table]).
+noun_synonym([desks], [tables]).
+noun_synonym([stools], [stools]).
+noun_synonym([footstool], [stool]).

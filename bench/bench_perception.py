@@ -1,40 +1,109 @@
 """Benchmark: a 640x480 synthetic Kinect frame (depth and colour) with four objects and two walls, from the
-PCD file to both narratives. Prints per-stage medians, the total (target < 150 ms median) and peak memory (< 1 GB)."""
+PCD file to both narratives. Prints per-stage medians, the total (target < 150 ms median), the live loop's
+frames per second (``qsn3d bench --frames``), the start-up of whole ``qsn3d`` processes (describe of the frame,
+facts and narrate of a scene JSON: wall time, median of 5) and peak memory (< 1 GB).
+
+With ``--baseline DIR`` (a directory holding ``qsn3d/{kb,perception,server}`` of an older commit, e.g. links
+into a ``git worktree``), every figure is measured for the older code too, interleaved run by run in the same
+process tree, so that both columns see the same machine:
+
+    git worktree add /tmp/base <commit>; ln -s $PWD/.local /tmp/base/.local
+    mkdir -p /tmp/basepath/qsn3d; for d in kb perception server; do ln -s /tmp/base/$d /tmp/basepath/qsn3d/$d; done
+    .venv/bin/python bench/bench_perception.py --baseline /tmp/basepath
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 import resource
+import statistics
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-from qsn3d.perception import synth  # noqa: E402
-from qsn3d.perception.cloud_io import write_pcd  # noqa: E402
-from qsn3d.server.perception_cli import bench_describe  # noqa: E402
-
 LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"  # four objects, back and left walls
+SCENE = ROOT / "scenes" / "living-room.json"
 
 
-def main(repeat: int = 7) -> int:
+def _environment(baseline: str | None) -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    if baseline:
+        env["PYTHONPATH"] = baseline
+    return env
+
+
+def _qsn3d(args: list[str], baseline: str | None) -> tuple[float, str]:
+    """Wall seconds of a whole ``qsn3d ARGS`` process, and its stdout."""
+    start = time.perf_counter()
+    completed = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", *args], capture_output=True, text=True,
+                               env=_environment(baseline), cwd=ROOT, check=True)
+    return time.perf_counter() - start, completed.stdout
+
+
+def _median_round(runs: list[dict[str, object]]) -> dict[str, object]:
+    """Per stage and for the total, the median over rounds of each round's median."""
+    stages = dict.fromkeys(stage for run in runs for stage in run["stages_ms"])  # type: ignore[union-attr]
+    return {"points": runs[0]["points"],
+            "stages_ms": {stage: statistics.median(run["stages_ms"].get(stage, 0.0)  # type: ignore[union-attr]
+                                                   for run in runs) for stage in stages},
+            "total_ms": {"median": statistics.median(run["total_ms"]["median"] for run in runs)}}  # type: ignore[index]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=7, help="runs of the frame (default 7)")
+    parser.add_argument("--baseline", metavar="DIR", help="also measure the code under DIR/qsn3d (PYTHONPATH)")
+    args = parser.parse_args()
+    versions = {"this": None} | ({"baseline": args.baseline} if args.baseline else {})
     with tempfile.TemporaryDirectory() as directory:
         frame = Path(directory) / "frame.pcd"
-        rendered = synth.render_scene(json.loads(LAYOUT.read_text()), 0)
-        write_pcd(frame, rendered.points, width=synth.WIDTH, height=synth.HEIGHT, colours=rendered.colours)
-        result = bench_describe(str(frame), repeat=repeat)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"bench_perception: {result['points']} points, {repeat} runs, file to narratives A and B")
-    for stage, value in result["stages_ms"].items():
-        print(f"  {stage:<12} {value:8.1f} ms")
-    total = result["total_ms"]
-    print(f"  total        {total['median']:8.1f} ms median (min {total['min']:.1f}, max {total['max']:.1f}); "
-          f"target < 150 ms: {'met' if total['median'] < 150 else 'NOT met'}")
-    print(f"  peak memory  {peak_mb:8.0f} MB (ru_maxrss); limit 1024 MB: {'met' if peak_mb < 1024 else 'NOT met'}")
+        _qsn3d(["synth", str(LAYOUT), "-o", str(frame)], None)
+        rounds: dict[str, list[dict[str, object]]] = {name: [] for name in versions}
+        for _ in range(3):  # interleaved rounds: each version sees the same load
+            for name, path in versions.items():
+                rounds[name].append(json.loads(_qsn3d(["bench", str(frame), "--repeat", str(args.repeat), "--json"],
+                                                      path)[1]))
+        frames = {name: _median_round(runs) for name, runs in rounds.items()}
+        loops = {name: json.loads(_qsn3d(["bench", "--frames", str(frame), "--repeat", "20", "--json"], None)[1])
+                 for name in ("this",)}  # --frames is new: no baseline
+        startup: dict[str, dict[str, list[float]]] = {name: {} for name in versions}
+        commands = {"describe": ["describe", str(frame)], "facts": ["facts", str(SCENE)],
+                    "narrate": ["narrate", str(SCENE)]}
+        for path in versions.values():  # once each first: compiled bytecode, the disk cache
+            for command in commands.values():
+                _qsn3d(command, path)
+        for _ in range(5):
+            for label, command in commands.items():
+                for name, path in versions.items():  # interleaved: both see the same load
+                    startup[name].setdefault(label, []).append(_qsn3d(command, path)[0])
+    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    names = list(versions)
+    print(f"bench_perception: a 640x480 frame, {frames['this']['points']} points, 3 rounds of {args.repeat} runs, "
+          f"file to narratives A and B; load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"  {'stage (median ms)':<22}" + "".join(f"{name:>12}" for name in names))
+    stages = dict.fromkeys(stage for name in names for stage in frames[name]["stages_ms"])
+    for stage in stages:
+        print(f"  {stage:<22}" + "".join(f"{frames[name]['stages_ms'].get(stage, float('nan')):12.1f}"
+                                         for name in names))
+    print(f"  {'total':<22}" + "".join(f"{frames[name]['total_ms']['median']:12.1f}" for name in names)
+          + f"   (target < 150 ms: {'met' if frames['this']['total_ms']['median'] < 150 else 'NOT met'})")
+    loop = loops["this"]
+    print(f"  live loop (bench --frames, 20 frames): {loop['frames_per_second']:.1f} frames per second, "
+          f"{loop['frame_ms']['median']:.1f} ms a frame (median)")
+    print(f"  {'start-up (median s)':<22}" + "".join(f"{name:>12}" for name in names))
+    for label in commands:
+        print(f"  {'qsn3d ' + label:<22}" + "".join(f"{statistics.median(startup[name][label]):12.2f}"
+                                                   for name in names))
+    print(f"  peak memory  {peak_mb:8.0f} MB (ru_maxrss of a child); limit 1024 MB: "
+          f"{'met' if peak_mb < 1024 else 'NOT met'}")
     return 0 if peak_mb < 1024 else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main(int(sys.argv[1]) if len(sys.argv) > 1 else 7))
+    sys.exit(main())

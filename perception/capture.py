@@ -244,6 +244,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     front; :mod:`server.capture` passes the knowledge base's) gets no facing when the option
     ``orientation_by_category`` is on."""
     from qsn3d.perception.pipeline import SegmentSettings, perceived_object, segment
+    from threadpoolctl import threadpool_limits
 
     options = {**DEFAULT_OPTIONS, **(options or {})}
     timings: dict[str, float] = {}
@@ -254,7 +255,10 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
-    with timed(timings, "classify"):
+    # The SVM's kernel is a small product ((clusters, 374) by (374, support vectors)): BLAS threads only
+    # contend for the cores, as in the segmentation (5 clusters by 1207 support vectors on the busy 2-core
+    # machine: 8 ms with OpenBLAS's 2 threads, 1.5-2.6 ms with one).
+    with timed(timings, "classify"), threadpool_limits(limits=1, user_api="blas"):
         vectors: list[np.ndarray | None] = []
         for cluster in segmentation.clusters:
             try:

@@ -21,7 +21,8 @@ Two readings of text differ only in which characters make words:
     `front-right`), every other character that is not white space is a mark of its own;
   - a *question* (text_words/2) is read forgivingly: only white space and the punctuation
     `? ! . , ; : "` separate words (so that `object_3` stays one word), the marks are
-    dropped, and "what's" is "what is".
+    dropped, and contractions are spelt out ("what's" is "what is", "where'd" "where did";
+    "isn't" is "is": a negative question asks what the positive one does).
 
 words_text/2 writes tokens as text: words separated by spaces, punctuation attached to the
 word before it and "(" to the word after it, the first word of each sentence capitalised.
@@ -45,7 +46,8 @@ offset_token(mark(Mark, Offset), token(Mark, Offset)).
 %!  text_words(+Text, -Words) is det.
 %
 %   Words are the lower-case words of Text read as a question: white space and
-%   `? ! . , ; : "` separate words, and a word ending in "'s" is the word and `is`.
+%   `? ! . , ; : "` separate words, and contractions are spelt out: a word ending in "'s" is
+%   the word and `is` ("'re" are, "'ve" have, "'d" did), "isn't" is `is`.
 
 text_words(Text, Words) :-
     text_to_string(Text, String),
@@ -58,11 +60,37 @@ question_word(word(Word, _), Words, Tail) :-
 question_word(mark(_, _), Words, Words).
 
 expand_is(Word, Words, Tail) :-
-    (   sub_atom(Word, B, _, 0, '\'s'), B > 0
+    (   contraction(Word, Full)
+    ->  append(Full, Tail, Words)
+    ;   sub_atom(Word, B, _, 0, Ending), B > 0, clitic(Ending, Full)
     ->  sub_atom(Word, 0, B, _, Stem),
-        Words = [Stem, is|Tail]
+        ( Full == '' -> Words = [Stem|Tail] ; Words = [Stem, Full|Tail] )
     ;   Words = [Word|Tail]
     ).
+
+%   A question's contractions.  A negative question asks what the positive one does ("isn't
+%   the stool on the left?" is answered as "is the stool on the left?"), so "n't" is dropped.
+clitic('\'s', is).
+clitic('\'re', are).
+clitic('\'ve', have).
+clitic('\'d', did).
+clitic('\'ll', will).
+clitic('\'m', am).
+clitic('n\'t', '').
+
+contraction('can\'t', [can]).
+contraction('won\'t', [will]).
+contraction('don\'t', [do]).
+contraction('doesn\'t', [does]).
+contraction('didn\'t', [did]).
+contraction('isn\'t', [is]).
+contraction('aren\'t', [are]).
+contraction('wasn\'t', [was]).
+contraction('weren\'t', [were]).
+contraction('hasn\'t', [has]).
+contraction('haven\'t', [have]).
+contraction('o\'clock', ['o\'clock']).
+contraction('i\'m', [i, am]).
 
 %   scan(+Codes, +Reading, +Offset, -Tokens): the words and marks of Codes, as
 %   word(Atom, Offset) (lower case) and mark(Atom, Offset).

@@ -26,6 +26,7 @@ one of
     exists(Kind, Condition)         is there a lamp / are there chairs on the right
     is(NP, Condition)               is the bin behind the sofa / is the stool on the left
     is_facing(NP, Direction)        is the armchair facing me
+    faces_object(NP, NP)            is the armchair facing the stool
     which_of(NP, Condition, Condition)  is the stool on the left or on the right
     how_many(Kind, Condition)       how many chairs are there on the left
     describe                        describe the scene / what do you see
@@ -378,6 +379,10 @@ body(exists(Kind, C)) --> do_you, see_verb, any_kind(Kind), opt_condition(C).
 body(exists(Kind, C)) --> w(do), w(we), w(have), any_kind(Kind), opt_condition(C).
 body(is_facing(NP, D)) --> be, np(NP), facing_verb, direction(D).
 body(is_facing(NP, D)) --> w(does), np(NP), face_verb, direction(D).
+body(faces_object(NP, Other)) --> be, np(NP), facing_verb, towards_opt, np(Other).
+body(faces_object(NP, Other)) --> w(does), np(NP), face_verb, towards_opt, np(Other).
+towards_opt --> [].
+towards_opt --> towards.
 body(which_of(NP, C1, C2)) --> be, np(NP), condition(C1), w(or), condition(C2).
 body(is(NP, C)) --> be, np(NP), opt_still, condition(C).
 

@@ -693,6 +693,22 @@ count_holds(at_least, Count, N) :- Count >= N.
 now_facing(gone) --> !, [';', it, is, gone, now].
 now_facing(S) --> [';', it, now], facing_now(S).
 
+answer(faces_object(NP, Other), Scene, _, Tokens, Facts) :-
+    (   \+ kind_objects(Scene, NP, _) -> missing(NP, T0), no_prefix(T0, Tokens), Facts = []
+    ;   \+ kind_objects(Scene, Other, _) -> missing(Other, T0), no_prefix(T0, Tokens), Facts = []
+    ;   kind_objects(Scene, NP, [X|_]), kind_objects(Scene, Other, Ys), exclude(==(X), Ys, [Y|_]),
+        (   \+ is_oriented(Scene, yes, X, _)
+        ->  Facts = [is_oriented(no, X, none)],
+            phrase(( [no, ','], the_name(Scene, X), [has, no, front, '.'] ), Tokens)
+        ;   (   location_wrt_close_object(Scene, X, Y, centre) -> Facts = [location_wrt_close_object(X, Y, centre)]
+            ;   far_relation(Scene, X, Y, centre) -> Facts = []
+            )
+        ->  phrase(( [yes, ','], the_name(Scene, X), [faces], the_name(Scene, Y), ['.'] ), Tokens)
+        ;   is_oriented(Scene, yes, X, Sector), Facts = [is_oriented(yes, X, Sector)],
+            phrase(( [no, ','], the_name(Scene, X), [faces], sector_words(Sector), ['.'] ), Tokens)
+        )
+    ).
+
 % -- how many -----------------------------------------------------------------------------
 answer(how_many(Kind, Condition), Scene, _, Tokens, Facts) :-
     (   condition_missing(Scene, Condition, Tokens) -> Facts = []

@@ -8,8 +8,10 @@ limits.  Nothing here formats user text into a goal.
 
 from __future__ import annotations
 
+import contextvars
 import json
 import threading
+import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -39,8 +41,53 @@ class QueryError(ValueError):
         self.kind = kind
 
 
+class FairSlots:
+    """At most ``size`` goals at once, shared fairly between clients: while ``n`` clients have goals
+    running or waiting, a client may start one only while it runs fewer than ``ceil(size / n)``, so
+    one client's slow goals cannot keep the others waiting for more than one goal's time limit."""
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self._running: dict[str, int] = {}    # client -> goals running
+        self._waiting: dict[str, int] = {}    # client -> goals waiting for a slot
+        self._changed = threading.Condition()
+
+    def _may_start(self, client: str) -> bool:
+        if sum(self._running.values()) >= self.size:
+            return False
+        clients = len(set(self._running) | set(self._waiting) | {client})
+        return self._running.get(client, 0) < -(-self.size // clients)
+
+    def acquire(self, client: str, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            self._waiting[client] = self._waiting.get(client, 0) + 1
+            try:
+                while not self._may_start(client):
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        return False
+                    self._changed.wait(left)
+                self._running[client] = self._running.get(client, 0) + 1
+                return True
+            finally:
+                self._waiting[client] -= 1
+                if not self._waiting[client]:
+                    del self._waiting[client]
+                self._changed.notify_all()   # fewer clients waiting: another's share may have grown
+
+    def release(self, client: str) -> None:
+        with self._changed:
+            self._running[client] -= 1
+            if not self._running[client]:
+                del self._running[client]
+            self._changed.notify_all()
+
+
 # A few goals at a time: each may use its whole time limit, and the service must stay responsive.
-_slots = threading.BoundedSemaphore(4)
+_slots = FairSlots(4)
+# Whom the goals of this context are for (the service sets it per request: a token or an address).
+client: contextvars.ContextVar[str] = contextvars.ContextVar("qsn3d_query_client", default="")
 
 
 
@@ -53,14 +100,15 @@ def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = Non
     if len(goal) > limits.text:
         raise QueryError("too_large", f"the goal text is longer than {limits.text} characters")
     checked = validate_scene(scene)
-    if not _slots.acquire(timeout=limits.time * 2 + 1):
+    caller = client.get()
+    if not _slots.acquire(caller, timeout=limits.time * 2 + 1):
         raise QueryError("busy", "too many goals are running; try again")
     try:
         answer = prolog.query_once(
             "qsn3d_sandbox:sandbox_query(Text, Scene, Limits, Status, Answers, Truncated, Message)",
             Text=goal, Scene=checked, Limits={k: v for k, v in asdict(limits).items() if k != "json_chars"})
     finally:
-        _slots.release()
+        _slots.release(caller)
     if answer is None:  # sandbox_query/7 is det; failing would be a bug of ours
         raise QueryError("error", "the sandbox could not run the goal")
     if answer["Status"] != "ok":

@@ -1,10 +1,16 @@
-"""ASGI middleware of the service: a request body over a limit is answered 413 before any route runs."""
+"""ASGI middleware of the service: who may call and how often (:class:`Gate`), and a request body over
+a limit answered 413 before any route runs (:class:`BodyLimit`)."""
 
 from __future__ import annotations
 
 import json
 from collections.abc import Callable
 from typing import Any
+
+from qsn3d.kb import query
+from qsn3d.server import auth
+from qsn3d.server.auth import TokenTable
+from qsn3d.server.limits import RateLimiter, retry_after
 
 
 class BodyLimit:
@@ -60,3 +66,63 @@ class BodyLimit:
                     "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(payload)).encode()),
                                 (b"connection", b"close")]})
         await send({"type": "http.response.body", "body": payload})
+
+
+class Gate:
+    """ASGI middleware in front of every route: who the caller is (:mod:`qsn3d.server.auth`), how
+    often it may call (:mod:`qsn3d.server.limits`), and whose sandboxed goals the request runs
+    (:data:`qsn3d.kb.query.client`, which shares the sandbox's slots fairly between clients).
+
+    Without ``tokens`` every request may do everything and the client is its address; without
+    ``limiter`` there is no rate limit.  ``GET /health`` and the web page are open to all and not
+    counted.  Answers: 401 (no or an unknown token), 403 (a read token on a write route), 429 (over
+    the rate, with ``Retry-After``); each JSON ``{"detail"}`` that never repeats the token."""
+
+    def __init__(self, app: Any, tokens: TokenTable | None = None, limiter: RateLimiter | None = None) -> None:
+        self.app = app
+        self.tokens = tokens
+        self.limiter = limiter
+
+    async def __call__(self, scope: dict[str, Any], receive: Callable[..., Any], send: Callable[..., Any]) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        method, path = scope["method"], scope["path"]
+        if auth.is_public(method, path):
+            await self.app(scope, receive, send)
+            return
+        address = (scope.get("client") or ("unknown", 0))[0]
+        if self.tokens is None:
+            caller = auth.Caller("write", f"address:{address}")
+        else:
+            header = next((value for name, value in scope.get("headers", []) if name == b"authorization"), None)
+            caller = self.tokens.caller(header.decode("latin-1") if header is not None else None, address)
+        if self.limiter is not None:
+            wait = self.limiter.check(caller.key)
+            if wait:
+                await _answer(send, 429, f"more than {self.limiter.rate:g} requests a second from this client",
+                              [(b"retry-after", retry_after(wait).encode())])
+                return
+        if caller.role is None:
+            await _answer(send, 401, "this service needs a token: send 'Authorization: Bearer <token>'"
+                          if not any(name == b"authorization" for name, _ in scope.get("headers", []))
+                          else "the token is not one this service knows",
+                          [(b"www-authenticate", b'Bearer realm="qsn3d"')])
+            return
+        if caller.role == "read" and auth.needs_write(method, path):
+            await _answer(send, 403, f"a read token may not {method} {path[:80]}; it needs a write token",
+                          [(b"www-authenticate", b'Bearer realm="qsn3d", error="insufficient_scope"')])
+            return
+        reset = query.client.set(caller.key)
+        try:
+            await self.app(scope, receive, send)
+        finally:
+            query.client.reset(reset)
+
+
+async def _answer(send: Callable[..., Any], status: int, detail: str, headers: list[tuple[bytes, bytes]]) -> None:
+    payload = json.dumps({"detail": detail}).encode()
+    await send({"type": "http.response.start", "status": status,
+                "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(payload)).encode()),
+                            *headers]})
+    await send({"type": "http.response.body", "body": payload})

@@ -58,18 +58,21 @@ def free_port() -> int:
 
 
 class Server:
-    """`qsn3d serve` on a free loopback port over the store in ``data``."""
+    """`qsn3d serve` on a free loopback port over the store in ``data`` (``host``: another loopback
+    address, e.g. 127.0.0.2, which `serve` treats as any address but which stays on this machine)."""
 
-    def __init__(self, data: Path, *args: str) -> None:
+    def __init__(self, data: Path, *args: str, host: str = "127.0.0.1", env: dict[str, str] | None = None) -> None:
+        assert host.startswith("127."), "servers in tests listen on loopback only"
         self.data = data
+        self.host = host
         self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
+        self.url = f"http://{host}:{self.port}"
         self.log = data.parent / f"server-{self.port}.log"
         with open(self.log, "w") as log:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "qsn3d.server.cli", "serve", "--port", str(self.port), "--data", str(data),
-                 *args],
-                cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+                [sys.executable, "-m", "qsn3d.server.cli", "serve", "--host", host, "--port", str(self.port),
+                 "--data", str(data), *args],
+                cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env={**os.environ, **(env or {})})
         deadline = time.monotonic() + 60
         while True:
             try:

@@ -27,10 +27,58 @@ function detailText(detail) {
   return JSON.stringify(detail);
 }
 
+// --- the token, when the service wants one (qsn3d serve --token-file) --------------------------
+
+const TOKEN_KEY = "qsn3d-token";   // sessionStorage: forgotten when the tab is closed
+let tokenAsked = null;             // the pending prompt, shared by requests that got 401 together
+
+function token() {
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+// Asks for a token in the page's dialog; resolves with it once the user gives one.
+function askForToken(reason) {
+  if (!tokenAsked) {
+    tokenAsked = new Promise((resolve) => {
+      const dialog = $("token-dialog");
+      $("token-reason").textContent = reason;
+      $("token-input").value = "";
+      const done = (event) => {
+        event.preventDefault();
+        const given = $("token-input").value.trim();
+        if (!given) return;
+        $("token-form").removeEventListener("submit", done);
+        sessionStorage.setItem(TOKEN_KEY, given);
+        dialog.close();
+        tokenAsked = null;
+        resolve(given);
+      };
+      $("token-form").addEventListener("submit", done);
+      dialog.showModal();
+      $("token-input").focus();
+    });
+  }
+  return tokenAsked;
+}
+
+// fetch() with the token, asking for one (again) while the service answers 401.
+async function authorizedFetch(path, options = {}) {
+  for (;;) {
+    const headers = new Headers(options.headers || {});
+    if (token()) headers.set("authorization", `Bearer ${token()}`);
+    const response = await fetch(path, { ...options, headers });
+    if (response.status !== 401) return response;
+    let reason = "This service needs a token.";
+    try { reason = (await response.json()).detail || reason; } catch { /* not JSON */ }
+    if (token()) sessionStorage.removeItem(TOKEN_KEY);
+    await askForToken(reason);
+  }
+}
+
 async function api(path, options = {}) {
   let response;
   try {
-    response = await fetch(path, options);
+    response = await authorizedFetch(path, options);
   } catch (error) {
     throw new ApiError(`the service did not answer (${error.message})`);
   }
@@ -72,7 +120,29 @@ function showPicture(img, id, view) {
     }
   };
   img.onload = () => { img.alt = `${view} view of ${id}`; };
-  img.src = pictureUrl(id, view);
+  if (!token()) {
+    img.src = pictureUrl(id, view);
+    return;
+  }
+  // An <img> cannot send the token: the picture is fetched with it and shown from a blob.
+  authorizedFetch(pictureUrl(id, view)).then(async (response) => {
+    if (!response.ok) throw new Error(String(response.status));
+    if (img.src.startsWith("blob:")) URL.revokeObjectURL(img.src);
+    img.src = URL.createObjectURL(await response.blob());
+  }).catch(() => img.onerror());
+}
+
+// A PNG or SVG link: with a token, the file is fetched with it and opened from a blob.
+async function openPicture(event) {
+  if (!token()) return;
+  event.preventDefault();
+  try {
+    const response = await authorizedFetch(event.currentTarget.href);
+    if (!response.ok) throw new ApiError(`${response.status}: the picture could not be drawn`);
+    window.open(URL.createObjectURL(await response.blob()), "_blank");
+  } catch (error) {
+    showError(error);
+  }
 }
 
 // --- the list of stored scenes -----------------------------------------------------------------
@@ -423,6 +493,9 @@ async function start() {
   }
   $("diff-form").addEventListener("submit", compare);
   $("delete-button").addEventListener("click", deleteScene);
+  for (const view of ["top", "camera"]) {
+    for (const format of ["png", "svg"]) $(`picture-${view}-${format}`).addEventListener("click", openPicture);
+  }
   window.addEventListener("hashchange", route);
   try {
     await loadScenes();

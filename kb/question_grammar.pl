@@ -38,6 +38,7 @@ one of
     tidy(Which, Span)               how do I put the room back / how do I put the stool back
     history(NP, Condition)          in which scenes was the stool behind the armchair
     last_seen(NP, Condition)        when was the stool last on the left
+    when_changed(Change, NP)        when did the stool move
 
 where NP is np(Words) (the noun's words as asked: "chairs", "office chair", "lamp") or, when
 parsing, np(Words, Labels) ("the stool on the left"), Kind is
@@ -389,6 +390,7 @@ body(is(NP, C)) --> be, np(NP), opt_still, condition(C).
 opt_still --> [].
 opt_still --> w(still).
 
+any_kind(Kind) --> indefinite(Kind), noun(Kind).
 any_kind(thing) --> w(anything).
 any_kind(thing) --> w(something).
 any_kind(Kind) --> kind(Kind).
@@ -412,6 +414,16 @@ towards --> w(toward).
 towards --> w(to).
 to_the --> w(to), w(the).
 to_the --> w(towards), w(the).
+
+% indefinite(?NP)//: "a" or "an"; generated, the one the noun takes.
+indefinite(NP, S0, S) :-
+    (   var(S0)
+    ->  (   nonvar(NP), NP = np([W|_]), sub_atom(W, 0, 1, _, F), memberchk(F, [a, e, i, o, u])
+        ->  S0 = [an|S]
+        ;   S0 = [a|S]
+        )
+    ;   ( S0 = [a|S] ; S0 = [an|S] )
+    ).
 
 % -- how many -----------------------------------------------------------------------------
 body(how_many(Kind, C)) --> w(how), w(many), count_kind(Kind), there_are, opt_condition(C).
@@ -466,6 +478,9 @@ body(tidy(all, between(A, B))) -->
 body(history(NP, C)) --> w(in), w(which), scene_word, w(was), np(NP), condition(C).
 body(history(NP, C)) --> w(in), w(which), scene_word, w(were), np(NP), condition(C).
 body(last_seen(NP, C)) --> w(when), w(was), np(NP), w(last), opt_seen, condition(C).
+body(when_changed(Change, NP)) --> w(when), did_object(Change, NP).
+body(when_changed(moved, NP)) --> w(when), w(was), np(NP), moved_word.
+body(when_changed(moved, NP)) --> w(when), w(did), someone, w(move), np(NP).
 
 changes_noun --> w(changes).
 changes_noun --> w(difference).

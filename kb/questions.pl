@@ -124,6 +124,7 @@ needs_history(history(_, _)).
 needs_history(last_seen(_, _)).
 needs_history(stayed(_, _)).
 needs_history(same(_)).
+needs_history(when_changed(_, _)).
 needs_history(moved_to(_, _)).
 needs_history(still_there(_, _)).
 needs_history(was_facing(_, _)).
@@ -225,7 +226,7 @@ suggestion_template(Q, Nouns) :-
     member(Ws, Nouns),
     NP = np(Ws),
     member(Q, [where(NP), what_is(thing, rel(close, NP)), facing(NP), exists(NP, none),
-               how_many(NP, none), what_is(thing, rel(left, NP)), what_is(thing, rel(behind, NP)),
+               what_is(thing, rel(left, NP)), what_is(thing, rel(behind, NP)),
                did_change(moved, NP, latest), was_where(NP, latest)]).
 suggestion_template(Q, _) :-
     member(Q, [describe, changes(changed, latest), tidy(all, latest), how_many(thing, none),
@@ -683,6 +684,13 @@ answer(how_many_changed(Change, Span), Scene, ScenePairs, Tokens, Facts) :-
         phrase(( number_words(N), Objects, [':'], change_sentences(Before, After, Seen) ), Tokens)
     ).
 
+change_verb(moved) --> [moved].
+change_verb(turned) --> [turned].
+change_verb(changed) --> [changed].
+change_base(moved) --> [move].
+change_base(turned) --> [turn].
+change_base(changed) --> [change].
+
 observer_fact(location_wrt_observer(_, _)).
 observer_fact(distance_wrt_observer(_, _)).
 
@@ -784,6 +792,31 @@ answer(moved_to(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
     (   Tokens0 = [yes, ','|Tokens] -> true
     ;   Tokens0 = [no, ','|Tokens] -> true
     ;   Tokens = Tokens0
+    ).
+%   The last pair of consecutive stored scenes (up to the one asked about) in which the
+%   object changed.
+answer(when_changed(Change, NP), Scene, ScenePairs, Tokens, Facts) :-
+    current_scene(Scene, ScenePairs, Current),
+    Current = scene(IdNow, _, _),
+    (   append(UpTo, [IdNow-_|_], ScenePairs) -> append(UpTo, [IdNow-Current], History)
+    ;   History = ScenePairs
+    ),
+    findall(IdA-IdB-C,
+            ( append(_, [IdA-A, IdB-B|_], History),
+              ( kind_objects(A, NP, As) -> true ; As = [] ),
+              ( kind_objects(B, NP, Bs) -> true ; Bs = [] ),
+              ( As \== [] ; Bs \== [] ),
+              scene_changes(A, B, Cs), member(C, Cs), change_of(As, Bs, C),
+              object_change_kind(Change, C) ),
+            Hits),
+    (   last(Hits, IdA-IdB-C)
+    ->  Facts = [in_scene(IdB, C)],
+        arg(1, NP, Words), singular_words(Words, Noun),
+        phrase(( [the], Noun, [last], change_verb(Change), [between, scene, IdA, and, scene, IdB, '.'] ), Tokens)
+    ;   \+ ( member(_-S, History), kind_objects(S, NP, _) )
+    ->  missing(NP, Tokens), Facts = []
+    ;   arg(1, NP, Words), singular_words(Words, Noun), Facts = [],
+        phrase(( [the], Noun, [did, not], change_base(Change), [in, any, of, the, stored, scenes, '.'] ), Tokens)
     ).
 answer(same(Span), Scene, ScenePairs, Tokens, Facts) :-
     answer(any_change(changed, Span), Scene, ScenePairs, Tokens0, Facts),

@@ -280,7 +280,8 @@ me --> w(the), w(camera).
 me --> w(the), w(robot).
 
 % -- comparisons and distances ------------------------------------------------------------
-body(compare(M, A, B)) --> w(which), be, comparative(M), opt_comma_and, np(A), w(or), np(B).
+body(compare(M, A, B)) --> w(which), be, comparative(M), opt_to_me, opt_comma_and, np(A), w(or), np(B).
+body(compare(M, A, B)) --> w(which), kind(_), be, comparative(M), opt_to_me, opt_comma_and, np(A), w(or), np(B).
 body(compare(M, A, B)) --> w(which), w(one), be, comparative(M), opt_comma_and, np(A), w(or), np(B).
 body(compare(M, A, B)) --> w(what), be, comparative(M), opt_comma_and, np(A), w(or), np(B).
 body(is_more(M, A, B)) --> be, np(A), comparative(M), opt_to_me, w(than), np(B).

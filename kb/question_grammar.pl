@@ -479,6 +479,10 @@ body(tidy(all, between(A, B))) -->
 body(history(NP, C)) --> w(in), w(which), scene_word, w(was), np(NP), condition(C).
 body(history(NP, C)) --> w(in), w(which), scene_word, w(were), np(NP), condition(C).
 body(last_seen(NP, C)) --> w(when), w(was), np(NP), w(last), opt_seen, condition(C).
+body(last_seen(NP, none)) --> w(when), w(was), np(NP), w(last), w(seen).
+body(last_seen(NP, none)) --> w(when), w(did), someone, w(last), w(see), np(NP).
+body(last_seen(NP, none)) --> w(when), w(was), np(NP), w(last), w(here).
+body(last_seen(NP, C)) --> w(when), w(did), someone, w(last), w(see), np(NP), condition(C).
 body(when_changed(Change, NP)) --> w(when), did_object(Change, NP).
 body(when_changed(moved, NP)) --> w(when), w(was), np(NP), moved_word.
 body(when_changed(moved, NP)) --> w(when), w(did), someone, w(move), np(NP).
@@ -606,6 +610,8 @@ someone --> w(anyone).
 someone --> w(anybody).
 someone --> w(somebody).
 someone --> w(you).
+someone --> w(i).
+someone --> w(we).
 
 before_word --> w(before).
 before_word --> w(previously).

@@ -858,6 +858,17 @@ answer(history(np(XWords), Condition), _, ScenePairs, Tokens, Facts) :-
     history_facts(Hits, Facts),
     singular_words(XWords, X),
     phrase(( [the], X, [was], Words, history_scenes(ScenePairs, Hits), ['.'] ), Tokens).
+answer(last_seen(NP, none), _, ScenePairs, Tokens, Facts) :-
+    !,
+    findall(Id-S, ( member(Id-S, ScenePairs), kind_objects(S, NP, _) ), Seen),
+    (   last(Seen, Id-S)
+    ->  kind_objects(S, NP, [X|_]),
+        Facts = [in_scene(Id, is_categorized(X, C))], is_categorized(S, X, C),
+        phrase(( the_name(S, X), [was, last, seen, in, scene, Id, '(', it, was], where_short(S, X), [')', '.'] ),
+               Tokens)
+    ;   arg(1, NP, Words), singular_words(Words, Noun), Facts = [],
+        phrase(( [no], Noun, [is, in, any, of, the, stored, scenes, '.'] ), Tokens)
+    ).
 answer(last_seen(np(XWords), Condition), _, ScenePairs, Tokens, Facts) :-
     history_hits(ScenePairs, XWords, Condition, Hits, Words),
     singular_words(XWords, X),

@@ -13,11 +13,15 @@
 :- use_module(model).
 :- use_module(params, [check_params/1]).
 :- use_module(categories, [category_plural/2]).
-:- use_module(tidy_grammar).
-:- use_module(words).
+:- use_module(tidy_grammar, [category_words/2, category_plural_words/2, category_name_words/2,
+                              category_kind/2, article_words/3, action_sentences//2,
+                              location_phrase//1, distance_phrase//1, direction_phrase//1,
+                              number_words//1]).
+:- use_module(words, [text_words/2, words_text/2, noun_synonym/2]).
 :- use_module(janus_terms, [python_none/1, text_atom/2, fact_text/2]).
-:- use_module(history).
-:- use_module(diff).
+:- use_module(history, [relative_location/4, object_of_kind/3, scenes_where/3]).
+:- use_module(diff, [scene_changes/3, tidy_plan/3, scene_correspondence/3, scene_with_params/3,
+                     diff_lookup/3]).
 :- reexport(question_grammar, [question//1, parse_question/2]).
 :- use_module(question_grammar).
 

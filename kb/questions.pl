@@ -329,6 +329,13 @@ missing(np(Words, Labels), Tokens) :-
 
 no_prefix(Tokens, [no, ','|Tokens]).
 
+%   plural_np(+NP): the noun phrase is a plural ("the chairs").
+plural_np(NP) :-
+    arg(1, NP, Words),
+    (   category_plural(_, Words) -> true
+    ;   Words \= [_, _|_], noun_forms(Words, [_, _|_]), \+ category_name_words(_, Words)
+    ).
+
 %   kind_noun(+Kind, -Words): the singular noun of a Kind ("object" for things).
 kind_noun(thing, [object]).
 kind_noun(np(Words), Singular) :- singular_words(Words, Singular).
@@ -505,7 +512,11 @@ answer(is(NP, Condition), Scene, _, Tokens, Facts) :-
     ;   kind_objects(Scene, NP, Xs),
         condition_refs(Scene, Condition, Refs),
         matching(Scene, Xs, Condition, Refs, Yes, Facts0),
-        (   Yes \== []
+        (   Yes \== [], plural_np(NP), length(Yes, NY), length(Xs, NX), NY < NX
+        ->  Facts = Facts0,       % "are the chairs on the left?" of two chairs, one on the left
+            phrase(( [no, ',', only], names(Scene, Yes), be_for(Yes), condition_words(Scene, Condition, Refs), ['.'] ),
+                   Tokens)
+        ;   Yes \== []
         ->  Facts = Facts0,
             phrase(( [yes, ','], names(Scene, Yes), be_for(Yes), condition_words(Scene, Condition, Refs), ['.'] ),
                    Tokens)

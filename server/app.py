@@ -1,7 +1,7 @@
 """The HTTP service: ``create_app()`` builds the service object over a scene store and wires it to
 the routes (server/routes/), the middleware and the error answers.
 
-    request ─► Gate: token, role, rate (middleware.py, auth.py, limits.py) ─► BodyLimit
+    request ─► Gate: token, role, rate (middleware.py, auth.py, limits.py) ─► BodyLimit ─► FollowStore
             ─► a route (routes/*.py) ─► SceneService (service.py)
             ─► store.py (SQLite) and kb/ (Prolog), server/capture.py (perception), render.py
 """
@@ -21,7 +21,7 @@ from qsn3d.server.auth import TokenTable
 from qsn3d.server.bodies import scene_body_schema
 from qsn3d.server.errors import add_error_handlers
 from qsn3d.server.limits import RateLimiter
-from qsn3d.server.middleware import BodyLimit, Gate
+from qsn3d.server.middleware import BodyLimit, FollowStore, Gate
 from qsn3d.server.openapi import contract
 from qsn3d.server.routes import page, pictures, reasoning, scenes
 from qsn3d.server.service import SceneService
@@ -57,6 +57,7 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
                   description="Qualitative spatial descriptors of 3D indoor scenes (QSn3D): stored scenes, "
                               "their Prolog facts and English narratives, questions, goals and diffs.")
     app.state.service = service
+    app.add_middleware(FollowStore, follow=service.follow_store)    # innermost: after the Gate let it in
     app.add_middleware(BodyLimit, limit=max_body)
     app.add_middleware(Gate, tokens=tokens, limiter=limiter)     # added last: runs first
     add_error_handlers(app)

@@ -126,3 +126,18 @@ async def _answer(send: Callable[..., Any], status: int, detail: str, headers: l
                 "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(payload)).encode()),
                             *headers]})
     await send({"type": "http.response.body", "body": payload})
+
+
+class FollowStore:
+    """ASGI middleware: before a request is answered, the process's copy of the stored scenes catches
+    up with what other processes (``qsn3d serve --workers N``) stored or deleted (``follow``: a cheap
+    check when nothing changed)."""
+
+    def __init__(self, app: Any, follow: Callable[[], None]) -> None:
+        self.app = app
+        self.follow = follow
+
+    async def __call__(self, scope: dict[str, Any], receive: Callable[..., Any], send: Callable[..., Any]) -> None:
+        if scope["type"] == "http":
+            self.follow()
+        await self.app(scope, receive, send)

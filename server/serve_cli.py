@@ -28,6 +28,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--rate-limit", metavar="N", type=float, default=None,
                         help="at most N requests a second per token (per address without tokens); "
                              "beyond, 429 with Retry-After (default: no limit)")
+    parser.add_argument("--workers", metavar="N", type=int, default=1,
+                        help="uvicorn worker processes over the same data directory (default 1); each follows "
+                             "the others' writes before it answers")
     parser.add_argument("--access-log", action="store_true", help="log every request (never its headers)")
     parser.set_defaults(func=run)
 
@@ -55,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     max_body = DEFAULT_MAX_BODY if args.max_body is None else args.max_body
     if max_body <= 0:
         raise ValueError("--max-body must be positive")
+    if not 1 <= args.workers <= 64:
+        raise ValueError(f"--workers must be in 1..64, got {args.workers}")
     if args.rate_limit is not None and not 0 < args.rate_limit < float("inf"):
         raise ValueError(f"--rate-limit must be a positive number of requests a second, got {args.rate_limit}")
     token_file = args.token_file or os.environ.get(ENVIRONMENT) or None
@@ -73,5 +78,5 @@ def run(args: argparse.Namespace) -> int:
     os.environ[SETTINGS_VARIABLE] = json.dumps(settings)
     uvicorn.run("qsn3d.server.app:app_from_settings", factory=True, host=args.host, port=args.port,
                 log_level="info" if args.access_log else "warning", access_log=args.access_log,
-                timeout_graceful_shutdown=5)
+                timeout_graceful_shutdown=5, workers=args.workers)
     return 0

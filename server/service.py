@@ -111,8 +111,17 @@ class SceneService:
         return self.add_json(scene)
 
     def delete(self, identifier: str) -> None:
-        if not self.store.delete(identifier):
+        found = self.store.delete(identifier)
+        self._forget(identifier)      # also when another process deleted it first
+        if not found:
             raise NotFound(f"no stored scene {identifier[:40]!r}")
+
+    def follow_store(self) -> None:
+        """Bring the stored scenes up to date with what other processes (workers) stored or deleted."""
+        for identifier in self.store.refresh():
+            self._forget(identifier)
+
+    def _forget(self, identifier: str) -> None:
         for cache in (self._facts, self._narratives, self._pictures):
             cache.drop(lambda key: key == identifier or (isinstance(key, tuple) and key[0] == identifier))
         self._diffs.drop(lambda key: identifier in key)

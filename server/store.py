@@ -5,6 +5,11 @@ name and tags, under an id the store gives it (``s1``, ``s2``, ...; never reused
 keeps every scene in memory too — the service reads from memory, SQLite is the durable copy —
 so reads never touch the disk and start-up is one sequential scan.
 
+Several processes may share one store (``qsn3d serve --workers N``): each keeps its own copy in
+memory and :meth:`SceneStore.refresh` brings it up to date before a request is answered — a cheap
+``PRAGMA data_version`` when nothing changed, else the rows with a sequence number above the last
+one read and the deletions logged since (table ``deletions``), in one read transaction.
+
 Durability: the database runs in WAL mode with ``synchronous=FULL``, so ``add`` returns only
 after the transaction's WAL frames are on disk; a scene the caller has been told about survives
 ``kill -9`` and power loss.  A crash in the middle of a write leaves at most a torn tail in the
@@ -44,6 +49,10 @@ CREATE TABLE IF NOT EXISTS scenes (
     checksum TEXT NOT NULL                        -- SHA-256 of the four fields above
 );
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS deletions (                -- every delete, for the other processes to follow
+    change   INTEGER PRIMARY KEY AUTOINCREMENT,
+    seq      INTEGER NOT NULL
+);
 """
 
 
@@ -197,6 +206,12 @@ class SceneStore:
         self._connection: sqlite3.Connection | None = None
         self._scenes: dict[str, StoredScene] = {}   # insertion order = seq order
         self._lock = threading.Lock()
+        # Following the other processes' writes (refresh): a connection of its own, and how far it read.
+        self._reader: sqlite3.Connection | None = None
+        self._follow_lock = threading.Lock()
+        self._data_version: int | None = None
+        self._read_seq = 0          # the highest sequence number read from the database
+        self._read_change = 0       # the last deletion read
 
     # -- opening -----------------------------------------------------------------------------
 
@@ -229,6 +244,14 @@ class SceneStore:
             rows = self._salvage(error)
         for row in rows:
             self._load_row(row)
+        self._read_seq = max((row[0] for row in rows), default=0)
+        try:
+            self._reader = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=30)
+            self._read_change = self._reader.execute("SELECT coalesce(max(change), 0) FROM deletions").fetchone()[0]
+            self._data_version = self._reader.execute("PRAGMA data_version").fetchone()[0]
+        except sqlite3.DatabaseError as error:   # the store still serves what it loaded, without following
+            self.report.dropped.append(f"the store cannot follow other processes' writes: {error}")
+            self._reader = None
         self.report.loaded = len(self._scenes)
         self.report.seconds = time.perf_counter() - started
 
@@ -282,10 +305,48 @@ class SceneStore:
         self._scenes[identifier] = stored
 
     def close(self) -> None:
-        with self._lock:
-            if self._connection is not None:
-                self._connection.close()
-                self._connection = None
+        with self._lock, self._follow_lock:
+            for connection in (self._connection, self._reader):
+                if connection is not None:
+                    connection.close()
+            self._connection = self._reader = None
+
+    # -- following other processes -----------------------------------------------------------
+
+    def refresh(self) -> list[str]:
+        """Read what other processes stored or deleted since the last look; the ids deleted."""
+        with self._follow_lock:
+            reader = self._reader
+            if reader is None:
+                return []
+            version = reader.execute("PRAGMA data_version").fetchone()[0]
+            if version == self._data_version:
+                return []
+            with self._lock:        # no write of this process in between: one consistent snapshot
+                reader.execute("BEGIN")
+                try:
+                    rows = reader.execute("SELECT seq, time, name, tags, params, objects, checksum FROM scenes "
+                                          "WHERE seq > ? ORDER BY seq", (self._read_seq,)).fetchall()
+                    deletions = reader.execute("SELECT change, seq FROM deletions WHERE change > ? ORDER BY change",
+                                               (self._read_change,)).fetchall()
+                finally:
+                    reader.execute("COMMIT")
+                # The version seen before the snapshot: a commit after it shows as a change next time.
+                self._data_version = version
+                newest = _seq(next(reversed(self._scenes), "s0")) or 0
+                for row in rows:
+                    if scene_id(row[0]) not in self._scenes:
+                        self._load_row(row)
+                if rows:
+                    self._read_seq = max(self._read_seq, rows[-1][0])
+                    if rows[0][0] < newest:     # another process's older rows after ours: keep seq order
+                        self._scenes = dict(sorted(self._scenes.items(), key=lambda item: _seq(item[0]) or 0))
+                deleted = []
+                for change, seq in deletions:
+                    self._read_change = max(self._read_change, change)
+                    if self._scenes.pop(scene_id(seq), None) is not None:
+                        deleted.append(scene_id(seq))
+                return deleted
 
     # -- writing -----------------------------------------------------------------------------
 
@@ -333,19 +394,23 @@ class SceneStore:
     def delete(self, identifier: str) -> bool:
         """Remove a scene; False when there is none with that id."""
         seq = _seq(identifier)
+        if seq is None:
+            return False
         with self._lock:
-            if seq is None or identifier not in self._scenes:
-                return False
             connection = self._require()
             connection.execute("BEGIN IMMEDIATE")
             try:
-                connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,))
+                # The database decides, not the copy in memory: another process may have stored or
+                # deleted it a moment ago.
+                found = connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,)).rowcount > 0
+                if found:
+                    connection.execute("INSERT INTO deletions (seq) VALUES (?)", (seq,))
                 connection.execute("COMMIT")
             except BaseException:
                 connection.execute("ROLLBACK")
                 raise
-            del self._scenes[identifier]
-        return True
+            self._scenes.pop(identifier, None)
+        return found
 
     def _require(self) -> sqlite3.Connection:
         if self._connection is None:

@@ -1,0 +1,168 @@
+"""`qsn3d serve --workers N`: several uvicorn worker processes over one data directory, each following the
+store (server/store.py's refresh) before it answers. Over real HTTP on loopback; loops bounded in count
+and time."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.support import ROOT, Server
+
+SCENE = json.loads((ROOT / "scenes" / "living-room.json").read_text())
+WRITE = "worker-test-write-token-0123"
+READ = "worker-test-read-token-01234"
+FRESH = 24          # fresh connections per check: the kernel hands them to either worker
+
+
+def workers_of(server: Server) -> list[int]:
+    """The pids of the uvicorn workers (multiprocessing's spawned children) of the server."""
+    pid = server.process.pid
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    return [int(child) for child in children
+            if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes()]
+
+
+def wait_for_workers(server: Server, count: int, timeout: float = 60) -> list[int]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        pids = workers_of(server)
+        if len(pids) == count and all(fresh(server, "GET", "/health").status_code == 200 for _ in range(count * 4)):
+            return pids
+        time.sleep(0.2)
+    raise AssertionError(f"the server did not run {count} workers: {server.log.read_text()}")
+
+
+def fresh(server: Server, method: str, path: str, token: str = WRITE, **extra: object) -> httpx.Response:
+    """One request on a connection of its own."""
+    with httpx.Client(base_url=server.url, timeout=30) as client:
+        return client.request(method, path, headers={"Authorization": f"Bearer {token}"}, **extra)  # type: ignore[arg-type]
+
+
+def token_file(directory: Path) -> Path:
+    path = directory / "tokens"
+    path.write_text(f"{WRITE} write\n{READ} read\n")
+    path.chmod(0o600)
+    return path
+
+
+@pytest.fixture(scope="module")
+def two(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    directory = tmp_path_factory.mktemp("workers")
+    running = Server(directory / "data", "--token-file", str(token_file(directory)), "--workers", "2",
+                     host="127.0.0.2")
+    try:
+        wait_for_workers(running, 2)
+        yield running
+    finally:
+        running.stop()
+
+
+def test_every_worker_sees_a_stored_scene_and_its_delete_at_once(two: Server) -> None:
+    for _ in range(3):
+        created = fresh(two, "POST", "/scenes", json=SCENE)
+        assert created.status_code == 201
+        identifier = created.json()["id"]
+        answers = [fresh(two, "GET", f"/scenes/{identifier}/describe", READ) for _ in range(FRESH)]
+        assert [a.status_code for a in answers] == [200] * FRESH
+        assert len({a.text for a in answers}) == 1
+        listed = [identifier in {s["id"] for s in fresh(two, "GET", "/scenes", READ).json()["scenes"]}
+                  for _ in range(FRESH)]
+        assert all(listed)
+        assert fresh(two, "DELETE", f"/scenes/{identifier}").status_code == 200
+        gone = [fresh(two, "GET", f"/scenes/{identifier}/describe", READ).status_code for _ in range(FRESH)]
+        assert gone == [404] * FRESH
+        again = [fresh(two, "DELETE", f"/scenes/{identifier}").status_code for _ in range(4)]
+        assert again == [404] * 4
+
+
+def test_the_newest_scene_is_the_newest_for_every_worker(two: Server) -> None:
+    ids = [fresh(two, "POST", "/scenes", json=SCENE).json()["id"] for _ in range(4)]
+    for _ in range(FRESH // 2):
+        answer = fresh(two, "POST", "/ask", READ, json={"query": "is_categorized(O, stool)"})
+        assert answer.status_code == 200
+        listing = fresh(two, "GET", "/scenes", READ).json()["scenes"]
+        assert [s["id"] for s in listing][-4:] == ids
+
+
+def test_kill_9_of_one_worker_mid_write_loses_no_acknowledged_scene(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    server = Server(data, "--token-file", str(token_file(tmp_path)), "--workers", "2", host="127.0.0.2")
+    acknowledged: dict[str, list] = {}
+    stop = threading.Event()
+    try:
+        victim = wait_for_workers(server, 2)[0]
+
+        def writer(number: int) -> None:
+            for n in range(2000):
+                if stop.is_set():
+                    return
+                scene = json.loads(json.dumps(SCENE))
+                scene["objects"][3]["centre"] = [number + n / 1000, 0.77, 2.2]
+                try:
+                    response = fresh(server, "POST", "/scenes", json=scene)
+                except httpx.HTTPError:
+                    continue                    # its worker died under it: not acknowledged
+                if response.status_code == 201:
+                    acknowledged[response.json()["id"]] = response.json()["objects"]
+
+        threads = [threading.Thread(target=writer, args=(w,)) for w in range(4)]
+        for thread in threads:
+            thread.start()
+        time.sleep(2.0)
+        os.kill(victim, signal.SIGKILL)             # kill -9 one worker, mid-stream
+        time.sleep(1.5)                             # the other worker goes on storing
+        stop.set()
+        for thread in threads:
+            thread.join(timeout=60)
+        assert len(acknowledged) > 10
+        wait_for_workers(server, 2)                 # uvicorn started a new worker in its place
+        for _ in range(8):
+            present = {s["id"] for s in fresh(server, "GET", "/scenes", READ, params={"limit": 100_000}
+                                               ).json()["scenes"]}
+            assert set(acknowledged) <= present
+    finally:
+        stop.set()
+        server.stop()
+    again = Server(data, "--token-file", str(tmp_path / "tokens"))
+    try:
+        with httpx.Client(base_url=again.url, timeout=30, headers={"Authorization": f"Bearer {READ}"}) as client:
+            for identifier, objects in acknowledged.items():
+                assert client.get(f"/scenes/{identifier}").json()["objects"] == objects
+    finally:
+        again.stop()
+
+
+def test_two_stores_over_one_directory_follow_each_other(tmp_path: Path) -> None:
+    from qsn3d.server.store import SceneStore
+
+    first, second = SceneStore.open(tmp_path), SceneStore.open(tmp_path)
+    try:
+        assert second.refresh() == []                          # nothing changed: nothing read
+        mine = second.add(SCENE)                               # a row of its own, before the other's
+        theirs = [first.add(SCENE) for _ in range(3)]
+        assert second.refresh() == [] and [s.id for s in second.all()] == [mine.id] + [s.id for s in theirs]
+        assert second.latest().id == theirs[-1].id
+        assert first.refresh() == [] and len(first) == 4 and first.latest().id == theirs[-1].id
+        assert first.delete(mine.id) and not first.delete(mine.id)
+        assert second.refresh() == [mine.id] and mine.id not in second and len(second) == 3
+        assert second.delete(theirs[0].id)
+        assert first.refresh() == [theirs[0].id] and len(first) == 2
+        assert first.get(theirs[1].id) == second.get(theirs[1].id)
+    finally:
+        first.close()
+        second.close()
+    reopened = SceneStore.open(tmp_path)
+    try:
+        assert [s.id for s in reopened.all()] == [s.id for s in theirs[1:]]
+        assert reopened.add(SCENE).id == f"s{len(theirs) + 2}"   # ids never reused
+    finally:
+        reopened.close()

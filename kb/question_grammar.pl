@@ -145,6 +145,8 @@ trailer --> w(in), room_det, room.
 trailer --> w(in), w(here).
 trailer --> w(at), w(all).
 trailer --> w(from), room_det, room.
+trailer --> w(about), room_det, room.
+trailer --> w(with), room_det, room.
 trailer --> w(and), w(where), w(to).
 room_det --> w(the).
 room_det --> w(this).
@@ -466,6 +468,13 @@ body(moved_to(NP, Span)) --> w(where), w(has), np(NP), w(gone), span(Span).
 body(tidy(Which, Span)) --> how_do_i, tidy_phrase(Which), span(Span).
 body(tidy(all, Span)) --> w(what), w(should), w(i), w(move), span(Span).
 body(tidy(Which, Span)) --> tidy_phrase(Which), span(Span).
+body(tidy(NP, Span)) --> w(where), w(should), np(NP), go_be, span(Span).
+body(tidy(NP, Span)) --> w(where), w(does), np(NP), w(belong), span(Span).
+body(tidy(NP, Span)) --> w(where), w(do), np(NP), w(belong), span(Span).
+go_be --> w(go).
+go_be --> w(be).
+go_be --> w(stand).
+go_be --> w(be), w(put).
 body(tidy(Which, Span)) --> w(tell), w(me), w(how), w(to), tidy_phrase(Which), span(Span).
 body(tidy(all, Span)) --> w(what), w(should), w(i), w(do), span(Span).
 body(tidy(all, Span)) --> w(what), w(needs), w(to), w(be), w(moved), w(back), span(Span).
@@ -502,6 +511,7 @@ change_phrase(changed) --> w(has), w(happened).
 change_phrase(moved) --> w(moved).
 change_phrase(moved) --> perfect, moved_word.
 change_phrase(moved) --> w(got), w(moved).
+change_phrase(moved) --> w(did), someone, w(move).
 change_phrase(turned) --> w(turned).
 change_phrase(turned) --> perfect, turned_word.
 change_phrase(turned) --> w(rotated).
@@ -567,6 +577,12 @@ yes_no_change(missing) --> w(was), anything, removed_word.
 yes_no_change(missing) --> w(did), anything, w(disappear).
 yes_no_change(new) --> be, w(there), anything, w(new).
 yes_no_change(new) --> be, anything, w(new).
+yes_no_change(new) --> be, w(there), w(any), w(new), thing_word.
+yes_no_change(new) --> be, w(there), w(new), thing_word.
+yes_no_change(missing) --> be, w(there), w(any), thing_word, w(missing).
+yes_no_change(missing) --> be, w(there), thing_word, w(missing).
+yes_no_change(missing) --> be, w(there), anything, w(missing).
+yes_no_change(missing) --> be, w(there), anything, w(gone).
 yes_no_change(new) --> w(has), anything, w(been), added_word.
 yes_no_change(new) --> w(was), anything, added_word.
 yes_no_change(new) --> w(has), anything, w(appeared).
@@ -652,8 +668,8 @@ tidy_phrase(all) --> w(get), the_room, w(back), as_it_was.
 tidy_phrase(all) --> w(make), the_room, w(look), w(like), w(before).
 tidy_phrase(all) --> w(put), w(back), the_room.
 tidy_phrase(all) --> w(reset), the_room.
-tidy_phrase(np(Words)) --> w(put), np(np(Words)), w(back), as_it_was.
-tidy_phrase(np(Words)) --> w(put), w(back), np(np(Words)).
+tidy_phrase(NP) --> w(put), np(NP), w(back), as_it_was.
+tidy_phrase(NP) --> w(put), w(back), np(NP).
 
 the_room --> room_det, room.
 the_room --> w(everything).
@@ -806,6 +822,10 @@ location_place(left) --> w(on), w(your), w(left).
 location_place(right) --> w(on), w(your), w(right).
 location_place(centre) --> w(at), w(the), w(centre).
 location_place(centre) --> w(straight), w(ahead).
+location_place(left) --> side_prep, w(the), w(left), w(of), me.
+location_place(right) --> side_prep, w(the), w(right), w(of), me.
+location_place(left) --> w(on), w(the), w(far), w(left).
+location_place(right) --> w(on), w(the), w(far), w(right).
 location_place(left) --> w(on), w(my), w(left).
 location_place(right) --> w(on), w(my), w(right).
 location_place(left) --> w(left).

@@ -854,8 +854,11 @@ answer(tidy(Which, Span), Scene, ScenePairs, Tokens, Plan) :-
     span_scenes(Span, Scene, ScenePairs, Before, After),
     tidy_plan(Before, After, Plan0),
     (   Which == all -> Plan = Plan0
-    ;   ( kind_objects(After, Which, Bs) -> true ; Bs = [] ),
-        ( kind_objects(Before, Which, As) -> true ; As = [] ),
+    ;   ( kind_objects(Before, Which, As) -> true ; As = [] ),
+        ( kind_objects(After, Which, Bs0) -> true ; Bs0 = [] ),
+        scene_correspondence(Before, After, Pairs),
+        findall(B, ( member(A, As), memberchk(A-B, Pairs) ), Counterparts),
+        append(Bs0, Counterparts, Bs),
         include(action_of(Before, As, Bs), Plan0, Plan)
     ),
     diff_lookup(Before, After, Lookup),

@@ -1,10 +1,14 @@
 """Throughput and latency of the HTTP service (a real `qsn3d serve` on 127.0.0.1, a subprocess).
 
     .venv/bin/python bench/bench_service.py [--clients 16] [--describes 5000] [--posts 1000]
+    .venv/bin/python bench/bench_service.py --workers 1,2,4 [--clients 16] [--asks 600] [--rounds 2]
 
 Targets: GET /scenes/{id}/describe >= 500 requests/s with 16 concurrent clients and p99 < 50 ms;
-POST /scenes (scene JSON) >= 200/s.  The client is a small asyncio HTTP/1.1 keep-alive client
-(one connection per simulated client), so that the figures measure the server, not httpx.
+POST /scenes (scene JSON) >= 200/s.  With ``--workers``: the throughput of describe and of uncached
+``POST /ask`` of ``qsn3d serve --workers N`` for each N, the servers measured in turn, round after
+round (the machine is shared: the rounds show the noise); target: 2 workers >= 1.3x the ask
+throughput of 1.  The client is a small asyncio HTTP/1.1 keep-alive client (one connection per
+simulated client), so that the figures measure the server, not httpx.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 HOST = "127.0.0.1"        # loopback only
+TOKEN = ""                # sent when set (the scaling runs serve with a token file, as a fleet would)
 
 
 def free_port() -> int:
@@ -40,6 +45,8 @@ class Connection:
     async def request(self, method: str, path: str, body: bytes = b"", content_type: str = "application/json"
                       ) -> tuple[int, bytes]:
         head = f"{method} {path} HTTP/1.1\r\nHost: {HOST}\r\n"
+        if TOKEN:
+            head += f"Authorization: Bearer {TOKEN}\r\n"
         if body or method == "POST":
             head += f"Content-Type: {content_type}\r\nContent-Length: {len(body)}\r\n"
         self.writer.write(head.encode() + b"\r\n" + body)
@@ -92,13 +99,95 @@ def report(name: str, total: int, elapsed: float, latencies: list[float]) -> flo
     return rate
 
 
+def start_server(data: str, *args: str) -> tuple[subprocess.Popen[bytes], int]:
+    port = free_port()
+    server = subprocess.Popen([sys.executable, "-m", "qsn3d.server.cli", "serve", "--host", HOST,
+                               "--port", str(port), "--data", data, *args], cwd=ROOT)
+    deadline = time.monotonic() + 90
+    while True:
+        try:
+            socket.create_connection((HOST, port), timeout=1).close()
+            return server, port
+        except OSError:
+            if time.monotonic() > deadline or server.poll() is not None:
+                server.terminate()
+                raise RuntimeError("the server did not start") from None
+            time.sleep(0.1)
+
+
+ASK_GOALS = ["location_wrt_observer(O, L), is_categorized(O, C)", "close_object(A, B)",
+             "distance_wrt_observer(O, D)", "is_oriented(yes, O, F)"]
+ASK_QUESTIONS = ["where is the stool?", "what is on the left?", "is the bin in the foreground?"]
+
+
+def scaling(args: argparse.Namespace, scene: dict[str, object]) -> int:
+    """Describe and uncached ask throughput of ``--workers N`` for each N, servers measured in turn."""
+    global TOKEN
+    counts = [int(n) for n in args.workers.split(",")]
+    TOKEN = "bench-token-0123456789abcdef"
+    rates: dict[int, list[float]] = {n: [] for n in counts}
+    with tempfile.TemporaryDirectory(prefix="qsn3d-bench-workers-") as directory:
+        tokens = Path(directory) / "tokens"
+        tokens.write_text(f"{TOKEN} write\n")
+        tokens.chmod(0o600)
+        data = str(Path(directory) / "data")
+        servers = {n: start_server(data, "--workers", str(n), "--token-file", str(tokens)) for n in counts}
+        try:
+            port = servers[counts[0]][1]
+            bodies = asyncio.run(load(port, 1, 8, lambda n: ("POST", "/scenes", json.dumps(scene).encode())))[2]
+            ids = [json.loads(body)["id"] for body in bodies]
+
+            def describe(n: int) -> tuple[str, str, bytes]:
+                saliency = ("both", "size", "proximity")[n % 3]
+                return "GET", f"/scenes/{ids[n % len(ids)]}/describe?saliency={saliency}", b""
+
+            def ask(n: int) -> tuple[str, str, bytes]:
+                if n % 2:
+                    body = {"query": ASK_GOALS[n % len(ASK_GOALS)], "scene": ids[n % len(ids)]}
+                else:
+                    body = {"question": ASK_QUESTIONS[n % len(ASK_QUESTIONS)], "scene": ids[n % len(ids)]}
+                return "POST", "/ask", json.dumps(body).encode()
+
+            for n in counts:    # warm every worker: Prolog engines, the grammar, the caches
+                for _ in range(2):
+                    asyncio.run(load(servers[n][1], args.clients, 40 * n, ask))
+                    asyncio.run(load(servers[n][1], args.clients, len(ids) * 3 * n, describe))
+            for round_number in range(1, args.rounds + 1):
+                for n in counts:
+                    port = servers[n][1]
+                    elapsed, latencies, _ = asyncio.run(load(port, args.clients, args.describes, describe))
+                    report(f"round {round_number}, {n} worker(s): GET describe (cached, {args.clients} clients)",
+                           args.describes, elapsed, latencies)
+                    elapsed, latencies, _ = asyncio.run(load(port, args.clients, args.asks, ask))
+                    rates[n].append(report(f"round {round_number}, {n} worker(s): POST /ask (uncached, half goals, "
+                                           f"half questions, {args.clients} clients)", args.asks, elapsed, latencies))
+        finally:
+            for server, _ in servers.values():
+                server.terminate()
+                server.wait(timeout=30)
+    best = {n: max(values) for n, values in rates.items()}
+    for n in counts:
+        print(f"POST /ask with {n} worker(s): best {best[n]:.0f}/s ({best[n] / best[counts[0]]:.2f}x of {counts[0]})")
+    if 1 in best and 2 in best:
+        ok = best[2] >= 1.3 * best[1]
+        print(f"target (2 workers >= 1.3x the ask throughput of 1): {'met' if ok else 'NOT met'}")
+        return 0 if ok else 1
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=16)
     parser.add_argument("--describes", type=int, default=5000)
     parser.add_argument("--posts", type=int, default=1000)
+    parser.add_argument("--workers", metavar="N,N,...", default=None,
+                        help="measure describe and ask throughput of `serve --workers N` for each N instead")
+    parser.add_argument("--asks", type=int, default=600, help="POST /ask requests a measurement (with --workers)")
+    parser.add_argument("--rounds", type=int, default=2, help="rounds over the servers (with --workers)")
     args = parser.parse_args()
     scene = json.loads((ROOT / "scenes" / "living-room.json").read_text())
+    if args.workers:
+        return scaling(args, scene)
     with tempfile.TemporaryDirectory(prefix="qsn3d-bench-service-") as data:
         port = free_port()
         server = subprocess.Popen([sys.executable, "-m", "qsn3d.server.cli", "serve", "--host", HOST,

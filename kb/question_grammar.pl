@@ -36,18 +36,30 @@ one of
     moved_to(NP, Span)              where did the stool go
     was_where(NP, Span)             where did the stool use to be
     tidy(Which, Span)               how do I put the room back / how do I put the stool back
-    history(NP, Condition)          in which scenes was the stool behind the armchair
-    last_seen(NP, Condition)        when was the stool last on the left
+    compare(Measure, NP, NP)        which is bigger, the stool or the bin
+    is_more(Measure, NP, NP)        is the stool closer than the bin
+    how_far(NP, NP or none)         how far is the stool (from the bin)
+    what_faces(Kind, Direction)     what is facing me / which chairs face me
+    relative(NP, NP)                where is the office chair relative to the armchair
+    count_is(Comparison, N, Kind, Condition)   are there two chairs / more than one stool
+    still_there(NP, Span)           is the bin still there
+    stayed(NP, Span)                is the table where it was
+    same(Span)                      is the room the same
+    was_facing(NP, Span)            which way was the office chair facing before
+    how_many_changed(Change, Span)  how many things moved
     when_changed(Change, NP)        when did the stool move
+    history(NP, Condition)          in which scenes was the stool behind the armchair
+    last_seen(NP, Condition)        when was the stool last on the left / last seen (none)
 
 where NP is np(Words) (the noun's words as asked: "chairs", "office chair", "lamp") or, when
-parsing, np(Words, Labels) ("the stool on the left"), Kind is
-`thing` or an NP, Condition is `none`, rel(Label, NP) (Label left, right, centre -- in front
---, behind or close), between(NP, NP) or place(Labels) (deictic labels: left, centre, right,
-foreground, background), Measure closest, farthest, biggest, smallest, leftmost, rightmost or
+parsing, np(Words, Labels) ("the stool on the left"), Kind is `thing` or an NP, Condition is
+`none`, rel(Label, NP) (Label left, right, centre -- in front --, behind or close),
+between(NP, NP) or place(Labels) (deictic labels: left, centre, right, foreground,
+background), Measure closest, farthest, biggest, smallest, leftmost, rightmost or
 closest_to(NP), Direction front (towards the observer), back, left or right, Change changed,
-moved, turned, missing, new or replaced, Which `all` or an NP, and Span latest (the most recent
-scene against the one before), since(Id), between(Id, Id) or since_time(Time) (Time yesterday,
+moved, turned, missing, new or replaced, Which `all` or an NP, Comparison exactly, more or
+at_least, and Span latest (the scene asked about against the stored one before it), first
+(the first stored scene), since(Id), between(Id, Id) or since_time(Time) (Time yesterday,
 morning or clock(Hour): the stored scene of that time, by the scenes' time stamps).
 
 Nouns are read as any words that are not words of the grammar (so that "lamp" is read, and

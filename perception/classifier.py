@@ -225,6 +225,15 @@ class ModelFormatError(ValueError):
     """A file that is not a category model written by :meth:`CategoryClassifier.save`."""
 
 
+def _svc_input(features_matrix: np.ndarray, mean: np.ndarray, scale: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """What :meth:`CategoryClassifier._pipeline`'s steps before the SVC make of descriptors, operation for
+    operation (so that the support vectors rebuilt from the training set are the fitted ones, bit for bit)."""
+    out = _hellinger(features_matrix)
+    out -= mean
+    out /= scale
+    return _weighted(out, weights)
+
+
 # The arrays of one fitted SVC in the model file (format version 3), under "<svc>.<name>" ("colour_svc." or
 # "geometry_svc."): everything prediction needs, so that loading fits nothing.
 _SVC_ARRAYS = ("mean", "scale", "weights", "support", "n_support", "dual_coef", "intercept", "gamma",
@@ -237,7 +246,8 @@ class FittedSVC:
     It is what :meth:`CategoryClassifier._pipeline` fits (Hellinger map, standardisation, column weights,
     LIBSVM's RBF SVC, a sigmoid calibration of its one-vs-rest decisions), read from the fitted
     scikit-learn objects' public attributes and evaluated the way scikit-learn evaluates them, so that
-    prediction needs neither a refit nor scikit-learn itself (whose import costs a few tenths of a second):
+    prediction needs neither a refit nor scikit-learn itself (``import sklearn.svm`` took 4 s on the busy
+    2-core machine of issue 14):
 
     - ``mean``, ``scale``, ``weights`` (d,): the standardisation and the column weights;
     - ``support`` (s,) int: the training-set rows that are the support vectors (the model file already
@@ -282,13 +292,13 @@ class FittedSVC:
         arrays = {"mean": pipeline.named_steps["scale"].mean_, "scale": pipeline.named_steps["scale"].scale_,
                   "weights": pipeline.named_steps["weight"].kw_args["weights"],
                   "support": np.asarray(rows)[svc.support_], "n_support": svc.n_support_,
-                  "dual_coef": svc.dual_coef_, "intercept": svc.intercept_, "gamma": np.float64(svc._gamma),
+                  "dual_coef": svc.dual_coef_, "intercept": svc.intercept_, "gamma": np.float64(svc.gamma),
                   "sigmoid_a": np.array([c.a_ for c in calibrated.calibrators], dtype=np.float64),
                   "sigmoid_b": np.array([c.b_ for c in calibrated.calibrators], dtype=np.float64)}
         fitted = cls(arrays, svc.support_vectors_)
         if not np.array_equal(fitted.transform(training_features[arrays["support"], :len(fitted.mean)]),
                               fitted.support_vectors):  # what load() rebuilds them from
-            raise AssertionError("the support vectors are not the transformed training rows")
+            raise RuntimeError("the support vectors are not the transformed training rows")
         return fitted
 
     @classmethod
@@ -298,14 +308,11 @@ class FittedSVC:
         if support.ndim != 1 or not np.issubdtype(support.dtype, np.integer) or (
                 len(support) and (support.min() < 0 or support.max() >= len(training_features))):
             raise ValueError("the support vector rows are not rows of the training set")
-        width = len(np.asarray(arrays["mean"]))
-        bare = cls.__new__(cls)
-        bare.mean, bare.scale = np.asarray(arrays["mean"], np.float64), np.asarray(arrays["scale"], np.float64)
-        bare.weights = np.asarray(arrays["weights"], np.float64)
-        if width not in (GEOMETRY_LENGTH, DESCRIPTOR_LENGTH) or bare.scale.shape != (width,) \
-                or bare.weights.shape != (width,):
+        mean, scale, weights = (np.asarray(arrays[key], dtype=np.float64) for key in ("mean", "scale", "weights"))
+        width = len(mean)
+        if width not in (GEOMETRY_LENGTH, DESCRIPTOR_LENGTH) or scale.shape != (width,) or weights.shape != (width,):
             raise ValueError("the standardisation of a fitted SVC has the wrong width")
-        return cls(arrays, bare.transform(training_features[support, :width]))
+        return cls(arrays, _svc_input(training_features[support, :width], mean, scale, weights))
 
     def arrays(self) -> dict[str, np.ndarray]:
         """What the model file stores of this SVC (see :data:`_SVC_ARRAYS`)."""
@@ -317,10 +324,7 @@ class FittedSVC:
     def transform(self, features_matrix: np.ndarray) -> np.ndarray:
         """(n, d) descriptors as the SVC sees them: Hellinger map, standardised (as StandardScaler: minus
         the mean, then divided by the scale), weighted."""
-        out = _hellinger(features_matrix)
-        out -= self.mean
-        out /= self.scale
-        return _weighted(out, self.weights)
+        return _svc_input(features_matrix, self.mean, self.scale, self.weights)
 
     def decision_function(self, features_matrix: np.ndarray) -> np.ndarray:
         """(n, k) one-vs-rest decisions of scikit-learn's SVC (votes of the one-vs-one pairs, ties broken by

@@ -10,7 +10,7 @@ from typing import Any
 from qsn3d.kb import query
 from qsn3d.server import auth
 from qsn3d.server.auth import TokenTable
-from qsn3d.server.limits import RateLimiter, retry_after
+from qsn3d.server.limits import FairAdmission, RateLimiter, retry_after
 
 
 class BodyLimit:
@@ -71,7 +71,8 @@ class BodyLimit:
 class Gate:
     """ASGI middleware in front of every route: who the caller is (:mod:`qsn3d.server.auth`), how
     often it may call (:mod:`qsn3d.server.limits`), and whose sandboxed goals the request runs
-    (:data:`qsn3d.kb.query.client`, which shares the sandbox's slots fairly between clients).
+    (:data:`qsn3d.kb.query.client`, which shares the sandbox's slots fairly between clients), and
+    how many of a client's requests may be in the routes at once (:class:`FairAdmission`).
 
     Without ``tokens`` every request may do everything and the client is its address; without
     ``limiter`` there is no rate limit.  ``GET /health`` and the web page are open to all and not
@@ -82,6 +83,7 @@ class Gate:
         self.app = app
         self.tokens = tokens
         self.limiter = limiter
+        self.admission = FairAdmission()
 
     async def __call__(self, scope: dict[str, Any], receive: Callable[..., Any], send: Callable[..., Any]) -> None:
         if scope["type"] != "http":
@@ -115,7 +117,8 @@ class Gate:
             return
         reset = query.client.set(caller.key)
         try:
-            await self.app(scope, receive, send)
+            async with self.admission.admit(caller.key):
+                await self.app(scope, receive, send)
         finally:
             query.client.reset(reset)
 

@@ -4,6 +4,7 @@ real HTTP through uvicorn on loopback addresses; every load loop bounded in coun
 
 from __future__ import annotations
 
+import asyncio
 import json
 import threading
 import time
@@ -14,7 +15,7 @@ from pathlib import Path
 import httpx
 import pytest
 from qsn3d.kb.query import FairSlots
-from qsn3d.server.limits import RateLimiter, retry_after
+from qsn3d.server.limits import FairAdmission, RateLimiter, retry_after
 
 from tests.support import ROOT, Server
 
@@ -87,6 +88,40 @@ def test_a_client_alone_may_use_every_slot() -> None:
         slots.release("only")
 
 
+def test_a_client_with_every_place_in_the_routes_cannot_keep_another_out() -> None:
+    async def scenario() -> list[str]:
+        admission = FairAdmission(capacity=4)
+        entered: list[str] = []
+        leave = [asyncio.Event() for _ in range(7)]
+
+        async def request(client: str, number: int) -> None:
+            async with admission.admit(client):
+                entered.append(client)
+                await leave[number].wait()
+
+        greedy = [asyncio.create_task(request("greedy", n)) for n in range(6)]
+        await asyncio.sleep(0.05)
+        assert entered == ["greedy"] * 4          # alone, it may have every place; two wait
+        other = asyncio.create_task(request("other", 6))
+        await asyncio.sleep(0.05)
+        assert entered == ["greedy"] * 4
+        leave[0].set()                            # one of greedy's requests ends: the place is the other's
+        await asyncio.sleep(0.05)
+        assert entered == ["greedy"] * 4 + ["other"]
+        leave[1].set()                            # greedy has 2 = ceil(4 / 2) in: its waiting ones stay out
+        await asyncio.sleep(0.05)
+        assert entered == ["greedy"] * 4 + ["other"]
+        leave[6].set()                            # the other is done: greedy's share is all four again
+        await asyncio.sleep(0.05)
+        assert entered == ["greedy"] * 4 + ["other"] + ["greedy"] * 2
+        for event in leave:
+            event.set()
+        await asyncio.wait_for(asyncio.gather(*greedy, other), timeout=5)
+        return entered
+
+    asyncio.run(scenario())
+
+
 # -- over HTTP ---------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -152,8 +187,9 @@ def shared(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Server, s
 
 
 def test_one_clients_slow_goals_do_not_starve_another(shared: tuple[Server, str]) -> None:
-    """The first client keeps twelve slow goals going (three times the sandbox's four slots); the second
-    client's quick goals are still answered, each within about one slow goal's time, never 503."""
+    """The first client sends 44 slow goals at once (more than the 40 threads the routes run in, eleven
+    times the sandbox's four slots); the second client's quick goals are still answered, each within
+    about two slow goals' time, never 503."""
     server, stored = shared
 
     def ask(token: str, goal: str) -> tuple[int, float]:
@@ -163,11 +199,11 @@ def test_one_clients_slow_goals_do_not_starve_another(shared: tuple[Server, str]
         return response.status_code, time.monotonic() - started
 
     slow_alone = ask(FIRST, SLOW_GOAL)[1]
-    with ThreadPoolExecutor(max_workers=13) as pool:
-        flood = [pool.submit(ask, FIRST, SLOW_GOAL) for _ in range(12)]
-        time.sleep(0.5)
+    with ThreadPoolExecutor(max_workers=45) as pool:
+        flood = [pool.submit(ask, FIRST, SLOW_GOAL) for _ in range(44)]
+        time.sleep(1.0)
         quick = [ask(SECOND, "is_categorized(O, stool)") for _ in range(3)]
         slow = [future.result(timeout=120) for future in flood]
     assert all(status == 200 for status, _ in quick), quick
-    assert max(seconds for _, seconds in quick) < 2 * slow_alone + 1.0, (quick, slow_alone)
+    assert max(seconds for _, seconds in quick) < 3 * slow_alone + 1.0, (quick, slow_alone)
     assert {status for status, _ in slow} <= {422, 503}      # inference limit, or busy after waiting

@@ -14,14 +14,13 @@
 :- use_module(params, [check_params/1]).
 :- use_module(categories, [category_plural/2]).
 :- use_module(tidy_grammar, [category_words/2, category_plural_words/2, category_name_words/2,
-                              category_kind/2, article_words/3, action_sentences//2,
+                              category_kind/2, article_words/3, step_sentences//1,
                               location_phrase//1, distance_phrase//1, direction_phrase//1,
                               number_words//1]).
 :- use_module(words, [text_words/2, words_text/2, noun_synonym/2]).
 :- use_module(janus_terms, [python_none/1, text_atom/2, fact_text/2]).
 :- use_module(history, [relative_location/4, object_of_kind/3, scenes_where/3]).
-:- use_module(diff, [scene_changes/3, tidy_plan/3, scene_correspondence/3, scene_with_params/3,
-                     diff_lookup/3]).
+:- use_module(diff, [scene_changes/3, tidy_steps/5, scene_correspondence/3, scene_with_params/3]).
 :- reexport(question_grammar, [question//1, parse_question/2]).
 :- use_module(question_grammar).
 
@@ -850,26 +849,28 @@ answer(was_where(NP, Span), Scene, ScenePairs, Tokens, Facts) :-
     ;   arg(1, NP, Words), singular_words(Words, Noun), Facts = [],
         append([[there, was, no], Noun, [in, scene, IdA, '.']], Tokens)
     ).
+%   How to put the room back: the tidy steps of diff.pl (ordered, anchored, checked), the same
+%   instructions as GET /diff; a kind keeps the steps of its objects in either scene.
 answer(tidy(Which, Span), Scene, ScenePairs, Tokens, Plan) :-
     span_scenes(Span, Scene, ScenePairs, Before, After),
-    tidy_plan(Before, After, Plan0),
-    (   Which == all -> Plan = Plan0
+    tidy_steps(Before, After, [], Steps0, _Unrestored),
+    (   Which == all -> Steps = Steps0
     ;   ( kind_objects(Before, Which, As) -> true ; As = [] ),
         ( kind_objects(After, Which, Bs0) -> true ; Bs0 = [] ),
         scene_correspondence(Before, After, Pairs),
         findall(B, ( member(A, As), memberchk(A-B, Pairs) ), Counterparts),
-        append(Bs0, Counterparts, Bs),
-        include(action_of(Before, As, Bs), Plan0, Plan)
+        append([As, Bs0, Counterparts], Objects),
+        include(step_of(Objects), Steps0, Steps)
     ),
-    diff_lookup(Before, After, Lookup),
+    maplist(step_term, Steps, Plan),
     Before = scene(IdA, _, _), After = scene(IdB, _, _),
-    (   Plan == []
+    (   Steps == []
     ->  (   Which == all
         ->  Tokens = [nothing, to, do, ':', scene, IdB, already, looks, like, scene, IdA, '.']
         ;   arg(1, Which, Words), singular_words(Words, Noun),
             append([[nothing, to, do, ':', the], Noun, [is, where, it, was, in, scene, IdA, '.']], Tokens)
         )
-    ;   phrase(action_sentences(Lookup, Plan), Tokens)
+    ;   phrase(step_sentences(Steps), Tokens)
     ).
 answer(history(np(XWords), Condition), _, ScenePairs, Tokens, Facts) :-
     history_hits(ScenePairs, XWords, Condition, Hits, Words),
@@ -1255,11 +1256,14 @@ was_sentences(Before, After, Pairs, [A|As], IdA) -->
     ['.'],
     was_sentences(Before, After, Pairs, As, IdA).
 
-action_of(_, _, Bs, Action) :-
-    (   Action = remove(B) ; Action = move(B, _) ; Action = turn(B, _) ), !,
-    memberchk(B, Bs).
-action_of(Before, As, _, bring(Category, _)) :-
-    member(A, As), is_categorized(Before, A, Category), !.
+%   step_of(+Objects, +Step): Step moves, turns, brings or removes one of Objects.
+step_of(Objects, step(_, O, _, _, _, _, _)) :-
+    memberchk(O, Objects).
+
+%   step_term(+Step, -Term): a step as the supporting fact Action(Object, To, Facing, RelativeTo),
+%   as tidy_step_terms/3 gives them.
+step_term(step(Action, O, _, To, Facing, R, _), Term) :-
+    Term =.. [Action, O, To, Facing, R].
 
 		 /*******************************
 		 *            HISTORY           *

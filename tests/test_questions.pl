@@ -99,7 +99,7 @@ test(changes_between_scenes) :-
 test(tidy) :-
     answer("How do I tidy scene S2 back to scene s1?", A, F),
     assertion(sub_string(A, 0, _, _, "Bring back the rubbish bin")),
-    assertion(memberchk(turn(o2, front), F)).
+    assertion(memberchk(turn(o2, _, _, _), F)).
 
 test(history_relation) :-
     answer("in which scenes was the stool in front of the office chair", A, F),

@@ -141,8 +141,10 @@ def test_ask_about_the_living_room() -> None:
     for question, expected in cases.items():
         assert reasoning.ask(question, LIVING_ROOM, stored)["answer"] == expected, question
     tidy = reasoning.ask("How do I tidy scene s2 back to scene s1?", None, stored)
-    assert tidy["answer"].startswith("Remove the box. Bring back the rubbish bin")
-    assert "remove(box)." in tidy["facts"]
+    # the tidy steps of GET /diff: the new box goes first, the missing bin comes back in front of the armchair
+    assert tidy["answer"].startswith("Take away the box in the centre, 1.0 m ahead of you. Bring back the rubbish bin "
+                                     "in front of the armchair")
+    assert "remove(box, none, none, observer)." in tidy["facts"]
     changed = reasoning.ask("what changed between scenes s1 and s2", None, stored)
     assert "disappeared(bin)." in changed["facts"]
 

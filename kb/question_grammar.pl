@@ -242,6 +242,9 @@ oriented_verb --> w(turned).
 oriented_verb --> w(facing).
 
 % -- superlatives (before what_is: "what is the closest chair") -----------------------------
+% First, the canonical wording of "anything" in the singular ("which object is biggest", not
+% "which things is biggest", which the general rule below would generate for thing).
+body(superlative(thing, M)) --> w(which), w(object), w(is), opt_the, measure(M).
 body(superlative(Kind, M)) --> w(which), kind(Kind), be, opt_the, measure(M).
 body(superlative(thing, M)) --> w(what), be, opt_the, measure(M).
 body(superlative(Kind, M)) --> w(what), be, w(the), measure_adjective(M0), kind(Kind), complement(M0, M).

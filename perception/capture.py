@@ -243,8 +243,8 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     the category of each cluster. An object of a category in ``non_oriented`` (categories without a
     front; :mod:`server.capture` passes the knowledge base's) gets no facing when the option
     ``orientation_by_category`` is on."""
+    from qsn3d.perception.numeric import one_blas_thread
     from qsn3d.perception.pipeline import SegmentSettings, perceived_object, segment
-    from threadpoolctl import threadpool_limits
 
     options = {**DEFAULT_OPTIONS, **(options or {})}
     timings: dict[str, float] = {}
@@ -258,7 +258,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     # The SVM's kernel is a small product ((clusters, 374) by (374, support vectors)): BLAS threads only
     # contend for the cores, as in the segmentation (5 clusters by 1207 support vectors on the busy 2-core
     # machine: 8 ms with OpenBLAS's 2 threads, 1.5-2.6 ms with one).
-    with timed(timings, "classify"), threadpool_limits(limits=1, user_api="blas"):
+    with timed(timings, "classify"), one_blas_thread():
         vectors: list[np.ndarray | None] = []
         for cluster in segmentation.clusters:
             try:

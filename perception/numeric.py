@@ -7,7 +7,27 @@ times per frame on small arrays, where that overhead is most of the cost.
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
+from functools import lru_cache
+from typing import Any
+
 import numpy as np
+
+
+@lru_cache(maxsize=1)
+def _threadpools() -> Any:
+    """threadpoolctl's view of the loaded BLAS libraries, taken once (20 ms; ``threadpool_limits`` takes it
+    again at every call, 3.5-6 ms, twice a frame)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+def one_blas_thread() -> AbstractContextManager[Any]:
+    """BLAS limited to one thread within the ``with`` block (the products of perception are small: more
+    threads only contend for the cores). The libraries are those loaded at the first call (numpy's and
+    scipy's OpenBLAS, by then imported)."""
+    return _threadpools().limit(limits=1, user_api="blas")
 
 
 def finite_rows(points: np.ndarray) -> np.ndarray:

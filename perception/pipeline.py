@@ -40,9 +40,8 @@ from qsn3d.perception.floor import (
 )
 from qsn3d.perception.geometry import GeometrySettings, ObjectGeometry, footprint_rectangle, object_geometry
 from qsn3d.perception.normals import estimate_normals
-from qsn3d.perception.numeric import finite_rows, ranges_of
+from qsn3d.perception.numeric import finite_rows, one_blas_thread, ranges_of
 from scipy.spatial import cKDTree
-from threadpoolctl import threadpool_limits
 
 __all__ = [
     "Classifier",
@@ -375,7 +374,7 @@ def segment(
     Raises EmptyCloudError (no finite point) or NoFloorError (no floor), both ValueErrors.
     """
     # Every matrix product here is tiny ((N,3) by (3,3)); BLAS threads only contend for the cores.
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         return _segment(cloud_points, settings or SegmentSettings(), seed, colours)
 
 

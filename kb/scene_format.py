@@ -71,8 +71,13 @@ def _vector(value: Any, where: str) -> list[float]:
     return numbers
 
 
+# A character that is white space neither to Python (str.isspace: also \x1c-\x1f, \x85) nor to the
+# ECMA-262 regular expressions of JSON Schema (also \ufeff): text is blank alike to both.
+NOT_BLANK = r"[^\s\x1c-\x1f\x85\ufeff]"
+
+
 def _text(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not value.strip():
+    if not isinstance(value, str) or not re.search(NOT_BLANK, value):
         raise SceneError(f"{where} must be a non-empty string")
     if len(value) > MAX_TEXT:
         raise SceneError(f"{where} is longer than {MAX_TEXT} characters")
@@ -205,7 +210,7 @@ def validate_scene(scene: Any) -> dict[str, Any]:
 
 # -- the same format as a JSON Schema (2020-12, as OpenAPI 3.1 uses) ---------------------------
 
-TEXT_SCHEMA = {"type": "string", "minLength": 1, "maxLength": MAX_TEXT, "pattern": r"\S",
+TEXT_SCHEMA = {"type": "string", "minLength": 1, "maxLength": MAX_TEXT, "pattern": NOT_BLANK,
                "description": f"not blank, at most {MAX_TEXT} characters"}
 
 

@@ -9,10 +9,10 @@
             scene_with_params/3,      % +Scene, +Overrides, -Scene
             diff_lookup/3,            % +Before, +After, -Lookup
             diff_text/5,              % +Before, +After, +Changes, +Plan, -Text
-            diff_report/7,            % +BeforeDict, +AfterDict, +Params, +Options, -Changes, -Plan, -Text
             tidy_steps/5,             % +Before, +After, +Options, -Steps, -Unrestored
             restored_scene/4,         % +Before, +After, +Steps, -Restored
             tidy_step_terms/3,        % +Before, +After, -Steps
+            step_term/2,              % +Step, -Term
             diff_answer/5             % +BeforeDict, +AfterDict, +Params, +Options, -Answer
           ]).
 :- use_module(library(ordsets)).
@@ -464,26 +464,6 @@ change_lookup(scene(_, ObjectsA, _), scene(_, ObjectsB, _), Lookup) :-
     findall(Id-C, member(object(Id, C, _, _, _), ObjectsB), LB),
     append(LA, LB, Lookup).
 
-%!  diff_report(+BeforeDict, +AfterDict, +Params, +Options, -Changes, -Plan, -Text) is det.
-%
-%   The diff of two scenes in the JSON format (see qsn3d_model:scene_from_dict/2) under the
-%   parameter overrides Params and the diff Options: Changes and Plan as strings of Prolog
-%   text (each ending in a full stop), Text the English summary and plan.
-
-diff_report(BeforeDict, AfterDict, Params, Options, ChangeTexts, PlanTexts, Text) :-
-    scene_from_dict(BeforeDict, Before0),
-    scene_from_dict(AfterDict, After0),
-    scene_with_params(Before0, Params, Before),
-    scene_with_params(After0, Params, After),
-    Before = scene(_, _, PA), After = scene(_, _, PB),
-    check_params(PA), check_params(PB),
-    option_pairs(Options, OptionList),
-    scene_changes(Before, After, OptionList, Changes),
-    changes_plan(Before, After, OptionList, Changes, Plan),
-    maplist(fact_text, Changes, ChangeTexts),
-    maplist(fact_text, Plan, PlanTexts),
-    diff_text(Before, After, Changes, Plan, Text).
-
 		 /*******************************
 		 *     STEPS TO CARRY OUT       *
 		 *******************************/
@@ -822,13 +802,20 @@ item_step(_, Rest, W1, item(_, O, Kind, Target, Facing, Size),
 
 tidy_step_terms(Before, After, Steps) :-
     tidy_steps(Before, After, [], Steps0, _),
-    maplist([step(Action, O, _, To, Facing, R, _), Step]>>( Step =.. [Action, O, To, Facing, R] ),
-            Steps0, Steps).
+    maplist(step_term, Steps0, Steps).
+
+%!  step_term(+Step, -Term) is det.
+%
+%   A step of tidy_steps/5 as the term Action(Object, To, Facing, RelativeTo).
+
+step_term(step(Action, O, _, To, Facing, R, _), Term) :-
+    Term =.. [Action, O, To, Facing, R].
 
 %!  diff_answer(+BeforeDict, +AfterDict, +Params, +Options, -Answer) is det.
 %
-%   The diff of two scenes in the JSON format as a dict: changes and plan (Prolog text, as
-%   diff_report/7 gives them), steps (dicts with action, object, category, to, facing,
+%   The diff of two scenes in the JSON format (see qsn3d_model:scene_from_dict/2) under the
+%   parameter overrides Params and the diff Options, as a dict: changes and plan (strings of
+%   Prolog text, each ending in a full stop), steps (dicts with action, object, category, to, facing,
 %   relative_to and text; @(none) for null), verified (true or false), unrestored (the facts
 %   the steps could not restore, "missing: F" or "extra: F") and text: the summary of the
 %   changes, then one sentence per step.

@@ -20,7 +20,8 @@
 :- use_module(words, [text_words/2, words_text/2, noun_synonym/2]).
 :- use_module(janus_terms, [python_none/1, text_atom/2, fact_text/2]).
 :- use_module(history, [relative_location/4, object_of_kind/3, scenes_where/3]).
-:- use_module(diff, [scene_changes/3, tidy_steps/5, scene_correspondence/3, scene_with_params/3]).
+:- use_module(diff, [scene_changes/3, tidy_steps/5, step_term/2, scene_correspondence/3,
+                     scene_with_params/3]).
 :- reexport(question_grammar, [question//1, parse_question/2]).
 :- use_module(question_grammar).
 
@@ -1259,11 +1260,6 @@ was_sentences(Before, After, Pairs, [A|As], IdA) -->
 %   step_of(+Objects, +Step): Step moves, turns, brings or removes one of Objects.
 step_of(Objects, step(_, O, _, _, _, _, _)) :-
     memberchk(O, Objects).
-
-%   step_term(+Step, -Term): a step as the supporting fact Action(Object, To, Facing, RelativeTo),
-%   as tidy_step_terms/3 gives them.
-step_term(step(Action, O, _, To, Facing, R, _), Term) :-
-    Term =.. [Action, O, To, Facing, R].
 
 		 /*******************************
 		 *            HISTORY           *

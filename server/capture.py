@@ -32,6 +32,7 @@ __all__ = [
     "DEFAULT_OPTIONS",
     "DescribeError",
     "Perceived",
+    "camera_to_floor",
     "describe",
     "load_model",
     "narratives_of",
@@ -78,6 +79,23 @@ def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dic
     if checked_params:
         perceived.scene["params"] = checked_params
     return perceived if details else perceived.scene
+
+
+def camera_to_floor(path: str | os.PathLike[str], options: dict[str, Any] | None = None) -> np.ndarray:
+    """The 4x4 transform from the capture's coordinates to the observer floor frame that :func:`describe`
+    uses for the capture at ``path`` under ``options``: the segmentation's first stages (finite points, voxel
+    grid, floor) again, as :func:`perception.pipeline.segment` runs them (deterministic given the seed)."""
+    from dataclasses import replace
+
+    from qsn3d.perception.floor import find_floor
+    from qsn3d.perception.pipeline import SegmentSettings, drop_invalid, voxel_grid
+
+    options = {**DEFAULT_OPTIONS, **(options or {})}
+    settings = replace(options["segment"] or SegmentSettings(), background_facing=options["background_facing"])
+    points = drop_invalid(read_capture(path, options)[0])
+    if settings.voxel:
+        points = voxel_grid(points, settings.voxel)[0]
+    return find_floor(points, settings.floor, seed=int(options["seed"])).camera_to_floor
 
 
 def narratives_of(scene: dict[str, Any], params: dict[str, Any] | None = None) -> dict[str, str | None]:

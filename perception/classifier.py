@@ -44,7 +44,13 @@ A trained model is a file with its settings, not a pickle
 - ``settings``: a JSON document with the format version (3), the chosen ``C`` and ``gamma`` of each SVC,
   the grid, the threshold, the weights, the :class:`~perception.features.FeatureSettings` the features
   were computed with, the cross-validated accuracy and confusion matrix, and the library versions that
-  fitted it.
+  fitted it;
+- ``categories`` (optional): a JSON document of what the model knows of each category beyond its SVCs,
+  :attr:`CategoryClassifier.category_info`: ``{"<category>": {"size": {"height": [low, high], "width": [...],
+  "depth": [...], "top": [...]}, ...}}`` (see *Sizes* below). It is read and written whole: keys this
+  module does not know (words, a parent) are kept as they are. A file without it, or a category without
+  a ``size``, gets the sizes from its stored training descriptors when it is loaded (milliseconds), so
+  the entry changes nothing older readers need (the format version stays 3).
 
 :meth:`CategoryClassifier.load` reads the SVCs back and fits nothing (tens of milliseconds, and no
 scikit-learn import: :class:`FittedSVC` evaluates the RBF kernel, the one-vs-one votes and the sigmoids
@@ -57,14 +63,34 @@ C and gamma (LIBSVM with a fixed ``random_state`` is deterministic, so the refit
 second or two for each SVC, the geometry one when a colourless cluster first comes), with a note in
 ``notes_``; ``qsn3d train --convert OLD -o NEW`` (:meth:`CategoryClassifier.convert`) rewrites one in
 the present format.
+
+Sizes
+-----
+Each category of a model has the range of sizes its training views have (:func:`size_ranges`, settings
+:class:`SizeRangeSettings`), read from the shape descriptor of the stored training descriptors, so that
+the knowledge base can say whether a cluster can be what the classifier says it is (``kb/plausibility.pl``):
+
+- ``height``: from the cluster's lowest to its highest point (0.5th to 99.5th percentile of its heights);
+- ``width`` and ``depth``: the footprint's larger and smaller horizontal extent (along its principal axes,
+  2nd to 98th percentile);
+- ``top``: the height of its top above the floor. A training view is an object standing on the floor, so
+  its top is its height (its lowest points are just above the floor's band): the ``top`` range is the
+  ``height`` range; a cluster whose lower part is hidden has a top higher than its height.
+
+Each range is ``[low, high]``: the ``low_percentile`` and ``high_percentile`` of the category's views,
+widened by ``relative_margin`` of the value and ``absolute_margin`` metres (low not below 0). The
+background class (:data:`CLUTTER`) has no sizes. Sizes are computed when a model is fitted and, for a
+file without them, when it is loaded, so that a retrained model's ranges follow its training views.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import threading
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -72,8 +98,9 @@ import numpy as np
 from qsn3d.perception.features import FEATURE_LENGTH, FeatureSettings, features
 
 __all__ = ["CLUTTER", "COLOUR_LENGTH", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "GEOMETRY_LENGTH",
-           "SHAPE_LENGTH", "CategoryClassifier", "FittedSVC", "ModelFormatError", "colour_descriptor", "descriptor",
-           "shape_descriptor"]
+           "SHAPE_LENGTH", "SIZE_MEASURES", "CategoryClassifier", "FittedSVC", "ModelFormatError",
+           "SizeRangeSettings", "colour_descriptor", "descriptor", "shape_descriptor", "shape_measures",
+           "size_ranges"]
 
 FORMAT = "qsn3d-category-model"
 FORMAT_VERSION = 3
@@ -125,6 +152,84 @@ def shape_descriptor(points: np.ndarray) -> np.ndarray:
         values = along[order[starts[index]: starts[index] + counts[index]], 0]
         out[3 + _BANDS + index] = values[int(0.95 * (len(values) - 1))] - values[int(0.05 * (len(values) - 1))]
     return out
+
+
+# The measures of a category's size (module docstring, "Sizes"), in the order the knowledge base reads them.
+SIZE_MEASURES = ("height", "width", "depth", "top")
+
+
+@dataclass(frozen=True)
+class SizeRangeSettings:
+    """How :func:`size_ranges` turns a category's training views into ``[low, high]`` ranges."""
+
+    low_percentile: float = 2.0  # robust ends: a few odd views (a fragment, a merged pair) do not widen ...
+    high_percentile: float = 98.0  # ... the range
+    relative_margin: float = 0.1  # the ends are widened by this share of their value ...
+    absolute_margin: float = 0.03  # ... and by this many metres (the depth noise of a real frame)
+    min_views: int = 2  # a category with fewer training views has no sizes
+
+
+DEFAULT_SIZE_RANGES = SizeRangeSettings()
+
+
+def shape_measures(shape: np.ndarray) -> dict[str, float]:
+    """``{"height", "width", "depth", "top"}`` of a view standing on the floor, from its shape descriptor
+    (:func:`shape_descriptor`, or the shape columns of :func:`descriptor`): its top is its height."""
+    height, width, depth = (float(value) for value in np.asarray(shape)[:3])
+    return {"height": height, "width": width, "depth": depth, "top": height}
+
+
+def size_ranges(features_matrix: np.ndarray, labels: Sequence[str],
+                settings: SizeRangeSettings = DEFAULT_SIZE_RANGES) -> dict[str, dict[str, list[float]]]:
+    """``{category: {"height": [low, high], "width": ..., "depth": ..., "top": ...}}`` of the training views
+    (rows of full descriptors, :data:`DESCRIPTOR_LENGTH` or :data:`GEOMETRY_LENGTH` wide), categories in
+    sorted order, :data:`CLUTTER` left out (see the module docstring, "Sizes")."""
+    features_matrix = np.atleast_2d(np.asarray(features_matrix, dtype=np.float64))
+    labels = np.asarray([str(label) for label in labels])
+    shape = features_matrix[:, FEATURE_LENGTH:FEATURE_LENGTH + 3]
+    out: dict[str, dict[str, list[float]]] = {}
+    for category in np.unique(labels):
+        rows = shape[labels == category]
+        rows = rows[np.isfinite(rows).all(axis=1)]
+        if category == CLUTTER or len(rows) < settings.min_views:
+            continue
+        low = np.percentile(rows, settings.low_percentile, axis=0)
+        high = np.percentile(rows, settings.high_percentile, axis=0)
+        low = np.maximum(0.0, low * (1.0 - settings.relative_margin) - settings.absolute_margin)
+        high = high * (1.0 + settings.relative_margin) + settings.absolute_margin
+        ranges = {measure: [round(float(low[i]), 3), round(float(high[i]), 3)]
+                  for i, measure in enumerate(("height", "width", "depth"))}
+        ranges["top"] = list(ranges["height"])  # views stand on the floor: their top is their height
+        out[str(category)] = ranges
+    return out
+
+
+def _with_sizes(info: dict[str, dict[str, Any]], ranges: dict[str, dict[str, list[float]]],
+                replace: bool) -> dict[str, dict[str, Any]]:
+    """``info`` (a deep copy) with each category's ``size`` from ``ranges``: every one when ``replace``,
+    else only those without one. Other keys are kept as they are."""
+    out = copy.deepcopy(info)
+    for category, size in ranges.items():
+        entry = out.setdefault(category, {})
+        if replace or not isinstance(entry.get("size"), dict):
+            entry["size"] = size
+    return out
+
+
+def _checked_category_info(value: Any) -> dict[str, dict[str, Any]]:
+    """The ``categories`` entry of a model file: a JSON object of JSON objects, sizes well formed."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) and isinstance(v, dict) for k, v in value.items()):
+        raise ValueError("its categories entry is not an object of objects")
+    for category, entry in value.items():
+        size = entry.get("size")
+        if size is None:
+            continue
+        if not isinstance(size, dict) or not all(
+                isinstance(pair, list) and len(pair) == 2
+                and all(isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v) for v in pair)
+                and pair[0] <= pair[1] for pair in size.values()):
+            raise ValueError(f"the size of {category} is not ranges [low, high]")
+    return value
 
 
 def colour_descriptor(colours: np.ndarray | None) -> np.ndarray:
@@ -383,13 +488,18 @@ class CategoryClassifier:
     - ``shape_weight``: weight of the shape descriptor's standardised columns (0: the paper's features only);
     - ``colour_weight``: weight of the colour descriptor's standardised columns;
     - ``feature_settings``: how the features were (and must be) computed, stored with the model;
-    - ``random_state``: seeds the folds and LIBSVM's probability calibration.
+    - ``random_state``: seeds the folds and LIBSVM's probability calibration;
+    - ``size_settings``: how the categories' size ranges are learnt (:class:`SizeRangeSettings`).
+
+    :attr:`category_info` is what the model knows of each category beyond its SVCs (``{category: {"size":
+    {...}, ...}}``, the model file's ``categories`` entry): :meth:`fit` sets each category's ``size`` from
+    its training views and keeps the other keys; :meth:`save` and :meth:`load` write and read it whole.
     """
 
     def __init__(self, C_grid: Sequence[float] = DEFAULT_C_GRID, gamma_grid: Sequence[float] = DEFAULT_GAMMA_GRID,
                  cv: int = 5, threshold: float = 0.5, shape_weight: float = 3.0, voxel: float | None = 0.02,
                  feature_settings: FeatureSettings | None = None, random_state: int = 0,
-                 colour_weight: float = 2.0) -> None:
+                 colour_weight: float = 2.0, size_settings: SizeRangeSettings = DEFAULT_SIZE_RANGES) -> None:
         self.C_grid = C_grid
         self.gamma_grid = gamma_grid
         self.cv = cv
@@ -399,6 +509,8 @@ class CategoryClassifier:
         self.voxel = voxel
         self.feature_settings = feature_settings
         self.random_state = random_state
+        self.size_settings = size_settings
+        self.category_info: dict[str, dict[str, Any]] = {}
 
     # --- learning ----------------------------------------------------------------------------------------
 
@@ -421,6 +533,8 @@ class CategoryClassifier:
         self.geometry_cv_accuracy_ = geometry_accuracy
         self.notes_: list[str] = []
         self._fit_final(features_matrix, labels)
+        self.category_info = _with_sizes(self.category_info,
+                                         size_ranges(features_matrix, labels, self.size_settings), replace=True)
         return self
 
     def _search(self, features_matrix: np.ndarray, labels: np.ndarray, colour: bool,
@@ -618,6 +732,7 @@ class CategoryClassifier:
             "colour_weight": float(self.colour_weight),
             "voxel": None if not self.voxel else float(self.voxel),
             "random_state": int(self.random_state),
+            "size_settings": vars(self.size_settings),
             "feature_settings": self.settings.to_dict(),
             "descriptor": {"vfh_grsd": FEATURE_LENGTH, "shape": SHAPE_LENGTH, "colour": COLOUR_LENGTH,
                            "frame": "observer floor frame"},
@@ -634,7 +749,8 @@ class CategoryClassifier:
         with open(path, "wb") as out:  # an open file keeps numpy from appending ".npz" to the name
             np.savez_compressed(out, features=self.training_features_.astype(np.float32),
                                 labels=np.asarray(self.training_labels_, dtype=str),
-                                settings=np.asarray(json.dumps(settings)), **arrays)
+                                settings=np.asarray(json.dumps(settings)),
+                                categories=np.asarray(json.dumps(self.category_info, sort_keys=True)), **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], threshold: float | None = None) -> CategoryClassifier:
@@ -652,6 +768,8 @@ class CategoryClassifier:
                 svc_arrays = {name: {key: archive[f"{name}.{key}"] for key in _SVC_ARRAYS
                                      if f"{name}.{key}" in archive.files}
                               for name in ("colour_svc", "geometry_svc")}
+                categories = (json.loads(str(archive["categories"][()])) if "categories" in archive.files
+                              else {})
         except FileNotFoundError:
             raise ModelFormatError(f"{path}: no such model file") from None
         except (OSError, ValueError, KeyError, json.JSONDecodeError) as error:
@@ -672,7 +790,8 @@ class CategoryClassifier:
                         colour_weight=float(settings.get("colour_weight", 2.0)),
                         voxel=None if settings.get("voxel") is None else float(settings["voxel"]),
                         feature_settings=FeatureSettings.from_dict(settings["feature_settings"]),
-                        random_state=int(settings["random_state"]))
+                        random_state=int(settings["random_state"]),
+                        size_settings=SizeRangeSettings(**settings.get("size_settings", {})))
             model.C_, model.gamma_ = float(settings["C"]), float(settings["gamma"])
             model.geometry_C_ = float(settings.get("geometry_C", model.C_))
             model.geometry_gamma_ = float(settings.get("geometry_gamma", model.gamma_))
@@ -688,6 +807,11 @@ class CategoryClassifier:
                 svcs = {name: FittedSVC.from_arrays(svc_arrays[name], checked_features) for name in needed}
                 if any(len(svc.n_support) != len(np.unique(checked_labels)) for svc in svcs.values()):
                     raise ValueError("an SVC has other classes than the training set")
+            # Sizes stored are kept; a file without them (written before sizes were learnt) gets them from
+            # its training views, as fit() would have.
+            model.category_info = _with_sizes(
+                _checked_category_info(categories),
+                size_ranges(checked_features, checked_labels, model.size_settings), replace=False)
         except (KeyError, TypeError, ValueError) as error:
             raise ModelFormatError(f"{path}: damaged model file ({error})") from None
         model.cv_accuracy_ = settings.get("cv_accuracy")

@@ -153,9 +153,9 @@ def test_rubbish_bin_is_open_at_the_top() -> None:
 
 def test_unknown_category_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown category"):
-        synth.furniture_mesh("sofa", 0)
+        synth.furniture_mesh("hammock", 0)
     with pytest.raises(ValueError, match="unknown category"):
-        synth.render_training_views("sofa", 1, 0)
+        synth.render_training_views("hammock", 1, 0)
 
 
 def test_training_views_are_cropped_clusters() -> None:
@@ -188,7 +188,7 @@ def test_layout_from_scene_round_trip() -> None:
     assert layout["objects"][0]["x"] == pytest.approx(-0.9, abs=0.1)
     assert layout["objects"][1]["x"] == pytest.approx(0.3, abs=1e-3)
     with pytest.raises(ValueError, match="unknown category"):
-        synth.layout_from_scene({"objects": [{"id": "o", "category": "sofa", "centre": [0, 0, 2]}]})
+        synth.layout_from_scene({"objects": [{"id": "o", "category": "hammock", "centre": [0, 0, 2]}]})
 
 
 def test_in_view_checks_the_whole_box() -> None:
@@ -254,7 +254,7 @@ def test_furniture_fronts_agree_with_the_knowledge_base() -> None:
     # read the knowledge base); the knowledge base states it of the categories.  They must say the same.
     table = category_table()
     assert {category: model.has_front for category, model in synth.FURNITURE.items()} == {
-        category: table[category]["oriented"] for category in synth.CATEGORIES
+        category: table[category]["oriented"] for category in synth.ALL_CATEGORIES
     }
 
 
@@ -262,3 +262,91 @@ def test_the_sensor_reads_the_one_set_of_kinect_intrinsics() -> None:
     assert (synth.WIDTH, synth.HEIGHT, synth.FX, synth.FY, synth.CX, synth.CY) == (
         KINECT_V1.width, KINECT_V1.height, KINECT_V1.fx, KINECT_V1.fy, KINECT_V1.cx, KINECT_V1.cy
     )
+
+
+# --- the furniture of ordinary rooms, and the variety of the paper's seven ----------------------------------
+
+# Plausible sizes (width across, height, depth along the front; metres) of what the models build.
+ROOM_FURNITURE_SIZES = {
+    "sofa": ((1.2, 2.6), (0.7, 1.0), (0.75, 2.3)),
+    "diningChair": ((0.4, 0.55), (0.8, 1.1), (0.4, 0.7)),
+    "diningTable": ((0.8, 2.3), (0.7, 0.8), (0.7, 1.2)),
+    "coffeeTable": ((0.55, 1.45), (0.28, 0.52), (0.4, 1.05)),
+    "desk": ((1.05, 1.85), (0.68, 0.8), (0.58, 0.9)),
+    "cabinet": ((0.35, 2.15), (0.5, 1.35), (0.35, 0.65)),
+    "bed": ((0.9, 1.95), (0.7, 1.35), (1.9, 2.2)),
+}
+
+
+def test_room_furniture_has_its_categories_sizes_and_stands_centred_on_the_floor() -> None:
+    assert set(synth.ROOM_CATEGORIES) == set(ROOM_FURNITURE_SIZES)
+    assert synth.ALL_CATEGORIES == synth.CATEGORIES + synth.ROOM_CATEGORIES
+    for category, ranges in ROOM_FURNITURE_SIZES.items():
+        sizes = []
+        for seed in range(25):
+            vertices = np.asarray(synth.furniture_mesh(category, seed).vertices)
+            low, high = vertices.min(axis=0), vertices.max(axis=0)
+            assert low[1] == pytest.approx(0.0, abs=0.01), category  # stands on the floor
+            assert abs(low[0] + high[0]) < 0.1 and abs(low[2] + high[2]) < 0.12, category  # origin mid-footprint
+            size = high - low
+            for value, (least, most) in zip(size, ranges, strict=True):
+                assert least <= value <= most, (category, seed, size)
+            sizes.append(tuple(np.round(size, 3)))
+        assert len(set(sizes)) == 25, category
+
+
+def test_sofas_come_straight_and_in_an_l() -> None:
+    depths = [np.ptp(np.asarray(synth.furniture_mesh("sofa", seed).vertices)[:, 2]) for seed in range(40)]
+    assert min(depths) < 1.0 and max(depths) > 1.4  # two- and three-seaters, and corner sofas reaching forward
+
+
+def test_a_cantilever_dining_chair_has_nothing_under_the_back_of_its_seat() -> None:
+    def under_the_back(mesh: synth.Mesh) -> int:
+        v = np.asarray(mesh.vertices)
+        back = v[:, 2] < v[:, 2].min() + 0.1
+        return int((back & (v[:, 1] > 0.1) & (v[:, 1] < 0.3)).sum())
+
+    counts = [under_the_back(synth.furniture_mesh("diningChair", seed)) for seed in range(20)]
+    assert 0 in counts and max(counts) > 0  # cantilevers among chairs with back legs
+
+
+def test_variety_leaves_the_papers_seven_as_they_are_unless_asked() -> None:
+    for category in synth.CATEGORIES:
+        for seed in range(8):
+            plain = np.asarray(synth.furniture_mesh(category, seed).vertices)
+            again = np.asarray(synth.furniture_mesh(category, seed, variety=False).vertices)
+            assert np.array_equal(plain, again)
+    # With variety, some stools are footstools or bar stools and some bins are square.
+    heights = [np.asarray(synth.furniture_mesh("stool", s, variety=True).vertices)[:, 1].max() for s in range(60)]
+    assert min(heights) < 0.42 and max(heights) > 0.76
+    plain_heights = [np.asarray(synth.furniture_mesh("stool", s).vertices)[:, 1].max() for s in range(40)]
+    assert min(plain_heights) >= 0.45 and max(plain_heights) <= 0.75
+    from scipy.spatial import ConvexHull
+
+    def squareness(mesh: synth.Mesh) -> float:  # footprint hull area / its box's area: a disc pi/4, a box 1
+        xz = np.asarray(mesh.vertices)[:, [0, 2]]
+        return float(ConvexHull(xz).volume / np.prod(np.ptp(xz, axis=0)))
+
+    varied = [squareness(synth.furniture_mesh("rubbishBin", seed, variety=True)) for seed in range(30)]
+    plain = [squareness(synth.furniture_mesh("rubbishBin", seed)) for seed in range(30)]
+    assert max(plain) < 0.8 and max(varied) > 0.98 and min(varied) < 0.8
+
+
+def test_variety_reaches_rendered_layouts_and_their_ground_truth() -> None:
+    item = {"category": "officeChair", "x": 0.0, "z": 2.0, "yaw_deg": 0.0}
+    widths = set()
+    for seed in range(6):
+        layout = {"camera": {"height": 1.0}, "objects": [{**item, "seed": seed, "variety": True}]}
+        truth = synth.layout_truth(layout)[0]
+        rendered = synth.render_scene(layout, seed=0, noise=False)
+        assert rendered.objects[0]["size"] == truth["size"]
+        widths.add(truth["size"][0])
+    plain = {synth.layout_truth({"objects": [{**item, "seed": seed}]})[0]["size"][0] for seed in range(6)}
+    assert widths != plain
+
+
+@pytest.mark.parametrize("category", ["sofa", "diningChair", "coffeeTable", "desk", "cabinet", "bed"])
+def test_room_furniture_renders_as_training_views(category: str) -> None:
+    (view,) = synth.render_training_views(category, 1, seed=3, variety=True)
+    assert view.truth["category"] == category and len(view.points) >= 150
+    assert (view.truth["facing"] is not None) == synth.FURNITURE[category].has_front

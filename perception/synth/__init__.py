@@ -34,8 +34,10 @@ dimensions and proportions, so two stools with different seeds are different sto
 Ground truth uses the scene format of perceived objects: ``centre`` is the centre of the object's
 oriented bounding box, ``size`` is ``[width, height, depth]`` with width across and depth along the
 object's own front direction (``height`` from the floor to its top), and ``facing`` is the front
-direction for the four chair categories and ``None`` for stools, bins and tables (each furniture model says
-whether it has a front: :data:`.furniture.FURNITURE`).
+direction for the four chair categories, the dining chair, the sofa and the bed, and ``None`` for stools,
+bins, tables, desks and cabinets (each furniture model says whether it has a front:
+:data:`.furniture.FURNITURE`).  An object with ``"variety": true`` may be one of its model's variants
+(:func:`furniture_mesh`; training only).
 
 An object may carry ``"colour": [r, g, b]`` (0-255); otherwise its colour is drawn, with its seed, from
 its category's family (:data:`.colour.COLOUR_FAMILIES`: the white chair and the white table are white, the
@@ -48,8 +50,9 @@ others), :func:`render_training_views` (segmented-cluster-like single-object vie
 :func:`layout_from_scene`, :func:`layout_truth` (ground truth without rendering), :func:`random_view`
 and :func:`in_view`.
 
-Modules, in the order of the data's path: :mod:`.meshes` (mesh parts), :mod:`.furniture` (the seven
-categories' procedural models), :mod:`.colour` (albedo and the colour image), :mod:`.poses` (object and
+Modules, in the order of the data's path: :mod:`.meshes` (mesh parts), :mod:`.furniture` (the
+procedural models: the paper's seven, ``CATEGORIES``, the furniture of ordinary rooms, ``ROOM_CATEGORIES``,
+and both, ``ALL_CATEGORIES``), :mod:`.colour` (albedo and the colour image), :mod:`.poses` (object and
 camera poses), :mod:`.sensor` (the Kinect v1's pixels and depth noise), :mod:`.raycast` (one ray per pixel),
 :mod:`.truth` (ground truth and layouts from scenes), :mod:`.scene` (a layout rendered as one frame) and
 :mod:`.views` (training views).  Everything above is importable from this package.
@@ -58,7 +61,14 @@ camera poses), :mod:`.sensor` (the Kinect v1's pixels and depth noise), :mod:`.r
 from __future__ import annotations
 
 from qsn3d.perception.synth.colour import AMBIENT, COLOUR_FAMILIES, COLOUR_NOISE, object_colour
-from qsn3d.perception.synth.furniture import CATEGORIES, FURNITURE, FurnitureModel, furniture_mesh
+from qsn3d.perception.synth.furniture import (
+    ALL_CATEGORIES,
+    CATEGORIES,
+    FURNITURE,
+    ROOM_CATEGORIES,
+    FurnitureModel,
+    furniture_mesh,
+)
 from qsn3d.perception.synth.meshes import Mesh
 from qsn3d.perception.synth.poses import (
     DEFAULT_CAMERA,
@@ -100,6 +110,7 @@ from qsn3d.perception.synth.truth import box_corners, ground_truth, in_view, lay
 from qsn3d.perception.synth.views import TrainingView, random_view, render_training_views
 
 __all__ = [
+    "ALL_CATEGORIES",
     "AMBIENT",
     "AXIAL_SIGMA_PER_Z2",
     "CATEGORIES",
@@ -123,6 +134,7 @@ __all__ = [
     "LABEL_WALL",
     "MAX_RANGE",
     "MIN_RANGE",
+    "ROOM_CATEGORIES",
     "WALL_HEIGHT",
     "WIDTH",
     "Camera",

@@ -25,6 +25,14 @@ COLOUR_FAMILIES: dict[str, tuple[tuple[tuple[float, float], ...], ...]] = {
     "armChair": (ANY,),
     "officeChair": (ANY,),
     "rubbishBin": (ANY,),
+    # The furniture of ordinary rooms: upholstery in any colour, wood, white lacquer.
+    "sofa": (ANY,),
+    "diningChair": (WOOD, WOOD, WHITE, ANY),
+    "diningTable": (WOOD, WOOD, WHITE, ANY),
+    "coffeeTable": (WOOD, WHITE, ANY),
+    "desk": (WOOD, WHITE, ANY),
+    "cabinet": (WOOD, WHITE, ANY),
+    "bed": (ANY, WOOD, WHITE),
 }
 AMBIENT = 0.35  # share of the light that does not depend on the surface's incidence
 COLOUR_NOISE = 0.02  # standard deviation of the colour camera's noise, in [0, 1] units

@@ -71,3 +71,32 @@ def legs(half_x: float, half_z: float, top: float, thickness: float, round_legs:
             else:
                 parts.append(box((thickness, top, thickness), (sx * half_x, top / 2, sz * half_z)))
     return parts
+
+
+def open_box(width: float, depth: float, height: float, wall: float) -> list[Mesh]:
+    """Four thin walls and a bottom of a box open at the top, standing on the origin (a square bin)."""
+    return [
+        box((width, wall, depth), (0.0, wall / 2, 0.0)),
+        *[box((width, height, wall), (0.0, height / 2, side * (depth - wall) / 2)) for side in (-1, 1)],
+        *[box((wall, height, depth - 2 * wall), (side * (width - wall) / 2, height / 2, 0.0)) for side in (-1, 1)],
+    ]
+
+
+def castors(radius: float, count: int, start_angle: float, wheel: float = 0.025) -> list[Mesh]:
+    """``count`` small wheels on the floor, evenly spaced on a circle of ``radius`` (an office chair's star,
+    a drawer pedestal's corners), each a short cylinder standing on the floor."""
+    parts = []
+    for k in range(count):
+        angle = start_angle + 2 * math.pi * k / count
+        parts.append(cylinder(wheel, 2 * wheel, (radius * math.sin(angle), 0.0, radius * math.cos(angle)),
+                              resolution=10))
+    return parts
+
+
+def centred(mesh: Mesh) -> Mesh:
+    """``mesh`` moved along x and z so that its footprint's bounding box is centred on the origin (a model
+    built from one corner, or asymmetric like a corner sofa, still has its origin at the footprint centre)."""
+    vertices = np.asarray(mesh.vertices)
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    mesh.translate((-(low[0] + high[0]) / 2, 0.0, -(low[2] + high[2]) / 2))
+    return mesh

@@ -4,16 +4,18 @@ ray-cast through the sensor model, with ground truth and per-pixel labels."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from qsn3d.perception.camera import KINECT_V1, CameraIntrinsics
+from qsn3d.perception.synth.clutter import clutter_colour, placed_clutter, scatter_clutter
 from qsn3d.perception.synth.colour import object_colour, room_colours, shaded
 from qsn3d.perception.synth.furniture import furniture_mesh
 from qsn3d.perception.synth.meshes import Mesh, box
 from qsn3d.perception.synth.poses import Camera, object_to_floor
 from qsn3d.perception.synth.raycast import camera_rays, ray_scene, raycast
-from qsn3d.perception.synth.sensor import HEIGHT, WIDTH, pixel_rays
+from qsn3d.perception.synth.sensor import HEIGHT, WIDTH, SensorProfile, pixel_rays, sensor_profile
 from qsn3d.perception.synth.truth import ground_truth
 
 DEFAULT_WALLS: tuple[dict[str, Any], ...] = (
@@ -24,6 +26,7 @@ WALL_HEIGHT = 2.6
 
 # Labels of the per-pixel ``labels`` array besides object indices.
 LABEL_FLOOR, LABEL_WALL, LABEL_NONE = -1, -2, -3
+LABEL_CLUTTER = -4  # things on the floor that are not furniture (:mod:`.clutter`)
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,8 @@ class RenderedScene:
     labels: np.ndarray  # (480*640,) object index, or LABEL_FLOOR / LABEL_WALL / LABEL_NONE
     camera: Camera
     colours: np.ndarray | None = None  # (480*640, 3) uint8 RGB of the registered colour image, 0 where no return
+    clutter: list[dict[str, Any]] = field(default_factory=list)  # ground truth of the clutter (not furniture)
+    intrinsics: CameraIntrinsics = KINECT_V1  # the pixels of points, labels and colours (a sensor profile's)
 
     @property
     def camera_to_floor(self) -> np.ndarray:
@@ -81,7 +86,7 @@ def placed_objects(layout: Mapping[str, Any], camera: Camera) -> tuple[list[Mesh
         category = spec["category"]
         x, z = float(spec["x"]), float(spec["z"])
         yaw = float(spec.get("yaw_deg", 0.0))
-        local = furniture_mesh(category, int(spec.get("seed", index)))
+        local = furniture_mesh(category, int(spec.get("seed", index)), bool(spec.get("variety", False)))
         objects.append(ground_truth(category, local, x, z, yaw, camera.height, index))
         placed = Mesh(local)
         placed.transform(object_to_floor(x, z, yaw, camera.height))
@@ -109,27 +114,75 @@ def object_visibility(layout: Mapping[str, Any], step: int = 2) -> list[float]:
     return [round(float(a) / float(b), 4) if b else 0.0 for a, b in zip(seen, crossed, strict=True)]
 
 
-def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True) -> RenderedScene:
-    """Render a layout as one organised 640×480 Kinect frame, with ground truth and pixel labels."""
+def _materials(layout: Mapping[str, Any], albedo: np.ndarray, n_objects: int, profile: SensorProfile,
+               seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each mesh's albedo luminance and shiny flag for a sensor profile: an object's ``"material"``
+    (``"dark"``: luminance 0.03 whatever its colour; ``"shiny"``; ``"matte"``), else shiny with the
+    profile's share (one draw per object from the frame's seed); clutter, floor and walls matte."""
+    luminance = albedo @ np.array([0.2126, 0.7152, 0.0722])
+    drawn = np.random.default_rng([seed, 0x5A1]).random(n_objects) < profile.shiny_share
+    shiny = np.zeros(len(albedo), dtype=bool)
+    for index, spec in enumerate(layout.get("objects", [])):
+        material = spec.get("material")
+        if material not in (None, "dark", "shiny", "matte"):
+            raise ValueError(f"an object's material is 'dark', 'shiny' or 'matte', got {material!r}")
+        shiny[index] = material == "shiny" or (material is None and drawn[index])
+        if material == "dark":
+            luminance[index] = min(luminance[index], 0.03)
+    return luminance, shiny
+
+
+def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True,
+                 sensor: str | SensorProfile | None = None) -> RenderedScene:
+    """Render a layout as one organised 640×480 Kinect frame, with ground truth and pixel labels.
+
+    ``sensor`` (opt in; :data:`.sensor.PROFILES`: ``"realistic"``, ``"kinect-v1"``, ``"kinect-v2"``,
+    ``"realsense-d435"``, or a :class:`.sensor.SensorProfile`) renders through that sensor's pixels and
+    depth model instead (missing depth on dark and shiny surfaces and at edges, flying pixels, the
+    emitter's shadow, quantisation) and scatters its share of clutter on the floor (drawn from the seed,
+    labelled ``LABEL_CLUTTER``, listed in ``clutter``, never in ``objects``).  The layout's camera stays as
+    given (:meth:`.sensor.SensorProfile.hand_held_camera` draws a hand-held one).  A layout's own
+    ``"clutter"`` list is rendered with or without a profile.  Without ``sensor`` the frame is the default
+    one, bit for bit."""
+    profile = sensor_profile(sensor)
     camera = Camera.from_layout(layout.get("camera"))
     floor, walls = _floor_and_walls(camera.height, _walls_of(layout))
     meshes, objects = placed_objects(layout, camera)
-    points, mesh_index, cos_incidence = raycast([*meshes, floor, *walls], camera, np.random.default_rng(seed), noise)
-    n_objects = len(meshes)
-    labels = np.where(
-        mesh_index < 0,
-        LABEL_NONE,
-        np.where(mesh_index < n_objects, mesh_index, np.where(mesh_index == n_objects, LABEL_FLOOR, LABEL_WALL)),
-    )
-    labels = np.where(np.isfinite(points[:, 0]), labels, LABEL_NONE)
+    clutter_specs = list(layout.get("clutter", []))
+    if profile is not None:
+        clutter_rng = np.random.default_rng([seed, 0xC1A77E])
+        count = int(clutter_rng.integers(profile.clutter[0], profile.clutter[1] + 1))
+        pixels = profile.intrinsics
+        half_fov_tan = 0.9 * min(pixels.cx, pixels.width - pixels.cx) / pixels.fx
+        clutter_specs += scatter_clutter(clutter_rng, count, objects, half_fov_tan=half_fov_tan)
+    clutter_meshes, clutter_truth = placed_clutter(clutter_specs, camera.height)
+    n_objects, n_clutter = len(meshes), len(clutter_meshes)
     albedo = np.vstack([
         *[object_colour(spec["category"], int(spec.get("seed", index)), spec.get("colour"))
           for index, spec in enumerate(layout.get("objects", []))],
+        *[clutter_colour(spec["kind"], int(spec.get("seed", index))) for index, spec in enumerate(clutter_specs)],
         *room_colours(len(walls), seed),
     ])
+    everything = [*meshes, *clutter_meshes, floor, *walls]
+    if profile is None:
+        points, mesh_index, cos_incidence = raycast(everything, camera, np.random.default_rng(seed), noise)
+    else:
+        luminance, shiny = _materials(layout, albedo, n_objects, profile, seed)
+        points, mesh_index, cos_incidence = raycast(everything, camera, np.random.default_rng(seed), noise,
+                                                    sensor=profile, luminance=luminance, shiny=shiny)
+    first_room = n_objects + n_clutter
+    labels = np.where(
+        mesh_index < 0,
+        LABEL_NONE,
+        np.where(mesh_index < n_objects, mesh_index,
+                 np.where(mesh_index < first_room, LABEL_CLUTTER,
+                          np.where(mesh_index == first_room, LABEL_FLOOR, LABEL_WALL))),
+    )
+    labels = np.where(np.isfinite(points[:, 0]), labels, LABEL_NONE)
     colours = shaded(albedo, mesh_index, cos_incidence, np.random.default_rng([seed, 0xC010]), noise)
     colours[labels == LABEL_NONE] = 0
-    return RenderedScene(points=points, objects=objects, labels=labels, camera=camera, colours=colours)
+    return RenderedScene(points=points, objects=objects, labels=labels, camera=camera, colours=colours,
+                         clutter=clutter_truth, intrinsics=KINECT_V1 if profile is None else profile.intrinsics)
 
 
 def render_layout(layout: Mapping[str, Any], seed: int) -> tuple[np.ndarray, list[dict[str, Any]]]:

@@ -38,7 +38,7 @@ def layout_truth(layout: Mapping[str, Any]) -> list[dict[str, Any]]:
     return [
         ground_truth(
             item["category"],
-            furniture_mesh(item["category"], int(item.get("seed", index))),
+            furniture_mesh(item["category"], int(item.get("seed", index)), bool(item.get("variety", False))),
             float(item["x"]),
             float(item["z"]),
             float(item.get("yaw_deg", 0.0)),

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 from qsn3d.perception.pipeline import voxel_grid
-from qsn3d.perception.synth.furniture import CATEGORIES, FURNITURE
+from qsn3d.perception.synth.furniture import ALL_CATEGORIES, FURNITURE
 from qsn3d.perception.synth.poses import Camera
 from qsn3d.perception.synth.scene import render_scene
 
@@ -32,9 +32,11 @@ def random_view(
     roll_deg: tuple[float, float] = (-10.0, 10.0),
     distance: tuple[float, float] = (1.0, 4.0),
     azimuth_deg: tuple[float, float] = (-22.0, 22.0),
+    variety: bool = False,
 ) -> tuple[dict[str, Any], float, float]:
     """``(layout, distance, azimuth)``: one object of ``category`` at a random horizontal distance and
-    bearing (degrees, positive to the right) from a random camera, with a random yaw and instance."""
+    bearing (degrees, positive to the right) from a random camera, with a random yaw and instance (with
+    ``variety``, the instance may be one of its model's variants: :func:`.furniture.furniture_mesh`)."""
     camera = {
         "height": float(rng.uniform(*height)),
         "pitch_deg": float(rng.uniform(*pitch_deg)),
@@ -49,6 +51,8 @@ def random_view(
         "yaw_deg": float(rng.uniform(-180.0, 180.0)),
         "seed": int(rng.integers(2**31)),
     }
+    if variety:
+        item["variety"] = True
     return {"camera": camera, "objects": [item]}, along, bearing
 
 
@@ -60,15 +64,17 @@ def render_training_views(
     voxel: float | None = 0.01,
     floor_margin: float = 0.02,
     min_points: int = 150,
+    variety: bool = False,
 ) -> list[TrainingView]:
     """``n`` single-object views of ``category``: each a different instance (dimensions drawn anew),
     yaw, distance (1–4 m), bearing, camera height (0.6–1.6 m), pitch (0–40°) and roll (±10°).
 
     Each view keeps only the object's own returns more than ``floor_margin`` above the floor and is
-    voxel-downsampled like the live pipeline, so it looks like a segmented cluster.
+    voxel-downsampled like the live pipeline, so it looks like a segmented cluster.  With ``variety``, the
+    instances are drawn from the model's variants too (training).
     """
     if category not in FURNITURE:
-        raise ValueError(f"unknown category {category!r}; expected one of {', '.join(CATEGORIES)}")
+        raise ValueError(f"unknown category {category!r}; expected one of {', '.join(ALL_CATEGORIES)}")
     rng = np.random.default_rng(seed)
     views: list[TrainingView] = []
     attempts = 0
@@ -76,7 +82,7 @@ def render_training_views(
         attempts += 1
         if attempts > 20 * n + 20:
             raise RuntimeError(f"could not render {n} visible views of {category}")
-        layout, distance, azimuth = random_view(category, rng)
+        layout, distance, azimuth = random_view(category, rng, variety=variety)
         camera = Camera.from_layout(layout["camera"])
         rendered = render_scene(layout, int(rng.integers(2**31)))
         points = rendered.points[rendered.labels == 0]

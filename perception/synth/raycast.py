@@ -8,7 +8,15 @@ import numpy as np
 import open3d as o3d
 from qsn3d.perception.synth.meshes import Mesh
 from qsn3d.perception.synth.poses import Camera, camera_to_floor_rotation
-from qsn3d.perception.synth.sensor import MAX_RANGE, MIN_RANGE, kinect_depth, pixel_rays
+from qsn3d.perception.synth.sensor import (
+    MAX_RANGE,
+    MIN_RANGE,
+    SensorProfile,
+    kinect_depth,
+    pixel_rays,
+    profile_rays,
+    realistic_depth,
+)
 
 
 def ray_scene(meshes: Sequence[Mesh]) -> tuple[o3d.t.geometry.RaycastingScene, np.ndarray]:
@@ -31,12 +39,21 @@ def camera_rays(directions_camera: np.ndarray, camera: Camera) -> tuple[np.ndarr
 
 
 def raycast(
-    meshes: Sequence[Mesh], camera: Camera, rng: np.random.Generator, noise: bool = True
+    meshes: Sequence[Mesh],
+    camera: Camera,
+    rng: np.random.Generator,
+    noise: bool = True,
+    *,
+    sensor: SensorProfile | None = None,
+    luminance: np.ndarray | None = None,
+    shiny: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cast one ray per pixel into ``meshes`` (floor frame); returns camera points, mesh index and the
-    cosine of each ray's incidence on the surface it hit."""
+    cosine of each ray's incidence on the surface it hit.  With a ``sensor`` profile (and ``noise``), its
+    pixels and its depth model (:func:`.sensor.realistic_depth`), given each mesh's albedo ``luminance``
+    and ``shiny`` flag; without, the default Kinect v1 frame."""
     scene, lookup = ray_scene(meshes)
-    directions_camera = pixel_rays()
+    directions_camera = pixel_rays() if sensor is None else profile_rays(sensor.intrinsics)
     directions_floor, rays = camera_rays(directions_camera, camera)
     hits = scene.cast_rays(rays)
     depth = hits["t_hit"].numpy().astype(np.float64)
@@ -48,9 +65,15 @@ def raycast(
     cos_incidence = np.abs(np.einsum("ij,ij->i", normals, directions_floor)) / np.linalg.norm(
         directions_floor, axis=1
     )
-    if noise:
+    if noise and sensor is not None:
+        per_mesh_luminance = np.append(np.ones(len(meshes)) if luminance is None else luminance, 1.0)
+        per_mesh_shiny = np.append(np.zeros(len(meshes), bool) if shiny is None else shiny, False)
+        depth = realistic_depth(np.where(hit, depth, np.inf), cos_incidence, per_mesh_luminance[mesh_index],
+                                per_mesh_shiny[mesh_index], rng, sensor)
+    elif noise:
         depth = kinect_depth(np.where(hit, depth, np.inf), cos_incidence, rng)
     else:
-        depth = np.where(hit & (depth >= MIN_RANGE) & (depth <= MAX_RANGE), depth, np.nan)
+        low, high = (MIN_RANGE, MAX_RANGE) if sensor is None else (sensor.min_range, sensor.max_range)
+        depth = np.where(hit & (depth >= low) & (depth <= high), depth, np.nan)
     points = directions_camera * depth[:, None]
     return points, mesh_index, cos_incidence

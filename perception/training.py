@@ -12,14 +12,38 @@ in a PLY); otherwise they are estimated with the radius of the :class:`~percepti
 Views are in the observer floor frame of :mod:`perception.floor` (origin at the camera, which is the VFH
 viewpoint; y down along the floor normal), as rendered by :func:`render_views` or as clusters cut out of
 a capture by the pipeline: the classifier's shape descriptor needs to know which way is up.
+
+Teaching it the user's room (issue 16)
+--------------------------------------
+``qsn3d segment CAPTURE... -o DIR`` cuts captures into clusters, ``DIR/unlabelled/<capture>-<n>.pcd`` in the
+capture's own frame, and lists them in ``DIR/clusters.json`` with the capture's camera -> floor transform.
+The user moves each file into ``DIR/<category>/`` (``DIR/clutter/`` is the background class: what is no
+furniture); ``unlabelled/`` is ignored. A view listed in ``DIR/clusters.json`` (by its file name) is put back
+in the floor frame with its capture's transform; any other view is taken to be in the floor frame already.
+
+A category the user names gets words and knowledge, written into the model file
+(``CategoryClassifier.category_info``, one dict per category) for the knowledge base to take from there:
+
+- ``DIR/categories.json`` (optional): ``{"dining-chair": {"parent": "chair", "noun": "dining chair",
+  "plural": "dining chairs", "article": "a", "oriented": true}}``, every key optional;
+- without it, the noun comes from the name (``dining-chair`` -> "dining chair", ``sideTable`` -> "side
+  table"), the plural by the usual English rules on the head noun ("chests of drawers"), the article by
+  the first sound ("an armoire", "a unit"), the parent is none, and ``oriented`` is decided from the views:
+  true when the geometry stage (:mod:`perception.geometry`) found a seat and a back in most of them.
+
+``train_directory(..., with_bundled=True)`` adds the bundled model's stored training descriptors and
+labels to the user's views, so that a user who teaches only dining chairs keeps the other categories.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from qsn3d.perception.classifier import CLUTTER, CategoryClassifier, format_confusion
@@ -28,15 +52,22 @@ from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, match, random_lay
 from qsn3d.perception.progress import ProgressBar
 
 __all__ = [
+    "CATEGORIES_FILE",
+    "CLUSTERS_FILE",
     "DEFAULT_TRAINING_SEED",
+    "FEW_VIEWS",
+    "UNLABELLED",
     "DEFAULT_VIEWS_PER_CATEGORY",
     "default_model",
     "default_model_path",
+    "derived_words",
     "load_training_directory",
+    "read_categories_file",
     "render_views",
     "synthetic_training_set",
     "train_directory",
     "training_report",
+    "valid_category_name",
 ]
 
 VIEW_SUFFIXES = (".pcd", ".ply")
@@ -49,7 +80,24 @@ CACHED_MODEL = REPOSITORY / ".local" / "models" / "qsn3d-synthetic.npz"
 
 
 class TrainingDataError(ValueError):
-    """A training directory that cannot be used (missing, empty, unreadable views)."""
+    """A training directory that cannot be used (missing, empty, unreadable views, bad categories.json)."""
+
+
+UNLABELLED = "unlabelled"  # DIR/unlabelled/: what `qsn3d segment` wrote and the user has not labelled yet
+CLUSTERS_FILE = "clusters.json"  # DIR/clusters.json: the clusters `qsn3d segment` wrote, with their frames
+CATEGORIES_FILE = "categories.json"  # DIR/categories.json: the words and knowledge of the user's categories
+FEW_VIEWS = 10  # the report warns about categories with fewer views
+# A category name: letters and digits, words joined by single hyphens or underscores, a letter first
+# (``dining-chair``, ``sideTable``, ``chest_of_drawers``); it becomes a Prolog atom and a directory name.
+CATEGORY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]*(?:[-_][A-Za-z0-9]+)*")
+MAX_CATEGORY_NAME = 40
+WORD_KEYS = {"parent": (str, type(None)), "noun": str, "plural": str, "article": str, "oriented": bool}
+NOUN_WORDS = re.compile(r"[a-z][a-z0-9'-]*(?: [a-z][a-z0-9'-]*)*")
+
+
+def valid_category_name(name: str) -> bool:
+    """Whether ``name`` can name a category (see :data:`CATEGORY_NAME`)."""
+    return len(name) <= MAX_CATEGORY_NAME and CATEGORY_NAME.fullmatch(name) is not None
 
 
 def _category_directories(directory: Path) -> list[Path]:
@@ -57,59 +105,270 @@ def _category_directories(directory: Path) -> list[Path]:
         raise TrainingDataError(f"{directory}: no such directory")
     if not directory.is_dir():
         raise TrainingDataError(f"{directory}: not a directory (expected DIR/<category>/*.pcd)")
-    categories = sorted(p for p in directory.iterdir() if p.is_dir() and not p.name.startswith("."))
+    categories = sorted(p for p in directory.iterdir()
+                        if p.is_dir() and not p.name.startswith(".") and p.name != UNLABELLED)
     if not categories:
         raise TrainingDataError(f"{directory}: no category sub-directories (expected DIR/<category>/*.pcd)")
+    for category in categories:
+        if not valid_category_name(category.name):
+            raise TrainingDataError(f"{category}: {category.name!r} is not a valid category name (letters and "
+                                    f"digits, words joined by - or _, a letter first, at most "
+                                    f"{MAX_CATEGORY_NAME} characters)")
     return categories
+
+
+def _cluster_frames(directory: Path) -> dict[str, dict[str, Any]]:
+    """File name -> its clusters.json entry (with ``camera_to_floor`` and ``camera_height``)."""
+    path = directory / CLUSTERS_FILE
+    if not path.exists():
+        return {}
+    try:
+        entries = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise TrainingDataError(f"{path}: not a clusters.json written by qsn3d segment ({error})") from None
+    frames = {}
+    for entry in entries if isinstance(entries, list) else [None]:
+        try:
+            transform = np.asarray(entry["camera_to_floor"], dtype=np.float64)
+            if transform.shape != (4, 4) or not np.isfinite(transform).all():
+                raise ValueError("camera_to_floor is not a 4x4 matrix")
+            frames[Path(str(entry["file"])).name] = {**entry, "camera_to_floor": transform}
+        except (KeyError, TypeError, ValueError) as error:
+            raise TrainingDataError(f"{path}: not a clusters.json written by qsn3d segment ({error})") from None
+    return frames
 
 
 def load_training_directory(directory: str | os.PathLike[str], model: CategoryClassifier | None = None,
                             progress: bool = True) -> tuple[np.ndarray, np.ndarray, list[Path]]:
-    """``(descriptors (n, DESCRIPTOR_LENGTH), labels (n,), files)`` of every view in ``directory/<category>/``,
-    computed as ``model`` (its voxel and feature settings) computes them."""
-    model = model or CategoryClassifier()
-    directory = Path(directory)
+    """``(descriptors (n, DESCRIPTOR_LENGTH), labels (n,), files)`` of every view in ``directory/<category>/``
+    (not ``unlabelled/``), computed as ``model`` (its voxel and feature settings) computes them."""
+    features_matrix, labels, files, _ = _load_views(Path(directory), model or CategoryClassifier(), progress)
+    return features_matrix, labels, files
+
+
+def _load_views(directory: Path, model: CategoryClassifier, progress: bool,
+                ) -> tuple[np.ndarray, np.ndarray, list[Path], list[bool]]:
+    """:func:`load_training_directory` and, per view, whether it has a seat and a back (what
+    :func:`derived_words` decides ``oriented`` from)."""
+    from qsn3d.perception.floor import to_frame
+
     files: list[tuple[str, Path]] = []
     for category_directory in _category_directories(directory):
         views = sorted(p for p in category_directory.iterdir() if p.suffix.lower() in VIEW_SUFFIXES)
         files += [(category_directory.name, view) for view in views]
     if not files:
         raise TrainingDataError(f"{directory}: no .pcd or .ply views in its category directories")
+    frames = _cluster_frames(directory)
     bar = ProgressBar(len(files), "features", enabled=progress and len(files) > 20)
-    vectors, labels = [], []
+    vectors, labels, oriented = [], [], []
     for category, path in files:
         cloud = read_cloud(path)
+        points, normals = cloud.points, cloud.normals
+        frame = frames.get(path.name)
+        if frame is not None:  # a cluster of `qsn3d segment`, in its capture's frame
+            transform = frame["camera_to_floor"]
+            points = to_frame(transform, points)
+            normals = None if normals is None else normals @ transform[:3, :3].T
         try:
-            vector = model.cluster_descriptor(cloud.points, cloud.normals, cloud.colours)
+            vector = model.cluster_descriptor(points, normals, cloud.colours)
         except ValueError as error:
             raise TrainingDataError(f"{path}: cannot compute features ({error})") from None
         vectors.append(vector)
         labels.append(category)
+        oriented.append(_has_seat_and_back(points, frame))
         bar.step()
-    return np.vstack(vectors), np.asarray(labels), [path for _, path in files]
+    return np.vstack(vectors), np.asarray(labels), [path for _, path in files], oriented
+
+
+def _has_seat_and_back(points: np.ndarray, frame: dict[str, Any] | None) -> bool:
+    """Whether the geometry stage finds a seat and a back in a floor-frame view: as `qsn3d segment` found
+    them, or (a view of another origin) on its points, the floor taken at its lowest point."""
+    if frame is not None and isinstance(frame.get("seat"), bool) and isinstance(frame.get("back"), bool):
+        return bool(frame["seat"] and frame["back"])
+    from qsn3d.perception.geometry import object_geometry
+
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) < 10:
+        return False
+    geometry = object_geometry(points, float(np.percentile(points[:, 1], 99.5)))
+    return geometry.seat is not None and geometry.back is not None
+
+
+# --- the words of the user's categories --------------------------------------------------------------------
+
+
+def read_categories_file(directory: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
+    """The entries of ``directory/categories.json`` ({} when there is none), checked: every name a valid
+    category name, every entry an object of ``parent`` (a category name or null), ``noun`` and ``plural``
+    (lower-case words), ``article`` ("a" or "an") and ``oriented`` (a boolean), each optional."""
+    path = Path(directory) / CATEGORIES_FILE
+    if not path.exists():
+        return {}
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise TrainingDataError(f"{path}: not UTF-8 text") from None
+    except json.JSONDecodeError as error:
+        raise TrainingDataError(f"{path}: invalid JSON ({error.msg} at line {error.lineno})") from None
+    if not isinstance(document, dict):
+        raise TrainingDataError(f'{path}: expected an object {{"<category>": {{"parent", "noun", "plural", '
+                                f'"article", "oriented"}}}}')
+    checked: dict[str, dict[str, Any]] = {}
+    for name, entry in document.items():
+        if not valid_category_name(name):
+            raise TrainingDataError(f"{path}: {name!r} is not a valid category name")
+        if not isinstance(entry, dict):
+            raise TrainingDataError(f"{path}: {name}: expected an object of parent, noun, plural, article, oriented")
+        for key, value in entry.items():
+            if key not in WORD_KEYS:
+                raise TrainingDataError(f"{path}: {name}: unknown key {key!r} (known: {', '.join(WORD_KEYS)})")
+            if not isinstance(value, WORD_KEYS[key]) or (key != "oriented" and isinstance(value, bool)):
+                raise TrainingDataError(f"{path}: {name}.{key}: wrong type {type(value).__name__}")
+        if entry.get("parent") is not None and not valid_category_name(entry["parent"]):
+            raise TrainingDataError(f"{path}: {name}.parent: {entry['parent']!r} is not a valid category name")
+        if entry.get("parent") == name:
+            raise TrainingDataError(f"{path}: {name}.parent: a category is not its own parent")
+        for key in ("noun", "plural"):
+            if key in entry and (len(entry[key]) > 60 or not NOUN_WORDS.fullmatch(entry[key])):
+                raise TrainingDataError(f"{path}: {name}.{key}: {entry[key]!r} is not lower-case words "
+                                        f"separated by single spaces")
+        if "article" in entry and entry["article"] not in ("a", "an"):
+            raise TrainingDataError(f"{path}: {name}.article: {entry['article']!r} is not 'a' or 'an'")
+        checked[name] = dict(entry)
+    return checked
+
+
+def noun_of(name: str) -> str:
+    """The noun phrase of a category name: hyphens, underscores and camelCase become spaces, lower case
+    (``dining-chair`` -> "dining chair", ``sideTable`` -> "side table")."""
+    spaced = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", " ", name)
+    return " ".join(word for word in re.split(r"[-_ ]+", spaced.lower()) if word)
+
+
+def plural_of(noun: str) -> str:
+    """The plural of a noun phrase: its head (the last word, or the word before "of") by the usual rules."""
+    words = noun.split()
+    head = words.index("of") - 1 if "of" in words[1:] else len(words) - 1
+    word = words[head]
+    if re.search(r"(s|x|z|ch|sh)$", word):
+        word += "es"
+    elif re.search(r"[^aeiou]y$", word):
+        word = word[:-1] + "ies"
+    else:
+        word += "s"
+    return " ".join([*words[:head], word, *words[head + 1:]])
+
+
+_AN_EXCEPTIONS = ("hour", "honest", "honour", "honor", "heir")
+_A_EXCEPTIONS = ("uni", "use", "usu", "uten", "eu", "one", "once", "ewe")
+
+
+def article_of(noun: str) -> str:
+    """"a" or "an" by the first sound of ``noun`` (spelling rules with the usual exceptions: "an hour",
+    "a unit", "a one-seater")."""
+    word = noun.split()[0] if noun.split() else noun
+    if word.startswith(_AN_EXCEPTIONS):
+        return "an"
+    if word.startswith(_A_EXCEPTIONS):
+        return "a"
+    return "an" if word[:1] in "aeiou" else "a"
+
+
+def derived_words(name: str, given: dict[str, Any] | None = None, seat_and_back: Sequence[bool] = ()) -> dict[str, Any]:
+    """The words and knowledge of a category the user named: ``given`` (its categories.json entry) where it
+    says, otherwise derived: noun from the name, plural and article from the noun, no parent, oriented
+    when a seat and a back were found in most (more than half) of its views ``seat_and_back``."""
+    given = given or {}
+    noun = given.get("noun") or noun_of(name)
+    oriented = given.get("oriented")
+    if oriented is None:
+        oriented = bool(seat_and_back) and 2 * sum(bool(v) for v in seat_and_back) > len(seat_and_back)
+    return {"parent": given.get("parent"), "noun": noun, "plural": given.get("plural") or plural_of(noun),
+            "article": given.get("article") or article_of(noun), "oriented": bool(oriented)}
+
+
+# --- training --------------------------------------------------------------------------------------------
+
+
+def bundled_training_set(model: CategoryClassifier, path: str | os.PathLike[str] | None = None,
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """The bundled model's stored training descriptors and labels (see :mod:`perception.classifier`), checked
+    to be computed as ``model`` computes descriptors."""
+    bundled = _bundled(path)
+    if bundled.settings != model.settings or (bundled.voxel or None) != (model.voxel or None):
+        raise TrainingDataError("the bundled model's views were described with other feature settings or "
+                                "voxel than this model's: they cannot be trained on together")
+    return bundled.training_features_, np.asarray(bundled.training_labels_, dtype=str)
+
+
+def _bundled(path: str | os.PathLike[str] | None) -> CategoryClassifier:
+    """The model at ``path``, else the bundled one (trained once and cached when it is not there)."""
+    return CategoryClassifier.load(path) if path is not None else default_model(progress=False)
 
 
 def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike[str] | None = None,
-                    model: CategoryClassifier | None = None, progress: bool = True) -> CategoryClassifier:
+                    model: CategoryClassifier | None = None, progress: bool = True, *,
+                    with_bundled: bool = False, known_categories: Collection[str] | None = None,
+                    ) -> CategoryClassifier:
     """Fit ``model`` (default: :class:`CategoryClassifier` defaults) on a training directory, save it to
-    ``output``."""
+    ``output`` (atomically: a temporary file beside it, then renamed).
+
+    With ``with_bundled`` the bundled model's stored views are added to the directory's. The words and
+    knowledge of the directory's categories (not ``clutter``; :func:`derived_words`, from
+    ``categories.json`` and the views) go into the model's ``category_info``. ``known_categories`` (the
+    knowledge base's, given by the application layer) are the parents a category may name besides the
+    directory's own; None: any parent. ``model.training_sources_`` is set to the number of views per
+    category that came from the directory."""
     model = model or CategoryClassifier()
-    features_matrix, labels, _ = load_training_directory(directory, model, progress)
-    counts = np.unique(labels, return_counts=True)[1]
+    directory = Path(directory)
+    given = read_categories_file(directory)  # a bad categories.json fails before any feature is computed
+    features_matrix, labels, _, seat_and_back = _load_views(directory, model, progress)
+    own = dict(zip(*np.unique(labels, return_counts=True), strict=True))
+    taught = sorted(str(name) for name in own if name != CLUTTER)
+    for name, entry in given.items():
+        parent = entry.get("parent")
+        if parent is not None and known_categories is not None and parent not in known_categories \
+                and parent not in own and parent not in given:
+            raise TrainingDataError(f"{directory / CATEGORIES_FILE}: {name}.parent: {parent!r} is no category the "
+                                    f"knowledge base knows, nor one of this directory's")
+    if with_bundled:
+        bundled_features, bundled_labels = bundled_training_set(model)
+        features_matrix = np.vstack([features_matrix, bundled_features])
+        labels = np.concatenate([labels, bundled_labels])
+    counts = dict(zip(*np.unique(labels, return_counts=True), strict=True))
     if len(counts) < 2:
-        raise TrainingDataError(f"{directory}: views of at least 2 categories are needed")
-    if counts.min() < 2:
-        raise TrainingDataError(f"{directory}: every category needs at least 2 views")
+        raise TrainingDataError(f"{directory}: views of at least 2 categories are needed (found only "
+                                f"{', '.join(map(str, counts))}; --with-bundled adds the bundled model's)")
+    few = sorted(str(name) for name, count in counts.items() if count < 2)
+    if few:
+        raise TrainingDataError(f"{directory}: every category needs at least 2 views ({', '.join(few)} has 1)")
     model.fit(features_matrix, labels)
+    info = dict(getattr(model, "category_info", None) or {})
+    for name in taught:
+        votes = [bool(v) for v, label in zip(seat_and_back, labels, strict=False) if label == name]
+        info[name] = {**info.get(name, {}), **derived_words(name, given.get(name), votes)}
+    model.category_info = info
+    model.training_sources_ = {str(name): int(count) for name, count in own.items()}
     if output is not None:
-        model.save(output)
+        output = Path(output)
+        temporary = output.with_name(f".{output.name}.tmp")
+        try:
+            model.save(temporary)
+            os.replace(temporary, output)
+        finally:
+            temporary.unlink(missing_ok=True)
     return model
 
 
 def training_report(model: CategoryClassifier) -> str:
-    """Cross-validated accuracy, the chosen C and gamma and the confusion matrix, as text."""
+    """Cross-validated accuracy (overall and per category), the chosen C and gamma, the confusion matrix,
+    the words of the taught categories, and a warning for each category with fewer than :data:`FEW_VIEWS`
+    views, as text."""
     summary = model.describe()
-    views = ", ".join(f"{name} {count}" for name, count in summary["views"].items())
+    own = getattr(model, "training_sources_", None)
+    views = ", ".join(f"{name} {count}" + (f" ({own.get(name, 0)} yours)" if own is not None and
+                                           own.get(name, 0) != count else "")
+                      for name, count in summary["views"].items())
     which = "geometry and colour" if model.uses_colour else "geometry only (the views have no colour)"
     lines = [f"views: {sum(summary['views'].values())} ({views})",
              f"SVC over {which}: grid search C = {model.C_:g}, gamma = {model.gamma_:g} ({model.cv}-fold "
@@ -118,8 +377,22 @@ def training_report(model: CategoryClassifier) -> str:
         lines.append(f"SVC over geometry only (for clouds without colour): C = {model.geometry_C_:g}, "
                      f"gamma = {model.geometry_gamma_:g}, cross-validated accuracy "
                      f"{100 * model.geometry_cv_accuracy_:.1f} %")
+    confusion = model.cv_confusion_
+    if confusion is not None:
+        rows = confusion.sum(axis=1)
+        lines.append("cross-validated accuracy per category: " + ", ".join(
+            f"{name} {100 * confusion[i, i] / rows[i]:.1f} %" if rows[i] else f"{name} -"
+            for i, name in enumerate(model.classes_)))
     lines += ["confusion matrix (cross-validated; rows: truth, columns: prediction):",
              format_confusion(model.cv_confusion_, list(model.classes_))]
+    for name, words in sorted((getattr(model, "category_info", None) or {}).items()):
+        if "noun" in words:
+            lines.append(f"category {name}: {words['article']} {words['noun']}, {words['plural']}; parent "
+                         f"{words.get('parent') or 'none'}; {'oriented' if words['oriented'] else 'not oriented'}")
+    for name, count in summary["views"].items():
+        if count < FEW_VIEWS:
+            lines.append(f"warning: {name} has only {count} view(s) (fewer than {FEW_VIEWS}): its accuracy is "
+                         f"a guess; segment more captures of it")
     return "\n".join(lines)
 
 

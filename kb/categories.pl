@@ -54,6 +54,14 @@ category('white-table', none,   no,      a,      ['white-table'],  ['white-table
 category('wooden-chair', none,  yes,     a,      ['wooden-chair'], ['wooden-chairs'], 5).
 category(stool,         none,   no,      a,      [stool],          [stools],          6).
 category(rubbishBin,    none,   no,      a,      [rubbish, bin],   [rubbish, bins],   7).
+% The furniture of ordinary rooms (issue 17), beyond the paper's seven.  Ranks may tie.
+category(sofa,          none,   yes,     a,      [sofa],           [sofas],           1).
+category(bed,           none,   yes,     a,      [bed],            [beds],            1).
+category(diningTable,   table,  no,      a,      [dining, table],  [dining, tables],  1).
+category(desk,          table,  no,      a,      [desk],           [desks],           2).
+category(cabinet,       none,   no,      a,      [cabinet],        [cabinets],        2).
+category(coffeeTable,   table,  no,      a,      [coffee, table],  [coffee, tables],  5).
+category(diningChair,   chair,  yes,     a,      [dining, chair],  [dining, chairs],  5).
 % Parent categories: the nouns of groups ("two chairs"), and categories in their own right.
 category(chair,         none,   yes,     a,      [chair],          [chairs],          3).
 category(table,         none,   no,      a,      [table],          [tables],          4).
@@ -66,6 +74,13 @@ noun_variant(rubbishBin,     ['rubbish-bin']).
 noun_variant('wooden-chair', [wooden, chair]).
 noun_variant('white-chair',  [white, chair]).
 noun_variant('white-table',  [white, table]).
+noun_variant(sofa,           [couch]).
+noun_variant(diningTable,    ['dining-table']).
+noun_variant(coffeeTable,    ['coffee-table']).
+noun_variant(diningChair,    ['dining-chair']).
+noun_variant(cabinet,        [cupboard]).
+noun_variant(cabinet,        [sideboard]).
+noun_variant(cabinet,        [chest, of, drawers]).
 
 %!  category(?Category) is nondet.
 %

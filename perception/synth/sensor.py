@@ -10,6 +10,7 @@ dropouts.  The colour image is registered to the depth image (one colour per pix
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,9 +165,8 @@ def _shifted(image: np.ndarray, dy: int, dx: int) -> np.ndarray:
     return image[rows[:, None], columns[None, :]]
 
 
-def _blobs(rng: np.random.Generator, shape: tuple[int, int], size: int) -> np.ndarray:
-    """A smooth random field, uniform on [0, 1) pixel for pixel (rank-transformed), varying over ``size`` px:
-    ``field < p`` marks a share p of the image in blobs."""
+def _smooth_field(rng: np.random.Generator, shape: tuple[int, int], size: int) -> np.ndarray:
+    """Uniform noise on a grid ``size`` px apart, interpolated bilinearly to ``shape``."""
     h, w = shape
     coarse = rng.random((h // size + 2, w // size + 2))
     y, x = np.arange(h) / size, np.arange(w) / size
@@ -174,9 +174,20 @@ def _blobs(rng: np.random.Generator, shape: tuple[int, int], size: int) -> np.nd
     fy, fx = (y - y0)[:, None], (x - x0)[None, :]
     field = (coarse[y0][:, x0] * (1 - fy) * (1 - fx) + coarse[y0 + 1][:, x0] * fy * (1 - fx)
              + coarse[y0][:, x0 + 1] * (1 - fy) * fx + coarse[y0 + 1][:, x0 + 1] * fy * fx)
-    ranks = np.empty(field.size)
-    ranks[np.argsort(field, axis=None, kind="stable")] = np.arange(field.size)
-    return (ranks / field.size).reshape(h, w)
+    return field
+
+
+@functools.cache
+def _field_quantiles(shape: tuple[int, int], size: int) -> np.ndarray:
+    """The distribution of :func:`_smooth_field` (the same for every draw): its 0, 0.5, ..., 100th
+    percentiles, from one field drawn with a fixed seed."""
+    return np.percentile(_smooth_field(np.random.default_rng(0x0B10B), shape, size), np.linspace(0, 100, 201))
+
+
+def _blobs(rng: np.random.Generator, shape: tuple[int, int], size: int) -> np.ndarray:
+    """A smooth random field, uniform on [0, 1] pixel for pixel (through its distribution's quantiles),
+    varying over ``size`` px: ``field < p`` marks a share p of the image in blobs."""
+    return np.interp(_smooth_field(rng, shape, size), _field_quantiles(shape, size), np.linspace(0.0, 1.0, 201))
 
 
 def realistic_depth(

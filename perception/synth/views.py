@@ -11,6 +11,7 @@ from qsn3d.perception.pipeline import voxel_grid
 from qsn3d.perception.synth.furniture import ALL_CATEGORIES, FURNITURE
 from qsn3d.perception.synth.poses import Camera
 from qsn3d.perception.synth.scene import render_scene
+from qsn3d.perception.synth.sensor import SensorProfile, sensor_profile
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,7 @@ def render_training_views(
     floor_margin: float = 0.02,
     min_points: int = 150,
     variety: bool = False,
+    sensor: str | SensorProfile | None = None,
 ) -> list[TrainingView]:
     """``n`` single-object views of ``category``: each a different instance (dimensions drawn anew),
     yaw, distance (1–4 m), bearing, camera height (0.6–1.6 m), pitch (0–40°) and roll (±10°).
@@ -72,9 +74,19 @@ def render_training_views(
     Each view keeps only the object's own returns more than ``floor_margin`` above the floor and is
     voxel-downsampled like the live pipeline, so it looks like a segmented cluster.  With ``variety``, the
     instances are drawn from the model's variants too (training).
+
+    ``sensor`` (opt in: ``"realistic"``, ``"kinect-v1"``, ``"kinect-v2"``, ``"realsense-d435"`` or a
+    :class:`.sensor.SensorProfile`) renders each view through that sensor (:func:`.scene.render_scene`: missing
+    depth on dark, shiny and edge pixels, flying pixels, quantisation, clutter that may hide part of the
+    object) from a hand-held camera: height, pitch and roll drawn from the profile's ranges (0.8-1.8 m,
+    0-35° down, ±8°) instead of the defaults.  The same draws in the same order: a view's seed gives the same
+    layout with or without a profile, only its camera's ranges differ.
     """
     if category not in FURNITURE:
         raise ValueError(f"unknown category {category!r}; expected one of {', '.join(ALL_CATEGORIES)}")
+    profile = sensor_profile(sensor)
+    poses = {} if profile is None else {"height": profile.camera_height, "pitch_deg": profile.camera_pitch_deg,
+                                        "roll_deg": profile.camera_roll_deg}
     rng = np.random.default_rng(seed)
     views: list[TrainingView] = []
     attempts = 0
@@ -82,9 +94,9 @@ def render_training_views(
         attempts += 1
         if attempts > 20 * n + 20:
             raise RuntimeError(f"could not render {n} visible views of {category}")
-        layout, distance, azimuth = random_view(category, rng, variety=variety)
+        layout, distance, azimuth = random_view(category, rng, variety=variety, **poses)
         camera = Camera.from_layout(layout["camera"])
-        rendered = render_scene(layout, int(rng.integers(2**31)))
+        rendered = render_scene(layout, int(rng.integers(2**31)), sensor=profile)
         points = rendered.points[rendered.labels == 0]
         colours = rendered.colours[rendered.labels == 0]
         heights = camera.height - points @ camera.camera_to_floor[1, :3]

@@ -82,7 +82,7 @@ def test_missing_file_and_directory(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 def test_bad_layout_and_bad_parameter(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     layout = tmp_path / "bad.layout.json"
-    layout.write_text(json.dumps({"objects": [{"category": "sofa", "x": 0, "z": 2}]}))
+    layout.write_text(json.dumps({"objects": [{"category": "hammock", "x": 0, "z": 2}]}))
     status, _, err = run(capsys, "describe", str(layout))
     assert status == 2 and "unknown category" in err
     layout.write_text("{not json")

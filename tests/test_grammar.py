@@ -169,9 +169,9 @@ def test_bad_input_is_a_value_error() -> None:
         narrative.narratives(LIVING_ROOM, start=["a", "b", "c"])
     with pytest.raises(SceneError):
         narrative.narratives({"objects": [{"id": "x"}]})
-    unknown = {"id": "u", "objects": [{"id": "x", "category": "sofa", "centre": [0, 0.5, 2],
+    unknown = {"id": "u", "objects": [{"id": "x", "category": "hammock", "centre": [0, 0.5, 2],
                                        "size": [2, 1, 1], "facing": None}]}
-    with pytest.raises(narrative.NarrativeError, match="sofa .*lexicon"):
+    with pytest.raises(narrative.NarrativeError, match="hammock .*lexicon"):
         narrative.narratives(unknown)
     assert issubclass(narrative.NarrativeError, ValueError)
 

@@ -454,7 +454,7 @@ message(Formal, Message) :-
 test(text_outside_the_language_says_where) :-
     message_contains(parse_narrative("In the foreground, there is a stool in the centre. In the \c
                                       background, there is a blue sofa.", _),
-                     ['sentence 2', 'character 81', '"blue"', 'expected one of', '"stool"']).
+                     ['sentence 2', 'character 81', '"blue"', 'expected one of', '"chair"']).
 
 test(wrong_article) :-
     message_contains(parse_narrative("In the background, there is a armchair.", _),
@@ -477,8 +477,8 @@ test(reference_to_nothing) :-
                      ['sentence 2', '"the armchair" names no armchair']).
 
 test(category_without_words) :-
-    scene([o(x, sofa, left, background, front)], [], Facts),
-    message_contains(narrative(Facts, [], _), [sofa, 'lexicon']).
+    scene([o(x, hammock, left, background, front)], [], Facts),
+    message_contains(narrative(Facts, [], _), [hammock, 'lexicon']).
 
 test(object_without_distance) :-
     message_contains(narrative([is_categorized(x, stool), location_wrt_observer(x, left)], [], _),

@@ -139,7 +139,7 @@ def test_narrate_reads_stdin(capsys: pytest.CaptureFixture[str], monkeypatch: py
         (["narrate", str(LIVING_ROOM), "--saliency", "size", "--start", "bin", "--start", "stool"],
          "2 starting objects for 1 narrative"),
         (["narrate", "{facts}", "--set", "close_distance=1"], "--set applies to a scene JSON"),
-        (["narrate", "{unknown_category}"], "sofa"),
+        (["narrate", "{unknown_category}"], "hammock"),
         (["parse", "In the background, there is a blue sofa."], 'character 30 (word 8, "blue")'),
         (["parse", "In the foreground, there is a stool in the centre"], "ends in the middle of sentence 1"),
         (["parse", ""], "empty"),
@@ -156,14 +156,14 @@ def test_bad_input_is_one_line_and_status_2(
         "unknown_fact": tmp_path / "unknown.pl",
         "empty": tmp_path / "empty.pl",
         "facts": fact_file(tmp_path, published(HOME, 4)),
-        "unknown_category": tmp_path / "sofa.pl",
+        "unknown_category": tmp_path / "hammock.pl",
     }
     files["bad_json"].write_text('{"objects": [')
     files["not_a_scene"].write_text('{"scenes": []}')
     files["bad_facts"].write_text("is_categorized(o, stool).\nlocation_wrt_observer(o left).\n")
     files["unknown_fact"].write_text("colour(o, blue).\n")
     files["empty"].write_text("\n")
-    files["unknown_category"].write_text("is_categorized(o, sofa).\ndistance_wrt_observer(o, background).\n")
+    files["unknown_category"].write_text("is_categorized(o, hammock).\ndistance_wrt_observer(o, background).\n")
     status, out, err = run(capsys, *[arg.format(**files) for arg in argv])
     assert status == 2 and out == ""
     assert message in err

@@ -9,7 +9,9 @@
             category_size_rank/2,       % ?Category, ?Rank
             category_name/2,            % ?Category, ?Words
             category_word/1,            % ?Word
-            category_table/1            % -Rows
+            category_table/1,           % -Rows
+            use_taught_categories/1,    % +Rows
+            taught_category/1           % ?Category
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
@@ -44,7 +46,17 @@ parsers accept (the grammar of section 5.2 writes "wooden chair", the published 
 
 category_table/1 hands the table to Python (`qsn3d.kb.api.category_table()`), so that
 perception reads, for instance, the categories that are never oriented from here.
+
+Taught categories (issue 16): a category the user named when training a model (`qsn3d train`,
+its words and knowledge stored in the model file) is asserted as a taught_category/7 row by
+use_taught_categories/1 when that model perceives (`qsn3d.kb.api.use_category_words()`), and
+category/7 reads those rows after the static table.  A taught row never overrides the table: a
+name the table has is skipped, so a model that retrains `armChair` keeps the paper's words.  A
+taught category is then narrated, grouped under its parent, parsed, asked about and tidied as
+the table's are, for every module reads categories through category/7.
 */
+
+:- dynamic taught_category/7.
 
 %       Category        Parent  Oriented Article Noun              Plural             Size rank
 category(armChair,      chair,  yes,     an,     [armchair],       [armchairs],       1).
@@ -65,6 +77,9 @@ category(diningChair,   chair,  yes,     a,      [dining, chair],  [dining, chai
 % Parent categories: the nouns of groups ("two chairs"), and categories in their own right.
 category(chair,         none,   yes,     a,      [chair],          [chairs],          3).
 category(table,         none,   no,      a,      [table],          [tables],          4).
+% Taught categories, after the static table (keep this clause the last of category/7).
+category(Category, Parent, Oriented, Article, Noun, Plural, Rank) :-
+    taught_category(Category, Parent, Oriented, Article, Noun, Plural, Rank).
 
 %   noun_variant(?Category, ?Words): other spellings, accepted when parsing only.
 noun_variant(armChair,       [arm, chair]).
@@ -181,3 +196,59 @@ category_row(_{category: Name, parent: ParentValue, oriented: OrientedValue,
     atom_string(Article, ArticleText),
     atomic_list_concat(NounWords, ' ', NounAtom), atom_string(NounAtom, Noun),
     atomic_list_concat(PluralWords, ' ', PluralAtom), atom_string(PluralAtom, Plural).
+
+%!  use_taught_categories(+Rows) is det.
+%
+%   The taught categories are exactly Rows (those asserted before are retracted).  Each row is
+%   a list [Name, Parent, Oriented, Article, Noun, Plural] of strings (Oriented `yes` or `no`,
+%   Parent `none` at the top) as janus hands Python's lists over, Noun and Plural lists of
+%   word strings.  A row whose Name the static table has, or whose words are not lower-case
+%   atoms, is skipped; a Parent that is no category (of the table or of Rows) becomes `none`.
+%   A taught category's size rank is its parent's, else after the table's.
+
+use_taught_categories(Rows) :-
+    retractall(taught_category(_, _, _, _, _, _, _)),
+    maplist(taught_row, Rows, Terms0),
+    exclude(==(skip), Terms0, Terms),
+    findall(Name, member(taught(Name, _, _, _, _, _), Terms), Names),
+    aggregate_all(max(R), category(_, _, _, _, _, _, R), MaxRank),
+    forall(member(taught(Name, Parent0, Oriented, Article, Noun, Plural), Terms),
+           (   (   Parent0 == none -> Parent = none
+               ;   category(Parent0) -> Parent = Parent0
+               ;   memberchk(Parent0, Names) -> Parent = Parent0
+               ;   Parent = none
+               ),
+               (   Parent \== none, category_size_rank(Parent, Rank) -> true ; Rank is MaxRank + 1 ),
+               assertz(taught_category(Name, Parent, Oriented, Article, Noun, Plural, Rank))
+           )).
+
+taught_row([NameS, ParentS, OrientedS, ArticleS, NounS, PluralS], Term) :-
+    atom_string(Name, NameS),
+    atom_string(Parent, ParentS),
+    atom_string(Oriented, OrientedS),
+    atom_string(Article, ArticleS),
+    maplist(word_atom, NounS, Noun),
+    maplist(word_atom, PluralS, Plural),
+    (   \+ category(Name, _, _, _, _, _, _),
+        memberchk(Oriented, [yes, no]),
+        memberchk(Article, [a, an]),
+        Noun = [_|_], Plural = [_|_]
+    ->  Term = taught(Name, Parent, Oriented, Article, Noun, Plural)
+    ;   Term = skip
+    ),
+    !.
+taught_row(_, skip).
+
+word_atom(String, Word) :-
+    atom_string(Word, String),
+    atom_codes(Word, Codes),
+    Codes = [_|_],
+    forall(member(C, Codes), code_type(C, csym) ; C == 0'- ; C == 0'').
+
+%!  taught_category(?Category) is nondet.
+%
+%   Category is a taught category (asserted by use_taught_categories/1), not one of the table.
+
+taught_category(Category) :-
+    taught_category(Category, _, _, _, _, _, _).
+

@@ -53,7 +53,9 @@ and :func:`in_view`.
 Modules, in the order of the data's path: :mod:`.meshes` (mesh parts), :mod:`.furniture` (the
 procedural models: the paper's seven, ``CATEGORIES``, the furniture of ordinary rooms, ``ROOM_CATEGORIES``,
 and both, ``ALL_CATEGORIES``), :mod:`.colour` (albedo and the colour image), :mod:`.poses` (object and
-camera poses), :mod:`.sensor` (the Kinect v1's pixels and depth noise), :mod:`.raycast` (one ray per pixel),
+camera poses), :mod:`.sensor` (the Kinect v1's pixels and depth noise; the opt-in realistic profiles,
+``render_scene(..., sensor="realistic")``), :mod:`.clutter` (things on the floor that are not furniture,
+``LABEL_CLUTTER``), :mod:`.raycast` (one ray per pixel),
 :mod:`.truth` (ground truth and layouts from scenes), :mod:`.scene` (a layout rendered as one frame) and
 :mod:`.views` (training views).  Everything above is importable from this package.
 """
@@ -80,6 +82,7 @@ from qsn3d.perception.synth.poses import (
 )
 from qsn3d.perception.synth.scene import (
     DEFAULT_WALLS,
+    LABEL_CLUTTER,
     LABEL_FLOOR,
     LABEL_NONE,
     LABEL_WALL,
@@ -103,8 +106,12 @@ from qsn3d.perception.synth.sensor import (
     HEIGHT,
     MAX_RANGE,
     MIN_RANGE,
+    PROFILES,
     WIDTH,
+    SensorProfile,
+    depth_statistics,
     pixel_rays,
+    sensor_profile,
 )
 from qsn3d.perception.synth.truth import box_corners, ground_truth, in_view, layout_from_scene, layout_truth
 from qsn3d.perception.synth.views import TrainingView, random_view, render_training_views
@@ -129,11 +136,13 @@ __all__ = [
     "GRAZING_END_DEG",
     "GRAZING_START_DEG",
     "HEIGHT",
+    "LABEL_CLUTTER",
     "LABEL_FLOOR",
     "LABEL_NONE",
     "LABEL_WALL",
     "MAX_RANGE",
     "MIN_RANGE",
+    "PROFILES",
     "ROOM_CATEGORIES",
     "WALL_HEIGHT",
     "WIDTH",
@@ -141,9 +150,11 @@ __all__ = [
     "FurnitureModel",
     "Mesh",
     "RenderedScene",
+    "SensorProfile",
     "TrainingView",
     "box_corners",
     "camera_to_floor_rotation",
+    "depth_statistics",
     "facing_from_yaw",
     "furniture_mesh",
     "ground_truth",
@@ -158,5 +169,6 @@ __all__ = [
     "render_layout",
     "render_scene",
     "render_training_views",
+    "sensor_profile",
     "yaw_from_facing",
 ]

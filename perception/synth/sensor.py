@@ -1,4 +1,5 @@
-"""The depth sensor (Kinect v1): its image, the ray through each pixel, and its depth noise.
+"""The depth sensor (Kinect v1): its image, the ray through each pixel, and its depth noise; and opt-in
+realistic sensor profiles (Kinect v1, Kinect v2, RealSense D435).
 
 640×480 with the intrinsics of :data:`qsn3d.perception.camera.KINECT_V1` (fx = fy = 525, cx = 319.5,
 cy = 239.5).  Depth noise is Gaussian in disparity with an axial standard deviation of 1.425e-3·z² m
@@ -6,6 +7,27 @@ cy = 239.5).  Depth noise is Gaussian in disparity with an axial standard deviat
 0.075 m × 580 px, a step of about 2.9e-3·z² m).  Returns are missing (NaN) nearer than 0.5 m, beyond 4.5 m
 and at grazing incidence (dropped with a probability rising from 0 at 70° to 1 at 85°), plus 0.5 % random
 dropouts.  The colour image is registered to the depth image (one colour per pixel; :mod:`.colour`).
+
+That is the default frame (the paper's; ``qsn3d evaluate`` and the tests render it, unchanged bit for bit).
+
+Realistic sensors, opt in (:class:`SensorProfile`, :data:`PROFILES`): ``"realistic"`` (= ``"kinect-v1"``),
+``"kinect-v2"`` (time of flight, 512×424) and ``"realsense-d435"`` (stereo, 640×480 aligned to colour) add
+what the real captures of ``shared/reference/real`` show: missing depth on dark and shiny surfaces (in
+blobs), at depth edges and in the emitter's shadow left of foreground edges; flying pixels between
+foreground and background; disparity quantisation (Kinect v1 1/8 px of 580 px × 7.5 cm, D435 1/32 px of
+425 px × 5 cm) or time-of-flight noise, depth in mm; the registered Kinect v1 frame's empty border; the
+Kinect v2's dark corners; a hand-held camera (0.8-1.8 m, pitch 0-35° down, roll ±8°) and clutter on the
+floor (:mod:`.clutter`).  Every draw comes from a generator seeded by the frame's seed.  Switch it on with:
+
+* ``render_scene(layout, seed, sensor="realistic")`` — the layout's camera as given, plus 0-3 clutter things
+  labelled ``LABEL_CLUTTER`` (listed in ``RenderedScene.clutter``, never in ``objects``: matched to no object,
+  their clusters become ``clutter`` training clusters); set ``layout["camera"] =
+  KINECT_V1_REALISTIC.hand_held_camera(rng)`` first for a hand-held pose;
+* ``render_training_views(category, n, seed, sensor="realistic")`` — views from hand-held cameras;
+* a layout object's ``"material": "dark" | "shiny" | "matte"`` (else shiny with the profile's share).
+
+:func:`depth_statistics` measures a depth image (missing share, floating pixels, the step at 3-4 m) to
+compare synthetic frames with real ones.
 """
 
 from __future__ import annotations

@@ -1,21 +1,42 @@
-"""Re-create models/qsn3d-synthetic.npz, the bundled category model (about 5 minutes on two cores):
+"""Re-create models/qsn3d-synthetic.npz, the bundled category model (models/README.md; about 25 minutes on
+two cores):
 
-1. 150 single-object views per category (``qsn3d render-views DIR --per-category 150``, seed 20180701);
-2. the segmented clusters of 2 x 200 random rooms (seeds 20180701 and 20180702), those that match no
-   object labelled "clutter" (``render_scene_views``);
-3. ``qsn3d train DIR -o models/qsn3d-synthetic.npz`` (grid-searched C and gamma for each SVC).
+1. the paper's seven categories as before: 150 single-object views each (``qsn3d render-views DIR
+   --per-category 150``, seed 20180701) and the segmented clusters of 2 x 200 random rooms of them (seeds
+   20180701 and 20180702; clusters that match no object are "clutter"), the same files as the model of
+   the paper's figures was trained on;
+2. more of the paper's seven: 60 views each of instances with shape variety (``variety=True``: wing-back
+   armchairs, office chairs with arms and high backs, footstools and bar stools, square bins), rendered
+   through the realistic sensor profiles (missing depth on dark and shiny surfaces and at edges, flying
+   pixels, quantisation, floor clutter, a hand-held camera 0.8-1.8 m high pitched 0-35 degrees down;
+   Kinect v1, Kinect v2, RealSense D435);
+3. the furniture of ordinary rooms (sofa, diningChair, diningTable, coffeeTable, desk, cabinet, bed): 150
+   views each, 90 through the default sensor and 60 through the realistic profiles;
+4. the segmented clusters of 300 rooms of all fourteen categories (:func:`random_room`: big pieces
+   square to the walls and against them), two in three through a realistic profile with its clutter on
+   the floor; each cluster labelled by the rendered pixels it is made of (at least 60 % of one object:
+   that object's category, its biggest cluster and fragments at least 40 % as big; of clutter, walls or
+   floor: "clutter"; mixed: left out);
+5. ``qsn3d train DIR -o models/qsn3d-synthetic.npz`` (grid-searched C and gamma for each SVC).
 
 Every instance has a seed below 2**31, so ``qsn3d evaluate`` (seeds at or above 2**31) never sees them.
 
-    .venv/bin/python scripts/make_bundled_model.py [DIR]
+    .venv/bin/python scripts/make_bundled_model.py [DIR] [--render-only | --train-only] [-o OUTPUT]
+
+DIR keeps the rendered views (a temporary directory without it); ``--render-only`` renders into DIR,
+``--train-only`` trains on the views already in DIR.
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import tempfile
 from pathlib import Path
 
+import numpy as np
+from qsn3d.perception.cloud_io import write_pcd
+from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, random_room
+from qsn3d.perception.progress import ProgressBar
 from qsn3d.perception.training import (
     DEFAULT_TRAINING_SEED,
     render_scene_views,
@@ -26,22 +47,149 @@ from qsn3d.perception.training import (
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "models" / "qsn3d-synthetic.npz"
-VIEWS_PER_CATEGORY = 150
-ROOMS = 200
+VIEWS_PER_CATEGORY = 150  # the paper's seven, default sensor, as the earlier bundled models
+ROOMS = 200  # per seed, rooms of the paper's seven, as the earlier bundled models
+VARIETY_VIEWS = 50  # more of the paper's seven: variety and realistic profiles
+ROOM_CATEGORY_VIEWS = (70, 50)  # the furniture of ordinary rooms: default sensor, realistic profiles
+MIXED_ROOMS = 250
+# The realistic profiles of perception.synth.sensor and how often each is drawn (None: the default frame).
+PROFILES = (None, "kinect-v1", "kinect-v1", "kinect-v2", "realsense-d435")
+OBJECT_SHARE = 0.6  # of a cluster's points, to label it with one object's category
+FRAGMENT_SHARE = 0.4  # of the object's biggest cluster, for a fragment to be labelled too
 
 
-def main(directory: Path) -> None:
-    render_views(directory, VIEWS_PER_CATEGORY, DEFAULT_TRAINING_SEED)
+def _write_view(target: Path, name: str, view) -> None:
+    # Camera frame -> observer floor frame (same origin, so the VFH viewpoint stays the origin).
+    write_pcd(target / name, view.points @ view.camera.camera_to_floor[:3, :3].T, colours=view.colours)
+
+
+def render_more_views(directory: Path, seed: int) -> dict[str, int]:
+    """Steps 2 and 3: single-object views with variety and through the realistic profiles."""
+    from qsn3d.perception import synth
+
+    plan = [(c, 0, VARIETY_VIEWS) for c in synth.CATEGORIES]
+    plan += [(c, *ROOM_CATEGORY_VIEWS) for c in synth.ROOM_CATEGORIES]
+    bar = ProgressBar(sum(a + b for _, a, b in plan), "views")
+    written: dict[str, int] = {}
+    for index, (category, plain, realistic) in enumerate(plan):
+        rng = np.random.default_rng([seed, 0x5EED, index])
+        target = directory / category
+        target.mkdir(parents=True, exist_ok=True)
+        for number in range(plain + realistic):
+            profile = None if number < plain else PROFILES[1 + int(rng.integers(len(PROFILES) - 1))]
+            (view,) = synth.render_training_views(category, 1, int(rng.integers(TRAINING_SEED_LIMIT)),
+                                                  variety=True, sensor=profile)
+            kind = "plain" if profile is None else profile
+            _write_view(target, f"more_{kind}_{number:03d}.pcd", view)
+            written[category] = written.get(category, 0) + 1
+            bar.step()
+    return written
+
+
+def _cluster_labels(rendered, clusters) -> list[str | None]:
+    """Each cluster's label by the rendered pixels it is made of (step 4)."""
+    from qsn3d.perception.classifier import CLUTTER
+    from scipy.spatial import cKDTree
+
+    finite = np.isfinite(rendered.points).all(axis=1)
+    tree = cKDTree(rendered.points[finite])
+    pixel_labels = rendered.labels[finite]
+    tops: list[tuple[int | None, int]] = []
+    for cluster in clusters:
+        distance, nearest = tree.query(cluster.points_camera, distance_upper_bound=0.03)
+        found = nearest < len(pixel_labels)
+        if not found.any():
+            tops.append((None, 0))
+            continue
+        labels = pixel_labels[nearest[found]]
+        labels = np.where(labels >= 0, labels, -1)  # floor, wall, clutter, none: one "not furniture" label
+        values, counts = np.unique(labels, return_counts=True)
+        best = int(np.argmax(counts))
+        share = counts[best] / len(cluster.points_camera)
+        tops.append((int(values[best]), len(cluster.points_camera)) if share >= OBJECT_SHARE else (None, 0))
+    biggest: dict[int, int] = {}
+    for label, size in tops:
+        if label is not None and label >= 0:
+            biggest[label] = max(biggest.get(label, 0), size)
+    names: list[str | None] = []
+    for label, size in tops:
+        if label is None:
+            names.append(None)
+        elif label < 0:
+            names.append(CLUTTER)
+        elif size >= FRAGMENT_SHARE * biggest[label]:
+            names.append(rendered.objects[label]["category"])
+        else:
+            names.append(None)
+    return names
+
+
+def render_mixed_rooms(directory: Path, rooms: int, seed: int) -> dict[str, int]:
+    """Step 4: the segmented clusters of rooms of all the categories, most through a realistic profile."""
+    from qsn3d.perception import synth
+    from qsn3d.perception.floor import NoFloorError
+    from qsn3d.perception.pipeline import segment
+    from qsn3d.perception.synth.sensor import sensor_profile
+
+    rng = np.random.default_rng([seed, 0x600D])
+    bar = ProgressBar(rooms, "rooms")
+    written: dict[str, int] = {}
+    for index in range(rooms):
+        profile = sensor_profile(PROFILES[int(rng.integers(len(PROFILES)))]) \
+            if rng.random() < 2 / 3 else None
+        camera = profile.hand_held_camera(rng) if profile is not None else None
+        layout = random_room(rng, synth.ALL_CATEGORIES, camera=camera)
+        rendered = synth.render_scene(layout, int(rng.integers(TRAINING_SEED_LIMIT)), sensor=profile)
+        bar.step()
+        try:
+            segmentation = segment(rendered.points, seed=index, colours=rendered.colours)
+        except (NoFloorError, ValueError):
+            continue
+        for c, (cluster, name) in enumerate(zip(segmentation.clusters,
+                                                _cluster_labels(rendered, segmentation.clusters), strict=True)):
+            if name is None:
+                continue
+            target = directory / name
+            target.mkdir(parents=True, exist_ok=True)
+            write_pcd(target / f"room_{seed}_{index:04d}_{c}.pcd", cluster.points, colours=cluster.colours)
+            written[name] = written.get(name, 0) + 1
+    return written
+
+
+def render(directory: Path) -> None:
+    print("paper views", render_views(directory, VIEWS_PER_CATEGORY, DEFAULT_TRAINING_SEED))
     for seed in (DEFAULT_TRAINING_SEED, DEFAULT_TRAINING_SEED + 1):
-        render_scene_views(directory, ROOMS, seed)
-    model = train_directory(directory, OUTPUT)
+        print("paper rooms", seed, render_scene_views(directory, ROOMS, seed))
+    print("more views", render_more_views(directory, DEFAULT_TRAINING_SEED + 2))
+    print("mixed rooms", render_mixed_rooms(directory, MIXED_ROOMS, DEFAULT_TRAINING_SEED + 3))
+
+
+def train(directory: Path, output: Path) -> None:
+    model = train_directory(directory, output)
     print(training_report(model))
-    print(f"model written to {OUTPUT} ({OUTPUT.stat().st_size // 1024} KiB)")
+    print(f"model written to {output} ({output.stat().st_size // 1024} KiB)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("directory", nargs="?", type=Path)
+    parser.add_argument("-o", "--output", type=Path, default=OUTPUT)
+    stage = parser.add_mutually_exclusive_group()
+    stage.add_argument("--render-only", action="store_true")
+    stage.add_argument("--train-only", action="store_true")
+    arguments = parser.parse_args()
+    if arguments.directory is None:
+        if arguments.render_only or arguments.train_only:
+            parser.error("--render-only and --train-only need DIR")
+        with tempfile.TemporaryDirectory() as scratch:
+            render(Path(scratch))
+            train(Path(scratch), arguments.output)
+        return
+    if not arguments.train_only:
+        render(arguments.directory)
+    if not arguments.render_only:
+        train(arguments.directory, arguments.output)
 
 
 if __name__ == "__main__":
-    if len(sys.argv) > 1:
-        main(Path(sys.argv[1]))
-    else:
-        with tempfile.TemporaryDirectory() as scratch:
-            main(Path(scratch))
+    main()

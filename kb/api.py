@@ -6,6 +6,7 @@ Everything here goes through :mod:`kb.prolog`; the scene is validated first
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 from qsn3d.kb import prolog
@@ -55,3 +56,53 @@ def category_table() -> dict[str, dict[str, Any]]:
     if answer is None:  # category_table/1 is det; a failure means the knowledge base is broken
         raise RuntimeError("the knowledge base has no category table")
     return {row.pop("category"): row for row in (dict(r) for r in answer["Rows"])}
+
+
+# The size ranges last stated in the knowledge base (category_size_range/4 facts), and the lock that keeps
+# another thread's ranges from replacing them between stating them and choosing with them.
+_size_lock = threading.Lock()
+_stated_ranges: list[list[Any]] | None = None
+
+
+def size_range_rows(category_sizes: dict[str, dict[str, Any]]) -> list[list[Any]]:
+    """``[[category, measure, low, high], ...]`` of ``{category: {measure: [low, high]}}`` (a model's
+    ``category_info[category]["size"]``), in a fixed order."""
+    return [[str(category), str(measure), float(bounds[0]), float(bounds[1])]
+            for category, size in sorted(category_sizes.items()) for measure, bounds in sorted(size.items())]
+
+
+def choose_categories(category_sizes: dict[str, dict[str, Any]], clusters: list[dict[str, Any]],
+                      threshold: float) -> list[dict[str, Any]]:
+    """What each cluster of a frame is, as ``kb/plausibility.pl`` decides (``cluster_choices/3``):
+    ``{"category", "confidence"}`` or ``{"reason"}`` for each of ``clusters``, each ``{"candidates":
+    [[category, probability], ...] (most probable first), "size": {"height", "width", "depth", "top"}}``.
+
+    ``category_sizes`` (``{category: {measure: [low, high]}}``, the classifier's learnt ranges) become the
+    knowledge base's ``category_size_range/4`` facts first, when they are not those stated already;
+    ``threshold`` is the classifier's rejection threshold."""
+    global _stated_ranges
+    rows = size_range_rows(category_sizes)
+    checked = [{"candidates": [[str(category), float(probability)] for category, probability in c["candidates"]],
+                "size": {measure: float(c["size"][measure]) for measure in ("height", "width", "depth", "top")}}
+               for c in clusters]
+    with _size_lock:
+        if rows != _stated_ranges:
+            prolog.query_once("qsn3d_plausibility:set_category_size_ranges(Rows)", Rows=rows)
+            _stated_ranges = rows
+        if not checked:
+            return []
+        answer = prolog.query_once("qsn3d_plausibility:cluster_choices(Clusters, Threshold, Choices)",
+                                   Clusters=checked, Threshold=float(threshold))
+    if answer is None:  # cluster_choices/3 is det
+        raise RuntimeError("the knowledge base could not choose the clusters' categories")
+    return [{str(key): value for key, value in dict(choice).items()} for choice in answer["Choices"]]
+
+
+def category_size_ranges() -> dict[str, dict[str, list[float]]]:
+    """The size ranges the knowledge base states now (``category_size_range/4``), ``{category: {measure:
+    [low, high]}}``: those of the model used last."""
+    answers = prolog.query_all("qsn3d_plausibility:category_size_range(Category, Measure, Low, High)")
+    out: dict[str, dict[str, list[float]]] = {}
+    for answer in answers:
+        out.setdefault(str(answer["Category"]), {})[str(answer["Measure"])] = [answer["Low"], answer["High"]]
+    return out

@@ -2,7 +2,8 @@
           [ default_param/2,        % ?Name, ?Value
             param/3,                % +Params, +Name, -Value
             check_params/1,         % +Params
-            param_name/1            % ?Name
+            param_name/1,           % ?Name
+            plausibility_param/2    % ?Name, ?Value
           ]).
 
 /** <module> The parameters of the QSn3D model, in one place
@@ -26,6 +27,21 @@ travels with the scene term (see qsn3d_model).
 | in_between_ratio      | 0.35                       | in_between: largest offset from the line A-B, as a share of |AB| |
 | move_threshold        | 0.15                       | scene diff: a smaller displacement with no qualitative change is no move |
 | replace_distance      | 0.5                        | scene diff: another category this close (metres) is a replacement |
+
+What a perceived cluster can be (qsn3d_plausibility) is read from plausibility_param/2: limits
+of furniture in general, not overridden by a scene (they decide what becomes an object of it).
+
+| Name                       | Value | Meaning |
+|----------------------------|-------|---------|
+| furniture_max_top          | 2.2   | metres: nothing whose top is higher above the floor is furniture |
+| furniture_max_width        | 3.5   | metres: nor anything wider (its larger horizontal extent) |
+| slab_sizes                 | [0.05-0.5, 0.08-1.0] | metres, Thickness-Extent: a cluster thinner than Thickness one way (its smaller horizontal extent) and larger than Extent (its height, its top above the floor or its width) is a slab: a wall piece, a door, a curtain |
+| min_candidate_probability  | 0.1   | a category the classifier gives less is no candidate for a cluster |
+
+The slab sizes are chosen from the bundled model's training views and the real captures: 3 of
+the 2440 training views of furniture (fragments of an armchair and a wooden chair) are slabs by
+them, 51 of its 164 clutter views are; the first pair is the thin slab of issue 17's check of
+impossible sizes (thinner than 5 cm, taller than 0.5 m).
 */
 
 %!  default_param(?Name, ?Value) is nondet.
@@ -44,6 +60,15 @@ default_param(intrinsic_back_angle,  135).
 default_param(in_between_ratio,      0.35).
 default_param(move_threshold,        0.15).
 default_param(replace_distance,      0.5).
+
+%!  plausibility_param(?Name, ?Value) is nondet.
+%
+%   Value is the limit Name of what a perceived cluster can be (see the table above).
+
+plausibility_param(furniture_max_top,         2.2).
+plausibility_param(furniture_max_width,       3.5).
+plausibility_param(slab_sizes,                [0.05-0.5, 0.08-1.0]).
+plausibility_param(min_candidate_probability, 0.1).
 
 %!  param_name(?Name) is nondet.
 %

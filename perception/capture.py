@@ -23,8 +23,14 @@ the categories the knowledge base says have no front, and adds facts and narrati
   describes a bundled scene without a multi-megabyte cloud in the repository.
 
 Each cluster of the segmentation is classified on its floor-frame points and, when the capture has them,
-its colours (geometry alone otherwise); a cluster the classifier rejects (confidence below its threshold)
-is not further processed, as in the paper (section 4.1), and only counted. Facing comes from the geometry
+its colours (geometry alone otherwise): a :class:`ClusterReading` holds its candidates (every class of the
+model with its probability, most probable first), its measured size and top above the floor, its centre and
+its number of points. What each cluster is, an object of a category or set aside with a reason, is then
+chosen by ``decide`` (:mod:`server.capture` hands in the knowledge base's choice, ``kb/plausibility.pl``,
+which also weighs the categories' sizes); without one, by the paper's rule (:func:`paper_choices`): a
+cluster the classifier rejects (confidence below its threshold, or its background class) is not further
+processed (section 4.1). Set-aside clusters are kept in :attr:`Perceived.rejected` with their reason. Facing
+comes from the geometry
 (section 4.3: seat and back planes), with two documented refinements (options ``background_facing`` and
 ``orientation_by_category``, see DEFAULT_OPTIONS): an object whose back alone was found faces along that
 back's normal, away from the observer, and an object of a category without a front (``non_oriented``: the
@@ -37,7 +43,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Collection, Iterator
+from collections.abc import Callable, Collection, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -45,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from qsn3d.perception.classifier import CLUTTER, GEOMETRY_LENGTH, CategoryClassifier
+from qsn3d.perception.classifier import CLUTTER, FEATURE_LENGTH, GEOMETRY_LENGTH, CategoryClassifier, shape_descriptor
 from qsn3d.perception.cloud_io import (
     DEFAULT_MAX_POINTS,
     CameraIntrinsics,
@@ -60,9 +66,13 @@ __all__ = [
     "DEFAULT_OPTIONS",
     "DEPTH_SUFFIXES",
     "LAYOUT_SUFFIX",
+    "Choice",
+    "ClusterReading",
+    "Decide",
     "DescribeError",
     "Perceived",
     "load_model",
+    "paper_choices",
     "perceive_capture",
     "perceive_points",
     "read_capture",
@@ -97,16 +107,62 @@ class DescribeError(ValueError):
     """Input that cannot be described (reported as one line, exit status 2, by the command line)."""
 
 
+@dataclass(frozen=True)
+class ClusterReading:
+    """What the classifier and the geometry say of one cluster, before anything is chosen.
+
+    ``size`` has the measures of a category's size ranges (:data:`perception.classifier.SIZE_MEASURES`):
+    ``height``, from the cluster's lowest to its highest point; ``width`` and ``depth``, its larger and
+    smaller horizontal extent (all three the shape descriptor's, robust percentiles, as the categories'
+    ranges were learnt from: the reported box's sides, over all the points, are a few centimetres more);
+    ``top``, the height of its top above the floor (the reported box's height)."""
+
+    candidates: tuple[tuple[str, float], ...]  # (category, probability), most probable first; () undescribed
+    size: dict[str, float]  # height, width, depth, top (metres)
+    centre: list[float]  # the centre of its box, observer floor frame
+    box: list[float]  # [width (x), height, depth (z)]: the size it is reported with
+    points: int  # points in the cluster
+
+
+# What a cluster is: (category, confidence, None) for an object, (None, confidence, reason) set aside.
+Choice = tuple[str | None, float, str | None]
+# Chooses for the clusters of a frame, given the classifier's rejection threshold and its size knowledge.
+Decide = Callable[[Sequence[ClusterReading], float, CategoryClassifier], "list[Choice]"]
+
+
+def paper_choices(readings: Sequence[ClusterReading], threshold: float, model: CategoryClassifier | None = None,
+                  ) -> list[Choice]:
+    """The paper's rule (section 4.1), sizes not weighed: the most probable category, unless it is the
+    background class (reason ``clutter``) or below ``threshold`` (``unsure``)."""
+    choices: list[Choice] = []
+    for reading in readings:
+        if not reading.candidates:
+            choices.append((None, 0.0, "unsure"))
+            continue
+        best, probability = reading.candidates[0]
+        if best == CLUTTER:
+            choices.append((None, probability, "clutter"))
+        elif probability < threshold:
+            choices.append((None, probability, "unsure"))
+        else:
+            choices.append((best, probability, None))
+    return choices
+
+
 @dataclass
 class Perceived:
     """What perception made of a capture: the scene and how it was obtained."""
 
     scene: dict[str, Any]  # scene format: {"id", "objects": [...]} (and "params" when given)
     points: int  # points read from the file (NaN rows of an organised cloud included)
-    rejected: list[dict[str, Any]] = field(default_factory=list)  # clusters not recognised: centre, size, best
+    # Clusters set aside: {"centre", "size" ([w, h, d] as an object's), "points", "reason"}.
+    rejected: list[dict[str, Any]] = field(default_factory=list)
     camera_height: float | None = None
     timings: dict[str, float] = field(default_factory=dict)  # stage -> milliseconds
     coloured: bool = False  # whether the capture had colours (else categories come from geometry alone)
+    readings: list[ClusterReading] = field(default_factory=list)  # every cluster, in segmentation order
+    # Objects of another category than the classifier's most probable one, and why: "object_2: ...".
+    notes: list[str] = field(default_factory=list)
 
 
 @contextmanager
@@ -235,14 +291,30 @@ def _render_layout_file(path: Path, seed: int) -> tuple[np.ndarray, np.ndarray |
 # --- perceiving ----------------------------------------------------------------------------------------
 
 
+def _reading(cluster: Any, vector: np.ndarray | None, classes: np.ndarray,
+             probabilities: np.ndarray | None) -> ClusterReading:
+    """The :class:`ClusterReading` of a segmented cluster, its descriptor (None: undescribed) and its row of
+    class probabilities."""
+    geometry = cluster.geometry
+    shape = vector[FEATURE_LENGTH:FEATURE_LENGTH + 3] if vector is not None else shape_descriptor(cluster.points)[:3]
+    box = [float(value) for value in geometry.size]
+    size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]), "top": box[1]}
+    candidates: tuple[tuple[str, float], ...] = ()
+    if probabilities is not None:
+        order = np.argsort(-probabilities, kind="stable")
+        candidates = tuple((str(classes[i]), float(probabilities[i])) for i in order)
+    return ClusterReading(candidates, size, [float(v) for v in geometry.centre], box, len(cluster.points))
+
+
 def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
                     options: dict[str, Any] | None = None, scene_id: str = "scene",
                     colours: np.ndarray | None = None, *, non_oriented: Collection[str] = frozenset(),
-                    ) -> Perceived:
-    """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, then
-    the category of each cluster. An object of a category in ``non_oriented`` (categories without a
-    front; :mod:`server.capture` passes the knowledge base's) gets no facing when the option
-    ``orientation_by_category`` is on."""
+                    decide: Decide | None = None) -> Perceived:
+    """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, the
+    classifier's candidates for each cluster (:class:`ClusterReading`), then what each cluster is, chosen by
+    ``decide(readings, threshold, model)`` (default :func:`paper_choices`). An object of a category in
+    ``non_oriented`` (categories without a front; :mod:`server.capture` passes the knowledge base's) gets no
+    facing when the option ``orientation_by_category`` is on."""
     from qsn3d.perception.numeric import one_blas_thread
     from qsn3d.perception.pipeline import SegmentSettings, perceived_object, segment
 
@@ -253,8 +325,6 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
     classifier = load_model(model)  # after the segmentation: bad input fails before a model is loaded
     timings.update({stage: value for stage, value in segmentation.timings.items() if stage != "total"})
     threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
-    objects: list[dict[str, Any]] = []
-    rejected: list[dict[str, Any]] = []
     # The SVM's kernel is a small product ((clusters, 374) by (374, support vectors)): BLAS threads only
     # contend for the cores, as in the segmentation (5 clusters by 1207 support vectors on the busy 2-core
     # machine: 8 ms with OpenBLAS's 2 threads, 1.5-2.6 ms with one).
@@ -267,31 +337,44 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
                 vector = None
             vectors.append(vector if vector is not None and np.isfinite(vector[:GEOMETRY_LENGTH]).all() else None)
         described = [i for i, vector in enumerate(vectors) if vector is not None]
-        decisions: list[tuple[str | None, float]] = [(None, 0.0)] * len(vectors)
+        rows: list[np.ndarray | None] = [None] * len(vectors)
         if described:  # one SVM call for all clusters of the frame
-            labels, confidences = classifier.predict_with_confidence(
-                np.stack([vectors[i] for i in described]), reject=False)
-            for i, label, confidence in zip(described, labels, confidences, strict=True):
-                decisions[i] = (str(label), float(confidence))
-        for cluster, (best, confidence) in zip(segmentation.clusters, decisions, strict=True):
-            if best is not None and best != CLUTTER and confidence >= threshold:
-                perceived = perceived_object(cluster, len(objects), best, confidence)
-                if options["orientation_by_category"] and best in non_oriented:
-                    perceived["facing"] = None
-                objects.append(perceived)
-            else:  # "not further processed" (section 4.1): only counted
-                unknown = perceived_object(cluster, len(rejected), best or "unknown", confidence)
-                rejected.append({key: unknown[key] for key in ("category", "confidence", "centre", "size")})
+            probabilities = classifier.predict_proba(np.stack([vectors[i] for i in described]))
+            for i, row in zip(described, probabilities, strict=True):
+                rows[i] = row
+        readings = [_reading(cluster, vector, classifier.classes_, row)
+                    for cluster, vector, row in zip(segmentation.clusters, vectors, rows, strict=True)]
+    with timed(timings, "choose"):
+        choices = (decide or paper_choices)(readings, threshold, classifier)
+    objects: list[dict[str, Any]] = []
+    rejected: list[dict[str, Any]] = []
+    notes: list[str] = []
+    for cluster, reading, (category, confidence, reason) in zip(segmentation.clusters, readings, choices,
+                                                                strict=True):
+        if category is not None:
+            perceived = perceived_object(cluster, len(objects), category, confidence)
+            if options["orientation_by_category"] and category in non_oriented:
+                perceived["facing"] = None
+            if reading.candidates and reading.candidates[0][0] != category:
+                best, probability = reading.candidates[0]
+                notes.append(f"{perceived['id']}: {category} ({confidence:.2f}), the most probable category "
+                             f"whose sizes it fits; {best} ({probability:.2f}) does not")
+            objects.append(perceived)
+        else:  # "not further processed" (section 4.1), with the reason
+            unknown = perceived_object(cluster, len(rejected), "unknown", 0.0)
+            rejected.append({"centre": unknown["centre"], "size": unknown["size"], "points": reading.points,
+                             "reason": str(reason or "unsure")})
     scene = {"id": scene_id, "objects": objects}
-    return Perceived(scene, len(points), rejected, segmentation.camera_height, timings, colours is not None)
+    return Perceived(scene, len(points), rejected, segmentation.camera_height, timings, colours is not None,
+                     readings, notes)
 
 
 def perceive_capture(path: str | os.PathLike[str],
                      model: CategoryClassifier | str | os.PathLike[str] | None = None,
                      options: dict[str, Any] | None = None, *, non_oriented: Collection[str] = frozenset(),
-                     ) -> Perceived:
-    """Read a capture file and perceive it (:func:`read_capture`, then :func:`perceive_points`): the scene
-    is named after the file, and the timings start with ``read`` (milliseconds)."""
+                     decide: Decide | None = None) -> Perceived:
+    """Read a capture file and perceive it (:func:`read_capture`, then :func:`perceive_points` with
+    ``decide``): the scene is named after the file, and the timings start with ``read`` (milliseconds)."""
     path = Path(path)
     start = time.perf_counter()
     points, colours = read_capture(path, options)
@@ -299,7 +382,7 @@ def perceive_capture(path: str | os.PathLike[str],
         colours = None
     read_ms = 1000.0 * (time.perf_counter() - start)
     perceived = perceive_points(points, model, options, scene_id=scene_id_of(path), colours=colours,
-                                non_oriented=non_oriented)
+                                non_oriented=non_oriented, decide=decide)
     perceived.timings = {"read": read_ms, **perceived.timings}
     return perceived
 

@@ -4,15 +4,22 @@ The application layer over both halves of the system. The data's path:
 
 1. :func:`perception.capture.read_capture`: the capture file (cloud, depth image or layout) -> camera-frame
    points and colours;
-2. :func:`perception.capture.perceive_points`: floor, clusters and their categories -> a scene (the format
-   of :mod:`kb.scene_format`, observer floor frame), objects of the categories that the knowledge base
-   says have no front (``oriented`` false in :func:`kb.api.category_table`) left without a facing;
-3. :func:`kb.api.derive`: the scene -> qualitative facts (Prolog clauses);
-4. :func:`kb.narrative.narratives`: the scene -> narratives A and B.
+2. :func:`perception.capture.perceive_points`: floor, clusters and the classifier's candidates for each,
+   with its measured size (:class:`~perception.capture.ClusterReading`);
+3. :func:`kb.api.choose_categories` (``kb/plausibility.pl``), through :func:`choose`: what each cluster
+   is, knowing the sizes each category can have (the model's, stated as ``category_size_range/4`` facts)
+   and what furniture cannot be: an object of a category, or set aside with the reason (``rejected``) -> a
+   scene (the format of :mod:`kb.scene_format`, observer floor frame), objects of the categories that the
+   knowledge base says have no front (``oriented`` false in :func:`kb.api.category_table`) left without a
+   facing;
+4. :func:`kb.api.derive`: the scene -> qualitative facts (Prolog clauses);
+5. :func:`kb.narrative.narratives`: the scene -> narratives A and B.
 
-:func:`perceive_file` is steps 1-2 with the knowledge base's parameters validated and kept in the scene
-(the service's ``POST /scenes`` of a capture, and ``qsn3d render``); :func:`describe` is all four (``qsn3d
-describe``, ``qsn3d bench``). See :mod:`perception.capture` for the capture formats and the options.
+:func:`perceive_file` is steps 1-3 with the knowledge base's parameters validated and kept in the scene
+(the service's ``POST /scenes`` of a capture, and ``qsn3d render``); :func:`describe` is all five (``qsn3d
+describe``, ``qsn3d bench``); :func:`perceive_points` (steps 2-3) is what ``qsn3d evaluate`` perceives its
+rendered frames with, so that its figures are those of the same choice. See :mod:`perception.capture` for
+the capture formats and the options.
 """
 
 from __future__ import annotations
@@ -25,7 +32,16 @@ import numpy as np
 from qsn3d.kb import api, narrative
 from qsn3d.kb.scene_format import validate_params
 from qsn3d.perception import capture
-from qsn3d.perception.capture import DEFAULT_OPTIONS, DescribeError, Perceived, load_model, read_capture, timed
+from qsn3d.perception.capture import (
+    DEFAULT_OPTIONS,
+    Choice,
+    ClusterReading,
+    DescribeError,
+    Perceived,
+    load_model,
+    read_capture,
+    timed,
+)
 from qsn3d.perception.classifier import CategoryClassifier
 
 __all__ = [
@@ -33,6 +49,7 @@ __all__ = [
     "DescribeError",
     "Perceived",
     "camera_to_floor",
+    "choose",
     "describe",
     "load_model",
     "narratives_of",
@@ -60,10 +77,24 @@ def _non_oriented(options: dict[str, Any] | None) -> frozenset[str]:
     return non_oriented_categories()
 
 
+def choose(readings: list[ClusterReading] | tuple[ClusterReading, ...], threshold: float,
+           model: CategoryClassifier) -> list[Choice]:
+    """What each cluster of a frame is, as the knowledge base decides (``kb/plausibility.pl``,
+    ``cluster_choice/4``), with ``model``'s size ranges stated as its ``category_size_range/4`` facts."""
+    sizes = {category: info["size"] for category, info in model.category_info.items()
+             if isinstance(info.get("size"), dict)}
+    answers = api.choose_categories(sizes, [{"candidates": list(r.candidates), "size": r.size} for r in readings],
+                                    threshold)
+    return [(str(a["category"]), float(a["confidence"]), None) if "category" in a else (None, 0.0, str(a["reason"]))
+            for a in answers]
+
+
 def perceive_points(points: np.ndarray, model: Model = None, options: dict[str, Any] | None = None,
                     scene_id: str = "scene", colours: np.ndarray | None = None) -> Perceived:
-    """:func:`perception.capture.perceive_points` with the knowledge base's categories without a front."""
-    return capture.perceive_points(points, model, options, scene_id, colours, non_oriented=_non_oriented(options))
+    """:func:`perception.capture.perceive_points` with the knowledge base's categories without a front and
+    its choice of what each cluster is (:func:`choose`)."""
+    return capture.perceive_points(points, model, options, scene_id, colours, non_oriented=_non_oriented(options),
+                                   decide=choose)
 
 
 def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dict[str, Any] | None = None, *,
@@ -75,7 +106,8 @@ def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dic
     :class:`~perception.capture.Perceived` is returned (rejected clusters, camera height, per-stage
     timings)."""
     checked_params = validate_params(params)
-    perceived = capture.perceive_capture(path, model, options, non_oriented=_non_oriented(options))
+    perceived = capture.perceive_capture(path, model, options, non_oriented=_non_oriented(options),
+                                         decide=choose)
     if checked_params:
         perceived.scene["params"] = checked_params
     return perceived if details else perceived.scene
@@ -109,9 +141,11 @@ def describe(path: str | os.PathLike[str], model: Model = None, params: dict[str
     """``{"objects": [...], "facts": ["location_wrt_observer(object_0, left).", ...], "narratives": {"A",
     "B"}}`` for a capture file. ``params`` are knowledge-base parameter overrides (``--set``).
 
-    With ``details`` the answer also has ``"rejected"`` (clusters not recognised), ``"camera_height"``,
-    ``"points"``, ``"notes"`` and ``"timings"`` (milliseconds per stage, from reading the file to the
-    narratives)."""
+    ``"rejected"`` is always there: the clusters set aside, each ``{"centre", "size", "points", "reason"}``
+    (centre and size as an object's; reason ``"clutter"``, ``"unsure"``, ``"too tall for furniture: ..."``,
+    ``"wall piece: ..."``, ``"implausible size for officeChair: 3.76 m tall"``, ...). With ``details`` the
+    answer also has ``"camera_height"``, ``"points"``, ``"notes"`` and ``"timings"`` (milliseconds per
+    stage, from reading the file to the narratives)."""
     perceived = perceive_file(path, model, params, options=options, details=True)
     assert isinstance(perceived, Perceived)
     timings = perceived.timings
@@ -119,6 +153,7 @@ def describe(path: str | os.PathLike[str], model: Model = None, params: dict[str
     with timed(timings, "facts"):
         facts = api.derive(scene, params)["clauses"] if scene["objects"] else []
     notes: list[str] = list(getattr(load_model(model), "notes_", []))  # loaded once: the cached model
+    notes += perceived.notes
     with timed(timings, "narratives"):
         if scene["objects"]:
             texts = narratives_of(scene, params)
@@ -129,10 +164,11 @@ def describe(path: str | os.PathLike[str], model: Model = None, params: dict[str
         notes.append("no colour used (the capture has none, or it was turned off): categories come from "
                      "geometry alone, less sure of the white chair against the wooden chair")
     if perceived.rejected:
-        notes.append(f"{len(perceived.rejected)} cluster(s) not recognised (unsure, or clutter) "
-                     f"were not further processed")
-    answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts}
+        notes.append(f"{len(perceived.rejected)} cluster(s) set aside (see rejected: unsure, clutter, or of a "
+                     f"size no furniture or no likely category has) were not further processed")
+    answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts,
+                              "rejected": perceived.rejected}
     if details:
-        answer |= {"id": scene["id"], "rejected": perceived.rejected, "camera_height": perceived.camera_height,
+        answer |= {"id": scene["id"], "camera_height": perceived.camera_height,
                    "points": perceived.points, "notes": notes, "timings": timings}
     return answer

@@ -130,8 +130,8 @@ def run_describe(args: argparse.Namespace) -> int:
     for note in result["notes"]:
         print(f"qsn3d: note: {note}", file=sys.stderr)
     if args.format == "json":
-        json.dump({"objects": result["objects"], "facts": result["facts"], "narratives": result["narratives"]},
-                  sys.stdout, indent=1)
+        json.dump({"objects": result["objects"], "facts": result["facts"], "narratives": result["narratives"],
+                   "rejected": result["rejected"]}, sys.stdout, indent=1)
         sys.stdout.write("\n")
     elif args.format == "prolog":
         sys.stdout.write(prolog_text(f"qualitative facts perceived in {args.scene} (QSn3D, Table 1)", result["facts"]))
@@ -153,11 +153,13 @@ def _describe_text(result: dict[str, Any]) -> str:
         lines.append(f"  {obj['id']}: {obj['category']} (confidence {obj['confidence']:.2f}) "
                      f"centre {_vector(obj['centre'])} size {_vector(obj['size'])} facing {_vector(obj['facing'])}")
     if not result["objects"]:
-        lines.append("  none recognised" + (f" ({len(result['rejected'])} cluster(s) found, but the classifier "
-                                            "cannot tell what they are: unsure, or clutter)"
+        lines.append("  none recognised" + (f" ({len(result['rejected'])} cluster(s) found, set aside below)"
                                             if result["rejected"] else ""))
-    elif result["rejected"]:
-        lines.append(f"  ({len(result['rejected'])} more cluster(s) not recognised, not further processed)")
+    lines.append(f"set aside ({len(result['rejected'])}, not further processed):" if result["rejected"]
+                 else "set aside: none")
+    for rejected in result["rejected"]:
+        lines.append(f"  centre {_vector(rejected['centre'])} size {_vector(rejected['size'])}, "
+                     f"{rejected['points']} points: {rejected['reason']}")
     lines.append("facts:")
     lines += [f"  {fact}" for fact in result["facts"]] or ["  none"]
     lines.append("narratives:")

@@ -110,8 +110,9 @@ def test_describe_layout_json(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, err = run(capsys, "describe", str(LAYOUT), "--format", "json")
     assert status == 0, err
     result = json.loads(out)
-    assert set(result) == {"objects", "facts", "narratives"}
+    assert set(result) == {"objects", "facts", "narratives", "rejected"}
     assert set(result["narratives"]) == {"A", "B"}
+    assert isinstance(result["rejected"], list)
     assert len(result["objects"]) >= 3
     for obj in result["objects"]:
         assert set(obj) == {"id", "category", "confidence", "centre", "size", "facing"}
@@ -212,3 +213,39 @@ def test_describe_says_when_a_capture_has_no_colour(tmp_path: Path) -> None:
     ignored = describe(ROOT / "scenes" / "living-room.pcd", options={"colour": False}, details=True)
     assert any("no colour" in note for note in ignored["notes"])
     assert [o["confidence"] for o in ignored["objects"]] == [o["confidence"] for o in plain["objects"]]
+
+
+def _column_cloud(path: Path) -> None:
+    """A level camera 1 m above a floor, and a column 2.6 m tall (0.3 x 0.3 m) standing on it 3 m ahead."""
+    def grid(low: float, high: float, step: float = 0.01) -> np.ndarray:
+        return np.arange(low, high, step)
+
+    x, z = np.meshgrid(grid(-2.0, 2.0, 0.02), grid(1.0, 5.0, 0.02))
+    floor = np.c_[x.ravel(), np.full(x.size, 1.0), z.ravel()]
+    u, v = np.meshgrid(grid(0.35, 0.65), grid(-1.6, 1.0))
+    front = np.c_[u.ravel(), v.ravel(), np.full(u.size, 2.85)]
+    w, v = np.meshgrid(grid(2.85, 3.15), grid(-1.6, 1.0))
+    side = np.c_[np.full(w.size, 0.35), v.ravel(), w.ravel()]
+    write_pcd(path, np.vstack([floor, front, side]))
+
+
+def test_what_was_set_aside_and_why(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 17, part 2: a cluster that is no furniture is in "rejected", with its centre, size, points and
+    the reason, in the JSON format and one line each in the text format."""
+    path = tmp_path / "column.pcd"
+    _column_cloud(path)
+    status, out, err = run(capsys, "describe", str(path), "--format", "json")
+    assert status == 0, err
+    result = json.loads(out)
+    assert result["objects"] == []
+    (rejected,) = result["rejected"]
+    assert set(rejected) == {"centre", "size", "points", "reason"}
+    assert rejected["reason"] == "too tall for furniture: 2.59 m tall"
+    assert abs(rejected["centre"][0] - 0.5) < 0.05 and abs(rejected["centre"][2] - 3.0) < 0.05
+    assert abs(rejected["size"][1] - 2.6) < 0.05 and rejected["points"] > 1000
+    status, out, err = run(capsys, "describe", str(path))
+    assert status == 0, err
+    lines = out.splitlines()
+    start = lines.index("set aside (1, not further processed):")
+    assert lines[start + 1].startswith("  centre (0.50, ") and lines[start + 1].endswith(
+        "points: too tall for furniture: 2.59 m tall")

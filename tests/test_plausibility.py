@@ -92,3 +92,106 @@ def test_the_bundled_model_knows_the_sizes_of_its_categories() -> None:
     assert size["stool"]["top"][1] < size["officeChair"]["top"][1] < 1.5
     assert size["rubbishBin"]["width"][1] < size["white-table"]["width"][1]
     assert all(low <= high for ranges in size.values() for low, high in ranges.values())
+
+
+# --- the choice, in the knowledge base --------------------------------------------------------------
+
+MEASURES = ("height", "width", "depth", "top")
+LIMITS = {"top": 2.2, "width": 3.5}  # kb/params.pl: furniture_max_top, furniture_max_width
+
+
+def _fits(size: dict[str, float], ranges: dict[str, list[float]]) -> bool:
+    return all(low <= size[measure] <= high for measure, (low, high) in ranges.items())
+
+
+def _slab(size: dict[str, float]) -> bool:
+    extent = max(size["height"], size["width"], size["top"])
+    return (size["depth"] < 0.05 and extent > 0.5) or (size["depth"] < 0.08 and extent > 1.0)
+
+
+def test_the_knowledge_base_states_the_ranges_of_the_model_used() -> None:
+    from qsn3d.kb import api
+    from qsn3d.server.capture import choose
+
+    model = CategoryClassifier.load(BUNDLED)
+    choose([], model.threshold, model)
+    stated = api.category_size_ranges()
+    assert stated == {category: info["size"] for category, info in model.category_info.items()}
+
+
+def test_the_choice_weighs_sizes_and_says_why() -> None:
+    from qsn3d.perception.capture import ClusterReading
+    from qsn3d.server.capture import choose
+
+    model = CategoryClassifier.load(BUNDLED)
+
+    def reading(candidates: list[tuple[str, float]], height: float, width: float, depth: float,
+                top: float) -> ClusterReading:
+        return ClusterReading(tuple(candidates), {"height": height, "width": width, "depth": depth, "top": top},
+                              [0.0, 0.0, 2.0], [width, top, depth], 1000)
+
+    choices = choose([
+        reading([("officeChair", 0.81), ("armChair", 0.19)], 0.93, 0.72, 0.56, 0.95),  # fits
+        reading([("stool", 0.51), ("officeChair", 0.27)], 0.51, 0.57, 0.28, 0.91),  # too tall a stool
+        reading([("officeChair", 0.82), ("clutter", 0.18)], 0.57, 0.56, 0.07, 4.04),  # a wall piece high up
+        reading([("armChair", 0.82), ("clutter", 0.17)], 1.46, 1.69, 0.48, 1.46),  # a sideboard
+        reading([("clutter", 0.97)], 1.0, 1.0, 0.5, 1.0),
+        reading([("stool", 0.45), ("rubbishBin", 0.40)], 0.5, 0.4, 0.3, 0.5),
+        reading([("armChair", 0.9)], 1.6, 0.31, 0.04, 1.63),  # a door edge
+    ], model.threshold, model)
+    assert choices == [("officeChair", 0.81, None), ("officeChair", 0.27, None),
+                       (None, 0.0, "too tall for furniture: 4.04 m tall"),
+                       (None, 0.0, "implausible size for armChair: 1.46 m tall"),
+                       (None, 0.0, "clutter"), (None, 0.0, "unsure"),
+                       (None, 0.0, "wall piece: 0.04 m thin, 1.63 m tall or wide")]
+
+
+
+
+def test_the_choice_never_names_a_category_whose_range_the_size_violates() -> None:
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    from qsn3d.kb import api
+
+    categories = ("stool", "rubbishBin", "officeChair", "armChair", "sofa")  # sofa: no ranges
+    length = st.floats(0.0, 5.0, allow_nan=False)
+
+    @st.composite
+    def frames(draw: st.DrawFn) -> tuple[dict[str, dict[str, list[float]]], list[dict[str, object]], float]:
+        ranges = {}
+        for category in categories[:-1]:
+            ranges[category] = {}
+            for measure in MEASURES:
+                low, high = sorted((draw(length), draw(length)))
+                ranges[category][measure] = [low, high]
+        clusters = []
+        for _ in range(draw(st.integers(0, 4))):
+            names = draw(st.lists(st.sampled_from((*categories, "clutter")), unique=True, max_size=6))
+            weights = [draw(st.floats(0.0, 1.0)) for _ in names]
+            total = sum(weights) or 1.0
+            candidates = sorted(((n, w / total) for n, w in zip(names, weights, strict=True)), key=lambda c: -c[1])
+            size = {measure: draw(length) for measure in MEASURES}
+            clusters.append({"candidates": candidates, "size": size})
+        return ranges, clusters, draw(st.floats(0.0, 1.0))
+
+    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(frames())
+    def check(frame: tuple[dict[str, dict[str, list[float]]], list[dict[str, object]], float]) -> None:
+        ranges, clusters, threshold = frame
+        choices = api.choose_categories(ranges, clusters, threshold)
+        assert len(choices) == len(clusters)
+        for cluster, choice in zip(clusters, choices, strict=True):
+            size = cluster["size"]
+            assert isinstance(size, dict)
+            if "category" not in choice:
+                assert isinstance(choice["reason"], str) and choice["reason"]
+                continue
+            category = choice["category"]
+            assert category != "clutter"
+            assert (category, choice["confidence"]) in [tuple(c) for c in cluster["candidates"]]  # type: ignore
+            assert cluster["candidates"][0][1] >= threshold  # type: ignore[index]
+            if category in ranges:
+                assert _fits(size, ranges[category]), (category, size, ranges[category])
+            assert size["top"] <= LIMITS["top"] and size["width"] <= LIMITS["width"] and not _slab(size)
+
+    check()

@@ -158,8 +158,19 @@ ensure_venv() {
     echo "$want" > "$stamp"
 }
 
+ensure_postgresql() {  # the tests' PostgreSQL server (tests/postgres_support.py); never fatal
+    compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null && return 0
+    command -v initdb >/dev/null 2>&1 && return 0
+    [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 || return 0
+    log "installing Debian's postgresql (for the PostgreSQL store's tests)"
+    export DEBIAN_FRONTEND=noninteractive
+    { apt-get update -qq && apt-get install -y -qq --no-install-recommends postgresql; } >/dev/null 2>&1 \
+        || log "postgresql could not be installed: the PostgreSQL store's tests will be skipped"
+}
+
 if [ "${BASH_SOURCE[0]}" = "$0" ]; then
     install_debs
+    ensure_postgresql
     ensure_swipl
     ensure_venv
 fi

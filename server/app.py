@@ -42,7 +42,7 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
     limiter = RateLimiter(rate_limit) if rate_limit else None
     store = SceneStore.open(data_dir)
     report = store.report
-    print(f"qsn3d: {report.loaded} stored scenes loaded from {store.path} in {report.seconds:.2f} s",
+    print(f"qsn3d: {report.loaded} stored scenes loaded from {store.location} in {report.seconds:.2f} s",
           file=sys.stderr, flush=True)
     for line in report.dropped:
         print(f"qsn3d: dropped at start-up: {line}", file=sys.stderr, flush=True)

@@ -5,27 +5,24 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from qsn3d.server.schemas import AskRequest
 from qsn3d.server.service import NotFound, SceneService
-from qsn3d.server.store import SceneStore, default_data_dir
+from qsn3d.server.store import SceneStore, add_store_option, default_data_dir
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("ask", help="ask the stored scenes a question in English")
     parser.add_argument("question", help='e.g. "where is the stool?", "what changed?"')
     parser.add_argument("--scene", metavar="ID", default=None, help="the scene asked about (default the most recent)")
-    parser.add_argument("--data", metavar="DIR", default=None,
-                        help=f"the scene store's directory (default {default_data_dir()})")
+    add_store_option(parser)
     parser.add_argument("--format", choices=["text", "json"], default="text",
                         help="text: the answer; json: {answer, facts} as POST /ask returns it")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    data_dir = Path(args.data) if args.data else default_data_dir()
-    store = SceneStore.open(data_dir)
+    store = SceneStore.open(args.data or default_data_dir())
     try:
         service = SceneService(store)
         # A question it cannot read is a ValueError (kb.reasoning.QuestionError) whose one line ends

@@ -15,15 +15,14 @@ from typing import Any
 
 from qsn3d.kb import reasoning
 from qsn3d.kb.scene_format import SceneError, load_scene
-from qsn3d.server.store import SceneStore, default_data_dir
+from qsn3d.server.store import SceneStore, add_store_option, default_data_dir, is_postgres_url
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("diff", help="what changed between two scenes, and the steps to tidy it back")
     parser.add_argument("before", metavar="A", help="the tidy scene: a scene JSON file or a stored scene id")
     parser.add_argument("after", metavar="B", help="the later scene: a scene JSON file or a stored scene id")
-    parser.add_argument("--data", metavar="DIR", default=None,
-                        help=f"the scene store's directory, for stored ids (default {default_data_dir()})")
+    add_store_option(parser, ", for stored ids")
     parser.add_argument("--format", choices=["text", "json"], default="text")
     parser.set_defaults(func=run)
 
@@ -36,8 +35,8 @@ def load_scenes(arguments: list[str], data: str | None) -> list[dict[str, Any]]:
     """The scenes the arguments name; the store is opened only when a stored id is named."""
     scenes: list[dict[str, Any] | None] = [load_scene(a) if is_file_argument(a) else None for a in arguments]
     if any(scene is None for scene in scenes):
-        data_dir = Path(data) if data else default_data_dir()
-        if not data_dir.is_dir():
+        data_dir = data if data and is_postgres_url(data) else Path(data) if data else default_data_dir()
+        if isinstance(data_dir, Path) and not data_dir.is_dir():
             raise SceneError(f"no scene store at {data_dir} (and no such scene file)")
         store = SceneStore.open(data_dir)
         try:

@@ -18,7 +18,7 @@ import numpy as np
 from qsn3d.kb.scene_format import load_scene
 from qsn3d.server.facts_cli import add_parameter_option, parameters
 from qsn3d.server.render import FORMATS, VIEWS, render_scene
-from qsn3d.server.store import DATABASE_NAME, SceneStore, default_data_dir
+from qsn3d.server.store import DATABASE_NAME, SceneStore, add_store_option, default_data_dir, is_postgres_url
 
 CLOUD_SUFFIXES = (".pcd", ".ply")
 LAYOUT_SUFFIX = ".layout.json"
@@ -37,8 +37,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                         help="top: the floor from above (Figs. 6 and 7); camera: the Kinect's image; both (default)")
     parser.add_argument("--vague", action="store_true",
                         help="shade the vague boundaries of graded locations (location_vagueness, distance_vagueness)")
-    parser.add_argument("--data", metavar="DIR", default=None,
-                        help=f"the scene store that a stored id is read from (default {default_data_dir()})")
+    add_store_option(parser, " that a stored id is read from")
     add_parameter_option(parser)
     parser.set_defaults(func=run)
 
@@ -50,16 +49,16 @@ def is_stored_id(spec: str) -> bool:
 
 def stored_scene(identifier: str, data_dir: str | Path | None) -> dict[str, Any]:
     """The stored scene ``identifier`` from the store in ``data_dir``."""
-    directory = Path(data_dir) if data_dir is not None else default_data_dir()
-    if not (directory / DATABASE_NAME).exists():
-        raise ValueError(f"{identifier}: there is no scene store in {directory} (give --data DIR)")
-    store = SceneStore.open(directory)
+    location = str(data_dir) if data_dir is not None else str(default_data_dir())
+    if not is_postgres_url(location) and not (Path(location) / DATABASE_NAME).exists():
+        raise ValueError(f"{identifier}: there is no scene store in {location} (give --store DIR|URL)")
+    store = SceneStore.open(location)
     try:
         stored = store.get(identifier)
     finally:
         store.close()
     if stored is None:
-        raise ValueError(f"{identifier}: no stored scene with this id in {directory}")
+        raise ValueError(f"{identifier}: no stored scene with this id in {location}")
     return stored.scene
 
 

@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 
 from qsn3d.kb import prolog
-from qsn3d.server.store import SceneStore, default_data_dir
+from qsn3d.server.store import SceneStore, add_store_option, default_data_dir
 
 REPL_FILE = prolog.KB_DIR / "repl.pl"
 
@@ -33,13 +33,12 @@ def swipl_executable() -> str:
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("repl", help="an interactive Prolog toplevel over the stored scenes")
-    parser.add_argument("--data", metavar="DIR", default=None,
-                        help=f"the scene store's directory (default {default_data_dir()})")
+    add_store_option(parser)
     parser.add_argument("--scene", metavar="ID", default=None, help="the current scene (default the most recent)")
     parser.set_defaults(func=run)
 
 
-def write_scenes(path: Path, data_dir: Path) -> list[str]:
+def write_scenes(path: Path, data_dir: Path | str) -> list[str]:
     """The stored scenes as a file of qsn3d_repl:stored_scene/2 facts; returns their ids."""
     store = SceneStore.open(data_dir)
     try:
@@ -53,7 +52,7 @@ def write_scenes(path: Path, data_dir: Path) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     swipl = swipl_executable()
-    data_dir = Path(args.data) if args.data else default_data_dir()
+    data_dir = args.data or default_data_dir()
     with tempfile.TemporaryDirectory(prefix="qsn3d-repl-") as directory:
         scenes_file = Path(directory) / "stored_scenes.pl"
         ids = write_scenes(scenes_file, data_dir)

@@ -9,15 +9,14 @@ import os
 import socket
 import sys
 
-from qsn3d.server.store import default_data_dir
+from qsn3d.server.store import SceneStore, add_store_option, default_data_dir, is_postgres_url
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("serve", help="run the HTTP service (OpenAPI docs at /docs)")
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8000, help="port (default 8000)")
-    parser.add_argument("--data", metavar="DIR", default=None,
-                        help=f"the scene store's directory (default {default_data_dir()})")
+    add_store_option(parser, ", shared by every worker")
     parser.add_argument("--max-body", metavar="BYTES", type=int, default=None,
                         help="largest request body accepted; larger ones get 413 (default 64 MiB)")
     parser.add_argument("--token-file", metavar="FILE", default=None,
@@ -73,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
     if token_file is None and args.insecure and not is_loopback(args.host):
         print(f"qsn3d: WARNING: serving {args.host} without tokens (--insecure): anyone who can reach "
               f"port {args.port} may store, delete and query scenes", file=sys.stderr, flush=True)
+    if args.data is not None and is_postgres_url(args.data):
+        SceneStore.open(args.data).close()      # reachable, tables created: refused here with one line
     settings = {"data": str(args.data or default_data_dir()), "max_body": max_body, "token_file": token_file,
                 "rate_limit": args.rate_limit}
     os.environ[SETTINGS_VARIABLE] = json.dumps(settings)

@@ -1,22 +1,27 @@
-"""The scene store: stored scenes in SQLite, one transaction per acknowledged write.
+"""The scene store: stored scenes, one transaction per acknowledged write, in SQLite (here) or in
+PostgreSQL (server/store_postgres.py), chosen by where :meth:`SceneStore.open` is pointed: a
+directory holds ``scenes.db``, a ``postgresql://`` URL names a database.
 
 A stored scene is its perceived objects, its parameter overrides, a time stamp and an optional
 name and tags, under an id the store gives it (``s1``, ``s2``, ...; never reused).  The store
-keeps every scene in memory too — the service reads from memory, SQLite is the durable copy —
-so reads never touch the disk and start-up is one sequential scan.
+keeps every scene in memory too — the service reads from memory, the database is the durable copy —
+so reads never touch the disk and start-up is one sequential scan.  Every row carries a SHA-256 of
+its content: a row that does not match (damage below the database) is left there, skipped, and
+reported, never fatal.  :class:`SceneStore` holds what both back ends share: the copy in memory,
+reading, rows, checksums and what following other processes does with the rows it read.
 
-Several processes may share one store (``qsn3d serve --workers N``): each keeps its own copy in
-memory and :meth:`SceneStore.refresh` brings it up to date before a request is answered — a cheap
-``PRAGMA data_version`` when nothing changed, else the rows with a sequence number above the last
-one read and the deletions logged since (table ``deletions``), in one read transaction.
+Several processes may share one store (``qsn3d serve --workers N``; with PostgreSQL, several
+machines): each keeps its own copy in memory and :meth:`SceneStore.refresh` brings it up to date
+before a request is answered — a cheap version check when nothing changed, else the rows with a
+sequence number above the last one read and the deletions logged since (table ``deletions``), in
+one read transaction.  SQLite's version check is ``PRAGMA data_version``.
 
-Durability: the database runs in WAL mode with ``synchronous=FULL``, so ``add`` returns only
-after the transaction's WAL frames are on disk; a scene the caller has been told about survives
-``kill -9`` and power loss.  A crash in the middle of a write leaves at most a torn tail in the
-write-ahead log, which SQLite discards when it next opens the database (its frames carry
-checksums); :func:`inspect_wal` reads the log before SQLite does, so that the store can say
-what was dropped.  Every row also carries a SHA-256 of its content: a row that does not match
-(damage below SQLite) is left on disk, skipped, and reported, never fatal.
+Durability (SQLite): the database runs in WAL mode with ``synchronous=FULL``, so ``add`` returns
+only after the transaction's WAL frames are on disk; a scene the caller has been told about
+survives ``kill -9`` and power loss.  A crash in the middle of a write leaves at most a torn tail
+in the write-ahead log, which SQLite discards when it next opens the database (its frames carry
+checksums); :func:`inspect_wal` reads the log before SQLite does, so that the store can say what
+was dropped.
 
 This module knows nothing of Prolog or HTTP.
 """
@@ -63,6 +68,13 @@ def default_data_dir() -> Path:
         return Path(explicit)
     base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
     return Path(base) / "qsn3d"
+
+
+def add_store_option(parser: Any, purpose: str = "") -> None:
+    """The commands' option naming the store: ``--store DIR|URL`` (``--data`` is the older spelling)."""
+    parser.add_argument("--store", "--data", dest="data", metavar="DIR|URL", default=None,
+                        help=f"the scene store{purpose}: a directory (SQLite, DIR/{DATABASE_NAME}) or a "
+                             f"postgresql://USER@HOST/DB URL (default {default_data_dir()})")
 
 
 def scene_id(seq: int) -> str:
@@ -196,30 +208,175 @@ class StoreError(ValueError):
     """A scene the store cannot hold (e.g. not JSON-serialisable)."""
 
 
-class SceneStore:
-    """Scenes kept in ``DIR/scenes.db``; open with :meth:`open`, then add, get, delete."""
+ROW_COLUMNS = "seq, time, name, tags, params, objects, checksum"    # a row as both back ends read it
+Row = tuple[Any, ...]
 
-    def __init__(self, data_dir: str | os.PathLike[str]) -> None:
-        self.data_dir = Path(data_dir)
-        self.path = self.data_dir / DATABASE_NAME
+
+def is_postgres_url(location: str | os.PathLike[str]) -> bool:
+    """Whether ``location`` names a PostgreSQL database (``postgresql://...``) rather than a directory."""
+    return isinstance(location, str) and location.startswith(("postgresql://", "postgres://"))
+
+
+class SceneStore:
+    """The stored scenes, in memory and in a database: open with :meth:`open`, then add, get, delete.
+
+    The back ends (:class:`SQLiteStore`, store_postgres.PostgresStore) write and read the database;
+    this class keeps the copy in memory that every read is answered from.
+    """
+
+    location: str           # where the database is, for messages (a path; a URL without its password)
+
+    def __init__(self) -> None:
         self.report = OpenReport()
-        self._connection: sqlite3.Connection | None = None
         self._scenes: dict[str, StoredScene] = {}   # insertion order = seq order
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()                # the writing connection and the copy in memory
         # Following the other processes' writes (refresh): a connection of its own, and how far it read.
-        self._reader: sqlite3.Connection | None = None
         self._follow_lock = threading.Lock()
-        self._data_version: int | None = None
         self._read_seq = 0          # the highest sequence number read from the database
         self._read_change = 0       # the last deletion read
 
-    # -- opening -----------------------------------------------------------------------------
-
     @classmethod
-    def open(cls, data_dir: str | os.PathLike[str]) -> SceneStore:
-        store = cls(data_dir)
+    def open(cls, location: str | os.PathLike[str]) -> SceneStore:
+        """The store at ``location``: a ``postgresql://`` URL opens PostgreSQL, anything else is the
+        directory of a SQLite store (created when missing).  Loads every stored scene."""
+        if cls is SceneStore:
+            if is_postgres_url(location):
+                from qsn3d.server.store_postgres import PostgresStore
+
+                cls = PostgresStore
+            else:
+                cls = SQLiteStore
+        store = cls(location)
+        started = time.perf_counter()
         store._open()
+        store.report.loaded = len(store._scenes)
+        store.report.seconds = time.perf_counter() - started
         return store
+
+    # -- what a back end provides ----------------------------------------------------------------
+
+    def _open(self) -> None:
+        """Connect, create the tables when missing, and load every row (:meth:`_load_rows`)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def refresh(self) -> list[str]:
+        """Read what other processes stored or deleted since the last look; the ids deleted."""
+        raise NotImplementedError
+
+    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
+                 ) -> list[StoredScene]:
+        """Store several scenes in one transaction (imports and benchmarks); returns once it is durable."""
+        raise NotImplementedError
+
+    def delete(self, identifier: str) -> bool:
+        """Remove a scene; False when there is none with that id."""
+        raise NotImplementedError
+
+    # -- shared by the back ends -----------------------------------------------------------------
+
+    def add(self, scene: dict[str, Any], time_stamp: float | None = None) -> StoredScene:
+        """Store ``scene`` (a validated scene dict); returns once it is durable."""
+        return self.add_many([scene], [time_stamp])[0]
+
+    @staticmethod
+    def _row(scene: dict[str, Any], time_stamp: float | None) -> tuple[Any, ...]:
+        """The columns after ``seq`` of a row holding ``scene``: time, name, tags, params, objects, checksum."""
+        stamp = float(time.time() if time_stamp is None else time_stamp)
+        name = scene.get("name")
+        try:
+            tags = _dumps(list(scene.get("tags") or []))
+            params = _dumps(dict(scene.get("params") or {}))
+            objects = _dumps(list(scene["objects"]))
+        except (TypeError, ValueError, KeyError) as error:
+            raise StoreError(f"the scene cannot be stored: {error}") from None
+        return stamp, name, tags, params, objects, _checksum(stamp, name, tags, params, objects)
+
+    @staticmethod
+    def _rows(scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None
+              ) -> list[tuple[Any, ...]]:
+        scenes = list(scenes)
+        stamps = list(time_stamps) if time_stamps is not None else [None] * len(scenes)
+        return [SceneStore._row(scene, stamp) for scene, stamp in zip(scenes, stamps, strict=True)]
+
+    @staticmethod
+    def _written(seq: int, row: tuple[Any, ...]) -> StoredScene:
+        """The stored scene of a row this process has just written as ``seq``."""
+        return StoredScene(scene_id(seq), row[0], row[1], json.loads(row[2]), json.loads(row[3]), json.loads(row[4]))
+
+    def _load_rows(self, rows: Iterable[Row]) -> None:
+        """The start-up load: every row, in seq order, checked against its checksum."""
+        for row in rows:
+            self._load_row(row)
+            self._read_seq = max(self._read_seq, row[0])
+
+    def _load_row(self, row: Row) -> None:
+        seq, time_stamp, name, tags, params, objects, checksum = row
+        identifier = scene_id(seq)
+        try:
+            if checksum != _checksum(time_stamp, name, tags, params, objects):
+                raise ValueError("its checksum does not match its content")
+            stored = StoredScene(identifier, float(time_stamp), name, json.loads(tags), json.loads(params),
+                                 json.loads(objects))
+        except (ValueError, TypeError) as error:
+            self.report.dropped.append(f"{identifier}: {error}; left in the database, not loaded")
+            return
+        self._scenes[identifier] = stored
+
+    def _follow(self, rows: list[Row], deletions: list[tuple[int, int]]) -> list[str]:
+        """Take in the rows (seq order) and deletions ``(change, seq)`` another process wrote, read in
+        one snapshot; the ids deleted.  Called holding ``_lock``."""
+        newest = _seq(next(reversed(self._scenes), "s0")) or 0
+        for row in rows:
+            if scene_id(row[0]) not in self._scenes:
+                self._load_row(row)
+        if rows:
+            self._read_seq = max(self._read_seq, rows[-1][0])
+            if rows[0][0] < newest:     # another process's older rows after ours: keep seq order
+                self._scenes = dict(sorted(self._scenes.items(), key=lambda item: _seq(item[0]) or 0))
+        deleted = []
+        for change, seq in deletions:
+            self._read_change = max(self._read_change, change)
+            if self._scenes.pop(scene_id(seq), None) is not None:
+                deleted.append(scene_id(seq))
+        return deleted
+
+    # -- reading (from memory) ---------------------------------------------------------------
+
+    def get(self, identifier: str) -> StoredScene | None:
+        return self._scenes.get(identifier)
+
+    def __contains__(self, identifier: object) -> bool:
+        return identifier in self._scenes
+
+    def __len__(self) -> int:
+        return len(self._scenes)
+
+    def all(self) -> list[StoredScene]:
+        """Every stored scene, oldest first."""
+        with self._lock:
+            return list(self._scenes.values())
+
+    def latest(self) -> StoredScene | None:
+        with self._lock:
+            return next(reversed(self._scenes.values()), None)
+
+
+class SQLiteStore(SceneStore):
+    """Scenes kept in ``DIR/scenes.db`` (SQLite, WAL, ``synchronous=FULL``)."""
+
+    def __init__(self, data_dir: str | os.PathLike[str]) -> None:
+        super().__init__()
+        self.data_dir = Path(data_dir)
+        self.path = self.data_dir / DATABASE_NAME
+        self.location = str(self.path)
+        self._connection: sqlite3.Connection | None = None
+        self._reader: sqlite3.Connection | None = None
+        self._data_version: int | None = None
+
+    # -- opening -----------------------------------------------------------------------------
 
     def _connect(self) -> sqlite3.Connection:
         connection = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=30)
@@ -231,20 +388,16 @@ class SceneStore:
         return connection
 
     def _open(self) -> None:
-        started = time.perf_counter()
         self.data_dir.mkdir(parents=True, exist_ok=True)
         wal = inspect_wal(f"{self.path}-wal")
         if wal.message():
             self.report.dropped.append(wal.message())
         try:
             self._connection = self._connect()
-            rows = self._connection.execute(
-                "SELECT seq, time, name, tags, params, objects, checksum FROM scenes ORDER BY seq").fetchall()
+            rows = self._connection.execute(f"SELECT {ROW_COLUMNS} FROM scenes ORDER BY seq").fetchall()
         except sqlite3.DatabaseError as error:
             rows = self._salvage(error)
-        for row in rows:
-            self._load_row(row)
-        self._read_seq = max((row[0] for row in rows), default=0)
+        self._load_rows(rows)
         try:
             self._reader = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=30)
             self._read_change = self._reader.execute("SELECT coalesce(max(change), 0) FROM deletions").fetchone()[0]
@@ -252,10 +405,8 @@ class SceneStore:
         except sqlite3.DatabaseError as error:   # the store still serves what it loaded, without following
             self.report.dropped.append(f"the store cannot follow other processes' writes: {error}")
             self._reader = None
-        self.report.loaded = len(self._scenes)
-        self.report.seconds = time.perf_counter() - started
 
-    def _salvage(self, error: sqlite3.DatabaseError) -> list[tuple[Any, ...]]:
+    def _salvage(self, error: sqlite3.DatabaseError) -> list[Row]:
         """The database file itself is damaged: keep it aside, read what rows can still be read
         one by one, and start a fresh database holding them."""
         if self._connection is not None:
@@ -268,14 +419,13 @@ class SceneStore:
                 source.rename(f"{aside}{suffix}")
         self.report.dropped.append(f"{self.path.name} could not be read ({error}); kept it as {aside.name} "
                                    "and salvaged the rows still readable")
-        rows: list[tuple[Any, ...]] = []
+        rows: list[Row] = []
         try:
             old = sqlite3.connect(f"file:{aside}?mode=ro", uri=True)
             last = old.execute("SELECT max(seq) FROM scenes").fetchone()[0] or 0
             for seq in range(1, last + 1):
                 try:
-                    row = old.execute("SELECT seq, time, name, tags, params, objects, checksum FROM scenes "
-                                      "WHERE seq = ?", (seq,)).fetchone()
+                    row = old.execute(f"SELECT {ROW_COLUMNS} FROM scenes WHERE seq = ?", (seq,)).fetchone()
                 except sqlite3.DatabaseError:
                     self.report.dropped.append(f"{scene_id(seq)}: unreadable row")
                     continue
@@ -291,19 +441,6 @@ class SceneStore:
             self._connection.execute("COMMIT")
         return rows
 
-    def _load_row(self, row: tuple[Any, ...]) -> None:
-        seq, time_stamp, name, tags, params, objects, checksum = row
-        identifier = scene_id(seq)
-        try:
-            if checksum != _checksum(time_stamp, name, tags, params, objects):
-                raise ValueError("its checksum does not match its content")
-            stored = StoredScene(identifier, float(time_stamp), name, json.loads(tags), json.loads(params),
-                                 json.loads(objects))
-        except (ValueError, TypeError) as error:
-            self.report.dropped.append(f"{identifier}: {error}; left in the database, not loaded")
-            return
-        self._scenes[identifier] = stored
-
     def close(self) -> None:
         with self._lock, self._follow_lock:
             for connection in (self._connection, self._reader):
@@ -314,7 +451,6 @@ class SceneStore:
     # -- following other processes -----------------------------------------------------------
 
     def refresh(self) -> list[str]:
-        """Read what other processes stored or deleted since the last look; the ids deleted."""
         with self._follow_lock:
             reader = self._reader
             if reader is None:
@@ -325,53 +461,21 @@ class SceneStore:
             with self._lock:        # no write of this process in between: one consistent snapshot
                 reader.execute("BEGIN")
                 try:
-                    rows = reader.execute("SELECT seq, time, name, tags, params, objects, checksum FROM scenes "
-                                          "WHERE seq > ? ORDER BY seq", (self._read_seq,)).fetchall()
+                    rows = reader.execute(f"SELECT {ROW_COLUMNS} FROM scenes WHERE seq > ? ORDER BY seq",
+                                          (self._read_seq,)).fetchall()
                     deletions = reader.execute("SELECT change, seq FROM deletions WHERE change > ? ORDER BY change",
                                                (self._read_change,)).fetchall()
                 finally:
                     reader.execute("COMMIT")
                 # The version seen before the snapshot: a commit after it shows as a change next time.
                 self._data_version = version
-                newest = _seq(next(reversed(self._scenes), "s0")) or 0
-                for row in rows:
-                    if scene_id(row[0]) not in self._scenes:
-                        self._load_row(row)
-                if rows:
-                    self._read_seq = max(self._read_seq, rows[-1][0])
-                    if rows[0][0] < newest:     # another process's older rows after ours: keep seq order
-                        self._scenes = dict(sorted(self._scenes.items(), key=lambda item: _seq(item[0]) or 0))
-                deleted = []
-                for change, seq in deletions:
-                    self._read_change = max(self._read_change, change)
-                    if self._scenes.pop(scene_id(seq), None) is not None:
-                        deleted.append(scene_id(seq))
-                return deleted
+                return self._follow(rows, deletions)
 
     # -- writing -----------------------------------------------------------------------------
 
-    @staticmethod
-    def _row(scene: dict[str, Any], time_stamp: float | None) -> tuple[Any, ...]:
-        stamp = float(time.time() if time_stamp is None else time_stamp)
-        name = scene.get("name")
-        try:
-            tags = _dumps(list(scene.get("tags") or []))
-            params = _dumps(dict(scene.get("params") or {}))
-            objects = _dumps(list(scene["objects"]))
-        except (TypeError, ValueError, KeyError) as error:
-            raise StoreError(f"the scene cannot be stored: {error}") from None
-        return stamp, name, tags, params, objects, _checksum(stamp, name, tags, params, objects)
-
-    def add(self, scene: dict[str, Any], time_stamp: float | None = None) -> StoredScene:
-        """Store ``scene`` (a validated scene dict); returns once it is durable on disk."""
-        return self.add_many([scene], [time_stamp])[0]
-
     def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
                  ) -> list[StoredScene]:
-        """Store several scenes in one transaction (imports and benchmarks)."""
-        scenes = list(scenes)
-        stamps = list(time_stamps) if time_stamps is not None else [None] * len(scenes)
-        rows = [self._row(scene, stamp) for scene, stamp in zip(scenes, stamps, strict=True)]
+        rows = self._rows(scenes, time_stamps)
         stored: list[StoredScene] = []
         with self._lock:
             connection = self._require()
@@ -381,8 +485,7 @@ class SceneStore:
                     cursor = connection.execute(
                         "INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
                         row)
-                    stored.append(StoredScene(scene_id(cursor.lastrowid), row[0], row[1], json.loads(row[2]),
-                                              json.loads(row[3]), json.loads(row[4])))
+                    stored.append(self._written(cursor.lastrowid, row))
                 connection.execute("COMMIT")
             except BaseException:
                 connection.execute("ROLLBACK")
@@ -392,7 +495,6 @@ class SceneStore:
         return stored
 
     def delete(self, identifier: str) -> bool:
-        """Remove a scene; False when there is none with that id."""
         seq = _seq(identifier)
         if seq is None:
             return False
@@ -416,23 +518,3 @@ class SceneStore:
         if self._connection is None:
             raise StoreError("the store is closed")
         return self._connection
-
-    # -- reading (from memory) ---------------------------------------------------------------
-
-    def get(self, identifier: str) -> StoredScene | None:
-        return self._scenes.get(identifier)
-
-    def __contains__(self, identifier: object) -> bool:
-        return identifier in self._scenes
-
-    def __len__(self) -> int:
-        return len(self._scenes)
-
-    def all(self) -> list[StoredScene]:
-        """Every stored scene, oldest first."""
-        with self._lock:
-            return list(self._scenes.values())
-
-    def latest(self) -> StoredScene | None:
-        with self._lock:
-            return next(reversed(self._scenes.values()), None)

@@ -58,6 +58,27 @@ def category_table() -> dict[str, dict[str, Any]]:
     return {row.pop("category"): row for row in (dict(r) for r in answer["Rows"])}
 
 
+def use_category_words(categories: dict[str, dict[str, Any]] | None) -> list[str]:
+    """Make the categories a model was taught known to the knowledge base (``kb/categories.pl``,
+    ``taught_category/7``), replacing those made known before: ``categories`` is a model's
+    ``category_info`` (``{name: {"noun", "plural", "article", "parent", "oriented", ...}}``); entries without
+    a ``noun`` (a bundled category's sizes) and names the static table has are left out, which never
+    change. Returns the names the knowledge base now knows as taught categories."""
+    rows = []
+    for name, entry in sorted((categories or {}).items()):
+        noun = entry.get("noun") if isinstance(entry, dict) else None
+        if not isinstance(noun, str) or not noun.split():
+            continue
+        plural = entry.get("plural") if isinstance(entry.get("plural"), str) and entry["plural"].split() \
+            else f"{noun}s"
+        article = entry.get("article") if entry.get("article") in ("a", "an") else "a"
+        parent = entry.get("parent") if isinstance(entry.get("parent"), str) else "none"
+        rows.append([str(name), parent, "yes" if entry.get("oriented") else "no", article,
+                     noun.lower().split(), plural.lower().split()])
+    prolog.query_once("qsn3d_categories:use_taught_categories(Rows)", Rows=rows)
+    return [str(answer["C"]) for answer in prolog.query_all("qsn3d_categories:taught_category(C)")]
+
+
 # The size ranges last stated in the knowledge base (category_size_range/4 facts), and the lock that keeps
 # another thread's ranges from replacing them between stating them and choosing with them.
 _size_lock = threading.Lock()

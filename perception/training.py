@@ -59,8 +59,10 @@ __all__ = [
     "UNLABELLED",
     "DEFAULT_VIEWS_PER_CATEGORY",
     "default_model",
+    "bundled_grid",
     "default_model_path",
     "derived_words",
+    "perturbed_view",
     "load_training_directory",
     "read_categories_file",
     "render_views",
@@ -146,10 +148,12 @@ def load_training_directory(directory: str | os.PathLike[str], model: CategoryCl
     return features_matrix, labels, files
 
 
-def _load_views(directory: Path, model: CategoryClassifier, progress: bool,
+def _load_views(directory: Path, model: CategoryClassifier, progress: bool, augment_to: int = 0, seed: int = 0,
                 ) -> tuple[np.ndarray, np.ndarray, list[Path], list[bool]]:
     """:func:`load_training_directory` and, per view, whether it has a seat and a back (what
-    :func:`derived_words` decides ``oriented`` from)."""
+    :func:`derived_words` decides ``oriented`` from). With ``augment_to``, a category with fewer views is
+    brought to about that many rows by perturbed copies of its views (:func:`perturbed_view`, seeded by
+    ``seed``), appended after the views themselves (the files and seat-and-back lists cover only those)."""
     from qsn3d.perception.floor import to_frame
 
     files: list[tuple[str, Path]] = []
@@ -159,9 +163,15 @@ def _load_views(directory: Path, model: CategoryClassifier, progress: bool,
     if not files:
         raise TrainingDataError(f"{directory}: no .pcd or .ply views in its category directories")
     frames = _cluster_frames(directory)
-    bar = ProgressBar(len(files), "features", enabled=progress and len(files) > 20)
+    counts: dict[str, int] = {}
+    for category, _ in files:
+        counts[category] = counts.get(category, 0) + 1
+    copies = {category: -(-max(0, augment_to - count) // count) for category, count in counts.items()}
+    bar = ProgressBar(len(files) + sum(copies[c] for c, _ in files), "features",
+                      enabled=progress and len(files) > 20)
     vectors, labels, oriented = [], [], []
-    for category, path in files:
+    extra_vectors, extra_labels = [], []
+    for number, (category, path) in enumerate(files):
         cloud = read_cloud(path)
         points, normals = cloud.points, cloud.normals
         frame = frames.get(path.name)
@@ -177,7 +187,46 @@ def _load_views(directory: Path, model: CategoryClassifier, progress: bool,
         labels.append(category)
         oriented.append(_has_seat_and_back(points, frame))
         bar.step()
-    return np.vstack(vectors), np.asarray(labels), [path for _, path in files], oriented
+        if copies[category]:
+            floor = float(frame["camera_height"]) if frame is not None and "camera_height" in frame else None
+            rng = np.random.default_rng([seed, number])
+            for _ in range(copies[category]):
+                moved, colours = perturbed_view(points, cloud.colours, rng, floor)
+                try:
+                    extra_vectors.append(model.cluster_descriptor(moved, None, colours))
+                    extra_labels.append(category)
+                except ValueError:  # too few points left: the copy is skipped
+                    pass
+                bar.step()
+    return (np.vstack(vectors + extra_vectors), np.asarray(labels + extra_labels), [path for _, path in files],
+            oriented)
+
+
+def perturbed_view(points: np.ndarray, colours: np.ndarray | None, rng: np.random.Generator,
+                   floor: float | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """A perturbed copy of a floor-frame view, as another view of a like object might be: a random 60-95 %
+    of its points, turned about the vertical through its centre by up to 15 degrees, scaled by up to 8 % on
+    the floor and in height (about the floor, ``floor`` = its y, default the view's lowest point), and
+    jittered by 3 mm."""
+    points = np.asarray(points, dtype=np.float64)
+    finite = np.isfinite(points).all(axis=1)
+    points = points[finite]
+    colours = None if colours is None else np.asarray(colours)[finite]
+    keep = rng.random(len(points)) < rng.uniform(0.6, 0.95)
+    points = points[keep]
+    colours = None if colours is None else colours[keep]
+    if len(points) == 0:
+        return points.reshape(0, 3), colours
+    floor = float(points[:, 1].max()) if floor is None else floor
+    centre = points.mean(axis=0)
+    angle = np.radians(rng.uniform(-15.0, 15.0))
+    cos, sin = np.cos(angle), np.sin(angle)
+    x, z = points[:, 0] - centre[0], points[:, 2] - centre[2]
+    across, height = rng.uniform(0.92, 1.08), rng.uniform(0.92, 1.08)
+    moved = np.stack([centre[0] + across * (cos * x - sin * z),
+                      floor - height * (floor - points[:, 1]),
+                      centre[2] + across * (sin * x + cos * z)], axis=1)
+    return moved + rng.normal(0.0, 0.003, moved.shape), colours
 
 
 def _has_seat_and_back(points: np.ndarray, frame: dict[str, Any] | None) -> bool:
@@ -252,6 +301,8 @@ def plural_of(noun: str) -> str:
     word = words[head]
     if re.search(r"(s|x|z|ch|sh)$", word):
         word += "es"
+    elif re.search(r"(lf|[^f]fe)$", word):  # shelf, knife
+        word = re.sub(r"fe?$", "ves", word)
     elif re.search(r"[^aeiou]y$", word):
         word = word[:-1] + "ies"
     else:
@@ -301,6 +352,14 @@ def bundled_training_set(model: CategoryClassifier, path: str | os.PathLike[str]
     return bundled.training_features_, np.asarray(bundled.training_labels_, dtype=str)
 
 
+def bundled_grid(path: str | os.PathLike[str] | None = None) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``(C grid, gamma grid)`` for training with the bundled model's views: its chosen C and a tenth of
+    it, its chosen gamma. Its hundreds of views per category weigh most in the search, and the full grid
+    (12 points) takes several times as long on two cores."""
+    bundled = _bundled(path)
+    return (bundled.C_ / 10.0, bundled.C_), (bundled.gamma_,)
+
+
 def _bundled(path: str | os.PathLike[str] | None) -> CategoryClassifier:
     """The model at ``path``, else the bundled one (trained once and cached when it is not there)."""
     return CategoryClassifier.load(path) if path is not None else default_model(progress=False)
@@ -309,7 +368,7 @@ def _bundled(path: str | os.PathLike[str] | None) -> CategoryClassifier:
 def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike[str] | None = None,
                     model: CategoryClassifier | None = None, progress: bool = True, *,
                     with_bundled: bool = False, known_categories: Collection[str] | None = None,
-                    ) -> CategoryClassifier:
+                    augment_to: int = 0) -> CategoryClassifier:
     """Fit ``model`` (default: :class:`CategoryClassifier` defaults) on a training directory, save it to
     ``output`` (atomically: a temporary file beside it, then renamed).
 
@@ -317,13 +376,17 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     knowledge of the directory's categories (not ``clutter``; :func:`derived_words`, from
     ``categories.json`` and the views) go into the model's ``category_info``. ``known_categories`` (the
     knowledge base's, given by the application layer) are the parents a category may name besides the
-    directory's own; None: any parent. ``model.training_sources_`` is set to the number of views per
-    category that came from the directory."""
+    directory's own; None: any parent. ``augment_to``: a category of the directory with fewer views is
+    brought to about that many by perturbed copies of them (:func:`perturbed_view`), so that a few real
+    views weigh against the bundled model's hundreds (the cross-validated accuracy of such a category is
+    then optimistic: copies of one view fall in different folds). ``model.training_sources_`` is set to
+    the number of views per category that came from the directory."""
     model = model or CategoryClassifier()
     directory = Path(directory)
     given = read_categories_file(directory)  # a bad categories.json fails before any feature is computed
-    features_matrix, labels, _, seat_and_back = _load_views(directory, model, progress)
-    own = dict(zip(*np.unique(labels, return_counts=True), strict=True))
+    features_matrix, labels, files, seat_and_back = _load_views(directory, model, progress, augment_to,
+                                                                model.random_state)
+    own = dict(zip(*np.unique(labels[:len(files)], return_counts=True), strict=True))
     taught = sorted(str(name) for name in own if name != CLUTTER)
     for name, entry in given.items():
         parent = entry.get("parent")
@@ -367,11 +430,12 @@ def training_report(model: CategoryClassifier) -> str:
     summary = model.describe()
     own = getattr(model, "training_sources_", None)
     views = ", ".join(f"{name} {count}" + (f" ({own.get(name, 0)} yours)" if own is not None and
-                                           own.get(name, 0) != count else "")
+                                           own.get(name, 0) != count and own.get(name, 0) else "")
                       for name, count in summary["views"].items())
     which = "geometry and colour" if model.uses_colour else "geometry only (the views have no colour)"
+    folds = max(2, min(model.cv, min(summary["views"].values())))
     lines = [f"views: {sum(summary['views'].values())} ({views})",
-             f"SVC over {which}: grid search C = {model.C_:g}, gamma = {model.gamma_:g} ({model.cv}-fold "
+             f"SVC over {which}: grid search C = {model.C_:g}, gamma = {model.gamma_:g} ({folds}-fold "
              f"stratified), cross-validated accuracy {100 * model.cv_accuracy_:.1f} %"]
     if model.uses_colour:
         lines.append(f"SVC over geometry only (for clouds without colour): C = {model.geometry_C_:g}, "
@@ -390,9 +454,12 @@ def training_report(model: CategoryClassifier) -> str:
             lines.append(f"category {name}: {words['article']} {words['noun']}, {words['plural']}; parent "
                          f"{words.get('parent') or 'none'}; {'oriented' if words['oriented'] else 'not oriented'}")
     for name, count in summary["views"].items():
-        if count < FEW_VIEWS:
-            lines.append(f"warning: {name} has only {count} view(s) (fewer than {FEW_VIEWS}): its accuracy is "
-                         f"a guess; segment more captures of it")
+        real = own.get(name, count) if own is not None and own.get(name, 0) else count
+        if real < FEW_VIEWS:
+            lines.append(f"warning: {name} has only {real} view(s) (fewer than {FEW_VIEWS})"
+                         + (f", brought to {count} by perturbed copies: its cross-validated accuracy is "
+                            f"optimistic (copies of one view fall in different folds)" if count > real else
+                            ": its accuracy is a guess") + "; segment more captures of it")
     return "\n".join(lines)
 
 

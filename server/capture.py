@@ -57,6 +57,7 @@ __all__ = [
     "perceive_file",
     "perceive_points",
     "read_capture",
+    "use_model_categories",
 ]
 
 Model = CategoryClassifier | str | os.PathLike[str] | None
@@ -77,6 +78,30 @@ def _non_oriented(options: dict[str, Any] | None) -> frozenset[str]:
     return non_oriented_categories()
 
 
+def use_model_categories(model: Model) -> dict[str, dict[str, Any]]:
+    """Tell the knowledge base the categories ``model`` was taught (``qsn3d train``: their words and
+    knowledge in the model's ``category_info``, issue 16), replacing those of another model; returns them,
+    ``{name: {"parent", "noun", "plural", "article", "oriented"}}`` (the table's own categories left out)."""
+    info = getattr(load_model(model), "category_info", None) or {}
+    keys = ("parent", "noun", "plural", "article", "oriented")
+    return {name: {key: info[name].get(key) for key in keys} for name in api.use_category_words(info)}
+
+
+def _with_taught(scene: dict[str, Any], taught: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """A scene with taught categories carries their words (``"categories"``), for whoever narrates it later."""
+    used = {obj["category"] for obj in scene["objects"]} & taught.keys()
+    if used:
+        scene["categories"] = {name: taught[name] for name in sorted(used)}
+    return scene
+
+
+def _without_front(taught: dict[str, dict[str, Any]], options: dict[str, Any] | None) -> frozenset[str]:
+    """:func:`_non_oriented` and the taught categories without a front (not in the cached table)."""
+    if not {**DEFAULT_OPTIONS, **(options or {})}["orientation_by_category"]:
+        return frozenset()
+    return non_oriented_categories() | {name for name, words in taught.items() if not words["oriented"]}
+
+
 def choose(readings: list[ClusterReading] | tuple[ClusterReading, ...], threshold: float,
            model: CategoryClassifier) -> list[Choice]:
     """What each cluster of a frame is, as the knowledge base decides (``kb/plausibility.pl``,
@@ -93,8 +118,11 @@ def perceive_points(points: np.ndarray, model: Model = None, options: dict[str, 
                     scene_id: str = "scene", colours: np.ndarray | None = None) -> Perceived:
     """:func:`perception.capture.perceive_points` with the knowledge base's categories without a front and
     its choice of what each cluster is (:func:`choose`)."""
-    return capture.perceive_points(points, model, options, scene_id, colours, non_oriented=_non_oriented(options),
-                                   decide=choose)
+    taught = use_model_categories(model)
+    perceived = capture.perceive_points(points, model, options, scene_id, colours,
+                                        non_oriented=_without_front(taught, options), decide=choose)
+    _with_taught(perceived.scene, taught)
+    return perceived
 
 
 def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dict[str, Any] | None = None, *,
@@ -106,8 +134,10 @@ def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dic
     :class:`~perception.capture.Perceived` is returned (rejected clusters, camera height, per-stage
     timings)."""
     checked_params = validate_params(params)
-    perceived = capture.perceive_capture(path, model, options, non_oriented=_non_oriented(options),
+    taught = use_model_categories(model)
+    perceived = capture.perceive_capture(path, model, options, non_oriented=_without_front(taught, options),
                                          decide=choose)
+    _with_taught(perceived.scene, taught)
     if checked_params:
         perceived.scene["params"] = checked_params
     return perceived if details else perceived.scene

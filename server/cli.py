@@ -25,6 +25,7 @@ COMMAND_MODULES: list[str | tuple[str, str]] = [
     ("qsn3d.server.ask_cli", "ask"),
     ("qsn3d.server.perception_cli", "describe features train render-views synth evaluate bench"),
     ("qsn3d.server.real_evaluation", "evaluate-real"),
+    ("qsn3d.server.segment_cli", "segment"),
     ("qsn3d.server.serve_cli", "serve"),
     ("qsn3d.server.repl_cli", "repl"),
     ("qsn3d.server.render_cli", "render"),

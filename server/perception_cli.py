@@ -45,8 +45,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     features.add_argument("--grsd-radius", type=float, default=0.05, metavar="M")
     features.set_defaults(func=run_features)
 
-    train = subparsers.add_parser("train", help="train the category SVM on DIR/<category>/*.pcd|*.ply views")
+    train = subparsers.add_parser("train", help="train the category SVM on DIR/<category>/*.pcd|*.ply views "
+                                  "(DIR/unlabelled/ ignored, DIR/clutter/ the background, DIR/categories.json "
+                                  "the words of your categories)")
     train.add_argument("directory", metavar="DIR", nargs="?", help="the labelled views (not with --convert)")
+    train.add_argument("--with-bundled", action="store_true",
+                       help="add the bundled model's training views to DIR's (keep its categories)")
+    train.add_argument("--augment", type=int, default=40, metavar="N",
+                       help="bring each of DIR's categories with fewer views to about N by perturbed copies, so "
+                       "that a few real views weigh against the bundled model's hundreds (default 40; 0: none)")
+    train.add_argument("--C-grid", dest="C_grid", metavar="C,...", help="the SVC's C values to try "
+                       "(default 1,10,100; with --with-bundled the bundled model's C and a tenth of it)")
+    train.add_argument("--gamma-grid", metavar="G,...", help="the RBF gamma values to try "
+                       "(default 0.0001,0.0003,0.001,0.003; with --with-bundled the bundled model's)")
     train.add_argument("-o", "--output", metavar="MODEL", required=True, help="the model file to write (.npz)")
     train.add_argument("--convert", metavar="OLD", help="instead of training: rewrite the model file OLD of an "
                        "older format (SVCs refitted at each load) in the present one (fitted SVCs stored)")
@@ -216,15 +227,37 @@ def run_train(args: argparse.Namespace) -> int:
         raise ValueError("train needs DIR, the labelled views (or --convert OLD)")
     if not 0.0 <= args.threshold <= 1.0:
         raise ValueError("--threshold must be in [0, 1]")
+    if args.augment < 0:
+        raise ValueError("--augment must not be negative")
     if args.cv < 2:
         raise ValueError("--cv must be at least 2")
+    grids = {name: _grid(getattr(args, name), option) for name, option in
+             (("C_grid", "--C-grid"), ("gamma_grid", "--gamma-grid")) if getattr(args, name) is not None}
+    if args.with_bundled:  # the search around the bundled model's choice (see training.bundled_grid)
+        from qsn3d.perception.training import bundled_grid
+
+        grids = dict(zip(("C_grid", "gamma_grid"), bundled_grid(), strict=True)) | grids
     model = CategoryClassifier(threshold=args.threshold, cv=args.cv,
-                               shape_weight=0.0 if args.paper_features else args.shape_weight)
+                               shape_weight=0.0 if args.paper_features else args.shape_weight, **grids)
     start = time.perf_counter()
-    model = train_directory(args.directory, output, model, progress=True)
+    from qsn3d.kb.api import category_table
+
+    model = train_directory(args.directory, output, model, progress=True, with_bundled=args.with_bundled,
+                            known_categories=set(category_table()), augment_to=args.augment)
     print(training_report(model))
     print(f"model written to {output} ({output.stat().st_size // 1024} KiB, {time.perf_counter() - start:.0f} s)")
     return 0
+
+
+def _grid(text: str, option: str) -> tuple[float, ...]:
+    """A comma-separated list of positive numbers."""
+    try:
+        values = tuple(float(value) for value in text.split(","))
+    except ValueError:
+        raise ValueError(f"{option} takes comma-separated numbers, got {text!r}") from None
+    if not values or not all(value > 0 and value < float("inf") for value in values):
+        raise ValueError(f"{option} takes positive numbers, got {text!r}")
+    return values
 
 
 def run_render_views(args: argparse.Namespace) -> int:

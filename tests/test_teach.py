@@ -1,0 +1,196 @@
+"""Teaching it your room (issue 16, parts 2-3): labelled clusters, categories the user names with their words
+and knowledge, `qsn3d train DIR -o MODEL --with-bundled`, and the narratives of a model that was taught.
+
+The end-to-end test is the loop a user goes through on real captures (NYU Depth v2's dining room, from
+../shared/reference/real/): segment frames 1 and 3, label their clusters (tests/fixtures/teach/nyu_labels.json,
+judged by eye, see its note), name the categories (tests/fixtures/teach/categories.json), train with the
+bundled views, and describe frame 5, which was not trained on.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+from qsn3d.perception.classifier import CategoryClassifier
+from qsn3d.perception.training import article_of, derived_words, noun_of, plural_of, render_views
+from qsn3d.server.cli import main
+
+from tests.support import SHARED_REFERENCE, needs_reference
+
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURES = ROOT / "tests" / "fixtures" / "teach"
+REAL = SHARED_REFERENCE / "real"
+
+
+def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    status = main(list(args))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+# --- the words of a category the user names --------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("name", "noun", "plural", "article"), [
+    ("dining-chair", "dining chair", "dining chairs", "a"),
+    ("sideTable", "side table", "side tables", "a"),
+    ("chest_of_drawers", "chest of drawers", "chests of drawers", "a"),
+    ("armoire", "armoire", "armoires", "an"),
+    ("umbrella-stand", "umbrella stand", "umbrella stands", "an"),
+    ("unit-shelf", "unit shelf", "unit shelves", "a"),
+    ("hourglass", "hourglass", "hourglasses", "an"),
+    ("bookcase", "bookcase", "bookcases", "a"),
+    ("toy-library", "toy library", "toy libraries", "a"),
+    ("sofa2", "sofa2", "sofa2s", "a"),
+])
+def test_words_from_the_name(name: str, noun: str, plural: str, article: str) -> None:
+    assert (noun_of(name), plural_of(noun_of(name)), article_of(noun_of(name))) == (noun, plural, article)
+
+
+def test_given_words_win_and_oriented_comes_from_most_views() -> None:
+    words = derived_words("dining-chair", {"parent": "chair", "plural": "dining chairs"}, [True, False, True])
+    assert words == {"parent": "chair", "noun": "dining chair", "plural": "dining chairs", "article": "a",
+                     "oriented": True}
+    assert derived_words("bench", None, [True, False])["oriented"] is False  # half is not most
+    assert derived_words("bench", {"oriented": True}, [False])["oriented"] is True
+    assert derived_words("bench", None, [])["oriented"] is False
+
+
+# --- training on a directory ------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def views(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Rendered single-object views of two categories, renamed as the user's: footstool and waste-bin."""
+    directory = tmp_path_factory.mktemp("views")
+    render_views(directory, 4, seed=5, categories=["stool", "rubbishBin"], progress=False)
+    (directory / "stool").rename(directory / "footstool")
+    (directory / "rubbishBin").rename(directory / "waste-bin")
+    return directory
+
+
+def copy_of(views: Path, tmp_path: Path) -> Path:
+    target = tmp_path / "teach"
+    shutil.copytree(views, target)
+    return target
+
+
+def test_train_writes_the_words_into_the_model(views: Path, tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    directory = copy_of(views, tmp_path)
+    (directory / "categories.json").write_text(json.dumps({"footstool": {"parent": "stool", "oriented": False}}))
+    (directory / "unlabelled").mkdir()
+    (directory / "unlabelled" / "junk.pcd").write_text("not a cloud: unlabelled/ is never read")
+    model = tmp_path / "model.npz"
+    status, out, err = run(capsys, "train", str(directory), "-o", str(model), "--cv", "2", "--augment", "0",
+                           "--C-grid", "10", "--gamma-grid", "0.001")
+    assert status == 0, err
+    info = CategoryClassifier.load(model).category_info
+    assert info["footstool"] | {"size": None} == {"parent": "stool", "noun": "footstool", "plural": "footstools",
+                                                 "article": "a", "oriented": False, "size": None}
+    assert info["waste-bin"]["noun"] == "waste bin" and info["waste-bin"]["parent"] is None
+    assert "cross-validated accuracy per category: footstool" in out and "confusion matrix" in out
+    assert "warning: footstool has only 4 view(s) (fewer than 10)" in out
+    assert "category footstool: a footstool, footstools; parent stool; not oriented" in out
+
+
+def test_augmented_copies_weigh_few_views(views: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    directory = copy_of(views, tmp_path)
+    model = tmp_path / "model.npz"
+    status, out, err = run(capsys, "train", str(directory), "-o", str(model), "--augment", "12",
+                           "--C-grid", "10", "--gamma-grid", "0.001")
+    assert status == 0, err
+    assert CategoryClassifier.load(model).describe()["views"] == {"footstool": 12, "waste-bin": 12}
+    assert "views: 24 (footstool 12 (4 yours), waste-bin 12 (4 yours))" in out
+    assert "brought to 12 by perturbed copies" in out
+
+
+@pytest.mark.parametrize(("document", "message"), [
+    ("{", "invalid JSON"),
+    ("[]", "expected an object"),
+    ('{"foot stool": {}}', "'foot stool' is not a valid category name"),
+    ('{"footstool": {"oriented": "yes"}}', "footstool.oriented: wrong type str"),
+    ('{"footstool": {"noun": "Foot  Stool"}}', "is not lower-case words"),
+    ('{"footstool": {"article": "the"}}', "is not 'a' or 'an'"),
+    ('{"footstool": {"colour": "red"}}', "unknown key 'colour'"),
+    ('{"footstool": {"parent": "footstool"}}', "not its own parent"),
+    ('{"footstool": {"parent": "hammock"}}', "'hammock' is no category the knowledge base knows"),
+    ('{"footstool": []}', "expected an object of parent"),
+])
+def test_a_bad_categories_file_is_exit_2_and_nothing_written(views: Path, tmp_path: Path, document: str,
+                                                              message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    directory = copy_of(views, tmp_path)
+    (directory / "categories.json").write_text(document)
+    model = tmp_path / "model.npz"
+    status, _, err = run(capsys, "train", str(directory), "-o", str(model), "--augment", "0")
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    assert not model.exists() and [p.name for p in tmp_path.iterdir()] == ["teach"]
+
+
+def test_bad_directories_are_exit_2(views: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    directory = copy_of(views, tmp_path)
+    model = tmp_path / "model.npz"
+    (directory / "waste bin").mkdir()
+    status, _, err = run(capsys, "train", str(directory), "-o", str(model))
+    assert status == 2 and "'waste bin' is not a valid category name" in err
+    (directory / "waste bin").rmdir()
+    shutil.rmtree(directory / "waste-bin")
+    status, _, err = run(capsys, "train", str(directory), "-o", str(model))
+    assert status == 2 and "at least 2 categories" in err
+    status, _, err = run(capsys, "train", str(directory), "-o", str(model), "--C-grid", "ten")
+    assert status == 2 and "--C-grid" in err
+    assert not model.exists()
+
+
+# --- the loop on real captures ------------------------------------------------------------------------------
+
+
+@needs_reference(REAL / "nyu_diningroom_f5_depth.pgm")
+def test_teach_the_dining_room_then_describe_a_frame_not_trained_on(tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    labels = json.loads((FIXTURES / "nyu_labels.json").read_text())["labels"]
+    directory, model = tmp_path / "teach", tmp_path / "room.npz"
+    start = time.perf_counter()
+    status, _, err = run(capsys, "segment", str(REAL / "nyu_diningroom_f1_depth.pgm"),
+                         str(REAL / "nyu_diningroom_f3_depth.pgm"), "-o", str(directory))
+    assert status == 0, err
+    entries = {Path(entry["file"]).name: entry for entry in json.loads((directory / "clusters.json").read_text())}
+    assert set(entries) == set(labels)  # the clusters the labels were judged on
+    for name, label in labels.items():  # ... and the same ones: their centres as when they were judged
+        assert max(abs(a - b) for a, b in zip(entries[name]["centre"], label["centre"], strict=True)) < 0.05, name
+        if label["category"] is not None:  # the user's labelling: moving the file into DIR/<category>/
+            (directory / label["category"]).mkdir(exist_ok=True)
+            (directory / "unlabelled" / name).rename(directory / label["category"] / name)
+    shutil.copy(FIXTURES / "categories.json", directory / "categories.json")
+    status, out, err = run(capsys, "train", str(directory), "-o", str(model), "--with-bundled")
+    assert status == 0, err
+    trained = time.perf_counter() - start
+    taught = CategoryClassifier.load(model)
+    assert {"dining-chair", "wing-chair", "sideboard", "armChair", "stool", "clutter"} <= set(taught.classes_)
+    assert taught.category_info["dining-chair"]["noun"] == "dining chair"
+    assert taught.category_info["sideboard"] | {"size": None} == {  # no entry in categories.json: derived
+        "parent": None, "noun": "sideboard", "plural": "sideboards", "article": "a", "oriented": False, "size": None}
+    assert "warning: sideboard has only 2 view(s)" in out and "cross-validated accuracy per category" in out
+
+    # A frame trained on: the taught words, grouped ("two dining chairs").
+    status, out, err = run(capsys, "describe", str(REAL / "nyu_diningroom_f1_depth.pgm"), "--model", str(model),
+                           "--format", "json")
+    assert status == 0, err
+    f1 = json.loads(out)
+    assert [obj["category"] for obj in f1["objects"]].count("dining-chair") == 2
+    assert "two dining chairs" in f1["narratives"]["A"] and "a wing chair" in f1["narratives"]["A"]
+
+    # The frame not trained on: the sideboard in the left foreground, named with its taught words.
+    status, out, err = run(capsys, "describe", str(REAL / "nyu_diningroom_f5_depth.pgm"), "--model", str(model),
+                           "--format", "json")
+    assert status == 0, err
+    f5 = json.loads(out)
+    print(f"f5 narratives: {f5['narratives']}; segment + train {trained:.0f} s")
+    near_left = [obj for obj in f5["objects"] if obj["centre"][0] < -0.3 and obj["centre"][2] < 2.5]
+    assert [obj["category"] for obj in near_left] == ["sideboard"]
+    assert "there is a sideboard on the left" in f5["narratives"]["B"]
+    assert "facts" in f5 and any("is_categorized(object_" in fact and "sideboard" in fact for fact in f5["facts"])

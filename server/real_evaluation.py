@@ -17,7 +17,10 @@ The figures, per capture and in total:
   floor plane, one-to-one (a maximum matching, nearer pairs first);
 * **false reports**: reported objects farther than :data:`MATCH_DISTANCE` from every annotated piece
   (counted or not): reported where no furniture stands — a bag, a box, a person, a wall piece, or nothing;
-* **impossible**: reported objects of an impossible size (:func:`impossible_size`).
+* **impossible**: reported objects of an impossible size (:func:`impossible_size`);
+* **named sensibly** (of those found): the reported category's words give the piece's key
+  (:func:`named_sensibly`: an office chair for a chair, a desk or a table for either; an armchair for a
+  dining chair is not).
 
 Clusters describe set aside (``rejected``) are not reports; ``--verbose`` lists them.
 """
@@ -90,6 +93,8 @@ def check_annotation(doc: Any, name: str = "annotation") -> dict[str, Any]:
                 if not isinstance(part, dict) or not _finite_vector(part.get("point"), 3):
                     raise fail(f"{where}: parts[{part_index}] needs a 'point' of 3 finite numbers")
             if section == "furniture":
+                if not isinstance(item.get("name"), str) or not item["name"].strip():
+                    raise fail(f"{where}: 'name' (its category in plain words) is missing")
                 if item.get("category") not in CATEGORY_KEYS:
                     raise fail(f"{where}: 'category' must be one of {', '.join(CATEGORY_KEYS)}")
                 if not isinstance(item.get("half_visible"), bool):
@@ -147,6 +152,37 @@ def is_seat(category: str, parents: dict[str, str | None] | None = None) -> bool
     return False
 
 
+# Words of a category's name (lower case) -> the annotations' coarse key, the first that matches.
+_KEY_WORDS = (("armchair", "armchair"), ("sofa", "sofa"), ("couch", "sofa"), ("stool", "stool"), ("bin", "bin"),
+              ("desk", "desk"), ("nightstand", "cabinet"), ("bedside", "cabinet"), ("cabinet", "cabinet"),
+              ("drawer", "cabinet"), ("chest", "cabinet"), ("sideboard", "cabinet"), ("dresser", "cabinet"),
+              ("wardrobe", "cabinet"), ("pedestal", "cabinet"), ("bed", "bed"), ("table", "table"),
+              ("chair", "chair"))
+# Keys that name the same piece sensibly enough (a desk is a table to work at).
+_SAME_KEYS = ({"table", "desk"},)
+
+
+def category_key(category: str, parents: dict[str, str | None] | None = None) -> str | None:
+    """The coarse key of a reported category (:data:`CATEGORY_KEYS`), from the words of its name or, failing
+    that, of its ancestors in the knowledge base's hierarchy; None for a category none of them names."""
+    seen: set[str] = set()
+    current: str | None = category
+    while current is not None and current not in seen:
+        lowered = current.lower().replace("-", "").replace("_", "").replace(" ", "")
+        for word, key in _KEY_WORDS:
+            if word in lowered:
+                return key
+        seen.add(current)
+        current = (parents or {}).get(current)
+    return None
+
+
+def named_sensibly(annotated_key: str, category: str, parents: dict[str, str | None] | None = None) -> bool:
+    """Whether a reported category names an annotated piece in words a person would use for it."""
+    key = category_key(category, parents)
+    return key == annotated_key or any({key, annotated_key} <= same for same in _SAME_KEYS)
+
+
 def impossible_size(obj: dict[str, Any], parents: dict[str, str | None] | None = None) -> str | None:
     """Why a reported object's size is impossible for furniture, or None."""
     width, height, depth = (float(v) for v in obj["size"])
@@ -199,8 +235,10 @@ def score(furniture: Sequence[dict[str, Any]], not_furniture: Sequence[dict[str,
     for i, piece in enumerate(wanted):
         j = pairs.get(i)
         pieces_out.append({
-            "id": piece["id"], "what": piece["what"], "category": piece["category"], "floor": piece["floor"],
+            "id": piece["id"], "what": piece["what"], "name": piece.get("name"), "category": piece["category"],
+            "floor": piece["floor"],
             "found": j is not None,
+            "named": j is not None and named_sensibly(piece["category"], reported[j]["category"], parents),
             "reported": None if j is None else reported[j]["id"],
             "reported_category": None if j is None else reported[j]["category"],
             "distance": None if j is None else round(_piece_distance(piece, reported[j]["centre"]), 3)})
@@ -220,7 +258,7 @@ def score(furniture: Sequence[dict[str, Any]], not_furniture: Sequence[dict[str,
             "near_not_furniture": (near_thing[1]["what"] if false and near_thing is not None
                                    and near_thing[0] <= distance else None),
             "impossible": impossible_size(obj, parents)})
-    return {"furniture": len(wanted), "found": len(pairs),
+    return {"furniture": len(wanted), "found": len(pairs), "named": sum(p["named"] for p in pieces_out),
             "false_reports": sum(o["false_report"] for o in objects_out),
             "impossible": sum(o["impossible"] is not None for o in objects_out),
             "pieces": pieces_out, "objects": objects_out}
@@ -280,6 +318,7 @@ def evaluate(fixtures: str | Path = DEFAULT_FIXTURES, reference: str | Path = DE
     return {"captures": results,
             "total": {"captures": len(results), "furniture": furniture, "found": found,
                       "found_share": round(found / furniture, 4) if furniture else None,
+                      "named": sum(r["named"] for r in results),
                       "false_reports": sum(r["false_reports"] for r in results),
                       "impossible": sum(r["impossible"] for r in results)}}
 
@@ -295,11 +334,11 @@ def text_report(report: dict[str, Any], verbose: bool = False) -> str:
     lines = []
     for r in report["captures"]:
         lines.append(f"{r['capture']}: found {r['found']} of {r['furniture']} ({_share(r['found'], r['furniture'])}), "
-                     f"false reports {r['false_reports']}, impossible {r['impossible']}")
+                     f"named sensibly {r['named']}, false reports {r['false_reports']}, impossible {r['impossible']}")
         if verbose:
             for p in r["pieces"]:
-                state = (f"found as {p['reported_category']} {p['reported']} at {p['distance']:.2f} m" if p["found"]
-                         else "not found")
+                state = (f"found as {p['reported_category']} {p['reported']} at {p['distance']:.2f} m"
+                         f"{'' if p['named'] else ' (wrong words)'}" if p["found"] else "not found")
                 lines.append(f"  piece {p['id']} {p['what']} ({p['category']}) at x {p['floor'][0]:.2f} "
                              f"z {p['floor'][2]:.2f}: {state}")
             for o in r["objects"]:
@@ -320,7 +359,8 @@ def text_report(report: dict[str, Any], verbose: bool = False) -> str:
                 lines.append(f"  rejected {rej['reason']} at {rej['centre']}, size {rej['size']}")
     t = report["total"]
     lines.append(f"total ({t['captures']} captures): found {t['found']} of {t['furniture']} "
-                 f"({_share(t['found'], t['furniture'])}), false reports {t['false_reports']}, "
+                 f"({_share(t['found'], t['furniture'])}), named sensibly {t['named']}, "
+                 f"false reports {t['false_reports']}, "
                  f"impossible {t['impossible']}")
     return "\n".join(lines)
 

@@ -56,7 +56,7 @@ def test_annotation_is_well_formed(name: str) -> None:
             assert low - 0.3 <= math.dist(point, (0, 0, 0)) <= high + 0.3, (item["id"], "the point is in its gate")
             assert located["points"] >= 20, (item["id"], "a position backed by points of the capture")
     for piece in doc["furniture"]:
-        assert piece["category"] in ev.CATEGORY_KEYS and piece["what"].strip()
+        assert piece["category"] in ev.CATEGORY_KEYS and piece["what"].strip() and piece["name"].strip()
         assert piece["confidence"] in ("high", "medium", "low")
 
 
@@ -74,16 +74,16 @@ def test_annotations_total_and_small_things_are_not_furniture() -> None:
 @pytest.mark.parametrize("doc, message", [
     ({"capture": "x"}, "'frame'"),
     ({**dict.fromkeys(("capture", "frame", "method", "judged", "confidence"), "x"), "furniture": [
-        {"id": "f0", "what": "chair", "category": "throne", "half_visible": True, "point": [0, 0, 1],
+        {"id": "f0", "what": "chair", "name": "chair", "category": "throne", "half_visible": True, "point": [0, 0, 1],
          "box": [0, 0, 1, 1]}]}, "'category'"),
     ({**dict.fromkeys(("capture", "frame", "method", "judged", "confidence"), "x"), "furniture": [
-        {"id": "f0", "what": "chair", "category": "chair", "half_visible": True, "point": [0, float("nan"), 1],
-         "box": [0, 0, 1, 1]}]}, "'point'"),
+        {"id": "f0", "what": "chair", "name": "chair", "category": "chair", "half_visible": True,
+         "point": [0, float("nan"), 1], "box": [0, 0, 1, 1]}]}, "'point'"),
     ({**dict.fromkeys(("capture", "frame", "method", "judged", "confidence"), "x"), "furniture": [
-        {"id": "f0", "what": "chair", "category": "chair", "half_visible": "yes", "point": [0, 0, 1],
+        {"id": "f0", "what": "chair", "name": "chair", "category": "chair", "half_visible": "yes", "point": [0, 0, 1],
          "box": [0, 0, 1, 1]}]}, "'half_visible'"),
     ({**dict.fromkeys(("capture", "frame", "method", "judged", "confidence"), "x"), "furniture": [
-        {"id": "f0", "what": "chair", "category": "chair", "half_visible": True, "point": [0, 0, 1],
+        {"id": "f0", "what": "chair", "name": "chair", "category": "chair", "half_visible": True, "point": [0, 0, 1],
          "box": [0, 0, 1, 1]}], "not_furniture": [{"id": "f0", "what": "bag", "point": [0, 0, 1],
                                                     "box": [0, 0, 1, 1]}]}, "unique"),
 ])
@@ -97,7 +97,7 @@ def test_malformed_annotations_are_refused(doc: dict[str, Any], message: str) ->
 
 def _piece(pid: str, x: float, z: float, *, half: bool = True, fixed: bool = False,
            parts: list[tuple[float, float]] | None = None) -> dict[str, Any]:
-    return {"id": pid, "what": pid, "category": "chair", "half_visible": half, "fixed": fixed,
+    return {"id": pid, "what": pid, "name": "chair", "category": "chair", "half_visible": half, "fixed": fixed,
             "floor": [x, 0.9, z], "floor_parts": [[px, 0.9, pz] for px, pz in parts or []]}
 
 
@@ -146,6 +146,24 @@ def test_a_big_piece_is_matched_at_any_of_its_parts() -> None:
     assert result["pieces"][0]["distance"] == pytest.approx(math.hypot(0.1, 0.3), abs=1e-3)
 
 
+@pytest.mark.parametrize("category, key", [
+    ("officeChair", "chair"), ("armChair", "armchair"), ("wooden-chair", "chair"), ("stool", "stool"),
+    ("rubbishBin", "bin"), ("white-table", "table"), ("coffeeTable", "table"), ("chestOfDrawers", "cabinet"),
+    ("nightstand", "cabinet"), ("cornerSofa", "sofa"), ("bed", "bed"), ("ladderBack", "chair"), ("plant", None),
+])
+def test_category_keys(category: str, key: str | None) -> None:
+    assert ev.category_key(category, {"ladderBack": "chair"}) == key
+
+
+def test_found_pieces_are_named_sensibly_or_not() -> None:
+    desk = {**_piece("d", 0.0, 2.0), "category": "desk"}
+    chair = _piece("c", 2.0, 2.0)
+    result = ev.score([desk, chair], [], [_obj("o1", 0.0, 2.1, category="white-table"),
+                                          _obj("o2", 2.0, 2.1, category="armChair")])
+    assert (result["found"], result["named"]) == (2, 1)
+    assert [p["named"] for p in result["pieces"]] == [True, False]  # a desk is a table; a chair is no armchair
+
+
 @pytest.mark.parametrize("category, size, impossible", [
     ("officeChair", (0.6, 1.2, 0.6), False),
     ("officeChair", (0.6, 1.6, 0.6), True),  # a chair taller than 1.5 m
@@ -185,13 +203,14 @@ def measured() -> dict[str, Any]:
 @needs_reference(REAL)
 def test_real_captures_do_not_get_worse(measured: dict[str, Any]) -> None:
     # Measured on 2026-12-18 with the bundled model (commit cdf9205), `qsn3d evaluate-real`:
-    #   found 15 of 35 (43 %), false reports 4, impossible 5; per capture found/n false impossible:
-    #   doilab 2/3 0 1, esanet 0/2 2 2, nyu f1 3/7 0 0, nyu f3 4/6 1 0, nyu f5 1/5 0 1, pcl_kinect 1/2 1 1,
-    #   pcl_office1 3/3 0 0, sunrgbd 0/3 0 0, tum 1/4 0 0.
+    #   found 15 of 35 (43 %), named sensibly 4, false reports 4, impossible 5; per capture found/n named
+    #   false impossible: doilab 2/3 0 0 1, esanet 0/2 0 2 2, nyu f1 3/7 1 0 0, nyu f3 4/6 1 1 0,
+    #   nyu f5 1/5 0 0 1, pcl_kinect 1/2 1 1 1, pcl_office1 3/3 0 0 0, sunrgbd 0/3 0 0 0, tum 1/4 1 0 0.
     # The floor is a little below that: improvements pass, a regression fails. Raise it as the figures improve.
     total = measured["total"]
     assert total["captures"] == len(TARGET) and total["furniture"] == 35
     assert total["found"] >= 14, total
+    assert total["named"] >= 3, total
     assert total["false_reports"] <= 5, total
     assert total["impossible"] <= 6, total
     for capture in measured["captures"]:
@@ -207,4 +226,5 @@ def test_evaluate_real_json_on_one_capture(capsys: pytest.CaptureFixture[str]) -
     report = json.loads(capsys.readouterr().out)
     assert [c["capture"] for c in report["captures"]] == [name]
     assert report["total"]["furniture"] == 3
-    assert set(report["total"]) == {"captures", "furniture", "found", "found_share", "false_reports", "impossible"}
+    assert set(report["total"]) == {"captures", "furniture", "found", "found_share", "named", "false_reports",
+                                    "impossible"}

@@ -1,5 +1,7 @@
 """Real sensor captures (../shared/reference/real): describe finds the floor and either reports objects or
-says honestly that it cannot classify them; it never crashes."""
+says honestly that it cannot classify them; it never crashes. No object it reports has a size furniture of its
+category cannot have (issue 17: a chair or stool taller than 1.5 m or longer than 1.3 m, anything taller than
+2.2 m, a thin slab), and what it sets aside is listed with the reason."""
 
 from __future__ import annotations
 
@@ -25,6 +27,32 @@ CAPTURES = [
 ]
 
 
+
+
+def impossible_size(category: str, size: list[float], seats: set[str]) -> str | None:
+    """Why an object reported with ``size`` ([width, height, depth], metres) cannot be of ``category``, or
+    None: issue 17's check of impossible sizes."""
+    width, height, depth = size
+    if height > 2.2:
+        return f"{height:.2f} m tall"
+    if category in seats and height > 1.5:
+        return f"a seat {height:.2f} m tall"
+    if category in seats and max(width, depth) > 1.3:
+        return f"a seat {max(width, depth):.2f} m long"
+    if min(width, depth) < 0.05 and height > 0.5:
+        return f"a slab {min(width, depth):.2f} m thin"
+    return None
+
+
+def _seats() -> set[str]:
+    """The categories that are chairs or stools, as the knowledge base has them (the chairs by their parent)."""
+    from qsn3d.kb import api
+
+    table = api.category_table()
+    return {name for name, row in table.items()
+            if row["parent"] == "chair" or "chair" in name.lower() or "stool" in name.lower()}
+
+
 @needs_reference(REAL)
 @pytest.mark.parametrize("name", CAPTURES)
 def test_describe_real_capture(name: str) -> None:
@@ -36,3 +64,21 @@ def test_describe_real_capture(name: str) -> None:
         assert result["facts"] and all(f.endswith(".") for f in result["facts"])
     else:
         assert any("no object recognised" in note for note in result["notes"])
+    seats = _seats()
+    impossible = {obj["id"]: why for obj in result["objects"]
+                  if (why := impossible_size(obj["category"], obj["size"], seats))}
+    assert not impossible, impossible
+    for rejected in result["rejected"]:
+        assert set(rejected) == {"centre", "size", "points", "reason"}
+        assert len(rejected["centre"]) == 3 and len(rejected["size"]) == 3 and rejected["points"] > 0
+        assert isinstance(rejected["reason"], str) and rejected["reason"]
+
+
+def test_the_check_of_impossible_sizes() -> None:
+    seats = {"stool", "officeChair"}
+    assert impossible_size("officeChair", [0.56, 3.76, 0.11], seats) == "3.76 m tall"
+    assert impossible_size("stool", [0.4, 1.63, 0.4], seats) == "a seat 1.63 m tall"
+    assert impossible_size("officeChair", [0.5, 0.9, 1.65], seats) == "a seat 1.65 m long"
+    assert impossible_size("rubbishBin", [0.03, 0.7, 0.25], seats) == "a slab 0.03 m thin"
+    assert impossible_size("officeChair", [0.6, 1.0, 0.6], seats) is None
+    assert impossible_size("sofa", [2.2, 0.9, 0.9], seats) is None

@@ -1,6 +1,7 @@
-"""`qsn3d serve --workers N`: several uvicorn worker processes over one data directory, each following the
-store (server/store.py's refresh) before it answers. Over real HTTP on loopback; loops bounded in count
-and time."""
+"""`qsn3d serve --workers N`: several uvicorn worker processes over one store, each following it
+(server/store.py's refresh) before it answers; every test runs over both back ends, a SQLite directory and
+a database on a real PostgreSQL server (tests/postgres_support.py). Over real HTTP on loopback; loops
+bounded in count and time."""
 
 from __future__ import annotations
 
@@ -47,6 +48,12 @@ def fresh(server: Server, method: str, path: str, token: str = WRITE, **extra: o
         return client.request(method, path, headers={"Authorization": f"Bearer {token}"}, **extra)  # type: ignore[arg-type]
 
 
+def store_args(request: pytest.FixtureRequest, kind: str) -> tuple[str, ...]:
+    """The options of `serve` for a fresh store of ``kind``: none for SQLite (the server's data
+    directory), ``--store URL`` of a new database for PostgreSQL."""
+    return () if kind == "sqlite" else ("--store", request.getfixturevalue("postgres").database())
+
+
 def token_file(directory: Path) -> Path:
     path = directory / "tokens"
     path.write_text(f"{WRITE} write\n{READ} read\n")
@@ -54,11 +61,11 @@ def token_file(directory: Path) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def two(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def two(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     directory = tmp_path_factory.mktemp("workers")
     running = Server(directory / "data", "--token-file", str(token_file(directory)), "--workers", "2",
-                     host="127.0.0.2")
+                     *store_args(request, request.param), host="127.0.0.2")
     try:
         wait_for_workers(running, 2)
         yield running
@@ -93,9 +100,12 @@ def test_the_newest_scene_is_the_newest_for_every_worker(two: Server) -> None:
         assert [s["id"] for s in listing][-4:] == ids
 
 
-def test_kill_9_of_one_worker_mid_write_loses_no_acknowledged_scene(tmp_path: Path) -> None:
+@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
+def test_kill_9_of_one_worker_mid_write_loses_no_acknowledged_scene(request: pytest.FixtureRequest, kind: str,
+                                                                     tmp_path: Path) -> None:
     data = tmp_path / "data"
-    server = Server(data, "--token-file", str(token_file(tmp_path)), "--workers", "2", host="127.0.0.2")
+    store = store_args(request, kind)
+    server = Server(data, "--token-file", str(token_file(tmp_path)), "--workers", "2", *store, host="127.0.0.2")
     acknowledged: dict[str, list] = {}
     stop = threading.Event()
     try:
@@ -117,13 +127,17 @@ def test_kill_9_of_one_worker_mid_write_loses_no_acknowledged_scene(tmp_path: Pa
         threads = [threading.Thread(target=writer, args=(w,)) for w in range(4)]
         for thread in threads:
             thread.start()
-        time.sleep(2.0)
+        deadline = time.monotonic() + 120           # bounded, and counted in scenes: the machine may be slow
+        while len(acknowledged) < 8 and time.monotonic() < deadline:
+            time.sleep(0.05)
         os.kill(victim, signal.SIGKILL)             # kill -9 one worker, mid-stream
-        time.sleep(1.5)                             # the other worker goes on storing
+        before = len(acknowledged)
+        while len(acknowledged) < before + 6 and time.monotonic() < deadline:
+            time.sleep(0.05)                        # the other worker goes on storing
         stop.set()
         for thread in threads:
             thread.join(timeout=60)
-        assert len(acknowledged) > 10
+        assert len(acknowledged) >= 14
         wait_for_workers(server, 2)                 # uvicorn started a new worker in its place
         for _ in range(8):
             present = {s["id"] for s in fresh(server, "GET", "/scenes", READ, params={"limit": 100_000}
@@ -132,7 +146,7 @@ def test_kill_9_of_one_worker_mid_write_loses_no_acknowledged_scene(tmp_path: Pa
     finally:
         stop.set()
         server.stop()
-    again = Server(data, "--token-file", str(tmp_path / "tokens"))
+    again = Server(data, "--token-file", str(tmp_path / "tokens"), *store)
     try:
         with httpx.Client(base_url=again.url, timeout=30, headers={"Authorization": f"Bearer {READ}"}) as client:
             for identifier, objects in acknowledged.items():
@@ -141,10 +155,13 @@ def test_kill_9_of_one_worker_mid_write_loses_no_acknowledged_scene(tmp_path: Pa
         again.stop()
 
 
-def test_two_stores_over_one_directory_follow_each_other(tmp_path: Path) -> None:
+@pytest.mark.parametrize("kind", ["sqlite", "postgresql"])
+def test_two_stores_over_one_store_follow_each_other(request: pytest.FixtureRequest, kind: str,
+                                                     tmp_path: Path) -> None:
     from qsn3d.server.store import SceneStore
 
-    first, second = SceneStore.open(tmp_path), SceneStore.open(tmp_path)
+    location = str(tmp_path) if kind == "sqlite" else store_args(request, kind)[1]
+    first, second = SceneStore.open(location), SceneStore.open(location)
     try:
         assert second.refresh() == []                          # nothing changed: nothing read
         mine = second.add(SCENE)                               # a row of its own, before the other's
@@ -160,7 +177,7 @@ def test_two_stores_over_one_directory_follow_each_other(tmp_path: Path) -> None
     finally:
         first.close()
         second.close()
-    reopened = SceneStore.open(tmp_path)
+    reopened = SceneStore.open(location)
     try:
         assert [s.id for s in reopened.all()] == [s.id for s in theirs[1:]]
         assert reopened.add(SCENE).id == f"s{len(theirs) + 2}"   # ids never reused

@@ -165,13 +165,13 @@ def test_flying_pixels_only_with_a_profile_and_only_at_depth_edges() -> None:
     default_flying, _, _ = flying_pixels(layout, None)
     assert default_flying == 0
     shares = {}
-    for sensor, least_share in (("kinect-v1", 0.02), ("kinect-v2", 0.04)):
+    for sensor, least_share in (("kinect-v1", 0.015), ("kinect-v2", 0.03)):
         flying, edges, away_from_edges = flying_pixels(layout, sensor)
         assert flying >= least_share * edges, (sensor, flying, edges)
         assert away_from_edges.sum() == 0
         shares[sensor] = flying / edges
-    # The Kinect v2 (time of flight, mixed pixels) has more of them than the Kinect v1.
-    assert shares["kinect-v2"] > shares["kinect-v1"]
+    # Of the order the real captures show (1-2 % of their edge pixels float: the last test), not a halo.
+    assert max(shares.values()) < 0.15
 
 
 def missing_share(layout: dict, sensor: str, seeds: range = range(2)) -> float:

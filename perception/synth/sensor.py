@@ -140,14 +140,14 @@ class SensorProfile:
 
 
 KINECT_V1_REALISTIC = SensorProfile(
-    name="kinect-v1", intrinsics=KINECT_V1, kind="structured-light", min_range=0.5, max_range=4.5,
+    name="kinect-v1", intrinsics=KINECT_V1, kind="structured-light", min_range=0.5, max_range=8.0,
     baseline=0.075, disparity_focal=580.0, disparity_sigma=AXIAL_SIGMA_PER_Z2 * DISPARITY_FOCAL_BASELINE,
     disparity_step=DISPARITY_STEP, flying_rate=0.07, border=(10, 10, 10, 26),
 )
 KINECT_V2_REALISTIC = SensorProfile(
-    name="kinect-v2", intrinsics=KINECT_V2, kind="time-of-flight", min_range=0.5, max_range=4.5,
+    name="kinect-v2", intrinsics=KINECT_V2, kind="time-of-flight", min_range=0.5, max_range=8.0,
     tof_sigma=(1.5e-3, 2.5e-4), dark_luminance=0.1, dark_dropout=0.6, edge_jump=0.04, edge_band=2,
-    edge_dropout=0.1, flying_rate=0.1, shadow=False, shiny_dropout=0.35, vignette=(0.92, 0.12),
+    edge_dropout=0.1, flying_rate=0.05, shadow=False, shiny_dropout=0.35, vignette=(0.95, 0.12),
 )
 REALSENSE_D435_REALISTIC = SensorProfile(
     name="realsense-d435", intrinsics=REALSENSE_D435, kind="stereo", min_range=0.3, max_range=6.0,

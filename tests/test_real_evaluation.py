@@ -202,17 +202,21 @@ def measured() -> dict[str, Any]:
 
 @needs_reference(REAL)
 def test_real_captures_do_not_get_worse(measured: dict[str, Any]) -> None:
-    # Measured on 2026-12-18 with the bundled model (commit cdf9205), `qsn3d evaluate-real`:
-    #   found 15 of 35 (43 %), named sensibly 4, false reports 4, impossible 5; per capture found/n named
-    #   false impossible: doilab 2/3 0 0 1, esanet 0/2 0 2 2, nyu f1 3/7 1 0 0, nyu f3 4/6 1 1 0,
-    #   nyu f5 1/5 0 0 1, pcl_kinect 1/2 1 1 1, pcl_office1 3/3 0 0 0, sunrgbd 0/3 0 0 0, tum 1/4 1 0 0.
-    # The floor is a little below that: improvements pass, a regression fails. Raise it as the figures improve.
+    # Measured on 2026-12-18 with the bundled model, `qsn3d evaluate-real` (per capture: found/n, named, false,
+    # impossible):
+    # - at cdf9205, before the plausible sizes of issue 17 parts 1-2: found 15 of 35 (43 %), named sensibly 4,
+    #   false reports 4, impossible 5 (doilab 2/3 0 0 1, esanet 0/2 0 2 2, nyu f1 3/7 1 0 0, nyu f3 4/6 1 1 0,
+    #   nyu f5 1/5 0 0 1, pcl_kinect 1/2 1 1 1, pcl_office1 3/3 0 0 0, sunrgbd 0/3 0 0 0, tum 1/4 1 0 0);
+    # - at 90bbebd, with them (implausible clusters set aside, some of which stood on real furniture): found 10
+    #   of 35 (29 %), named sensibly 4, false reports 0, impossible 0 (doilab 1/3, esanet 0/2, nyu f1 3/7,
+    #   nyu f3 3/6, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 1/4).
+    # The floor is a little below the second: improvements pass, a regression fails. Raise it as they improve.
     total = measured["total"]
     assert total["captures"] == len(TARGET) and total["furniture"] == 35
-    assert total["found"] >= 14, total
+    assert total["found"] >= 9, total
     assert total["named"] >= 3, total
-    assert total["false_reports"] <= 5, total
-    assert total["impossible"] <= 6, total
+    assert total["false_reports"] <= 2, total  # the issue's target: at most 2 across the nine frames
+    assert total["impossible"] == 0, total  # the issue's target: none
     for capture in measured["captures"]:
         assert {o["id"] for o in capture["objects"]} >= {p["reported"] for p in capture["pieces"] if p["found"]}
 

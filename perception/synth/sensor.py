@@ -110,7 +110,7 @@ class SensorProfile:
     disparity_step: float = 0.0  # px
     tof_sigma: tuple[float, float] = (0.0, 0.0)  # m, m/m²
     depth_unit: float = 0.001  # m
-    dropout_rate: float = 0.005
+    dropout_rate: float = 0.005  # isolated missing pixels (the real captures' walls have almost none)
     grazing_deg: tuple[float, float] = (70.0, 85.0)
     dark_luminance: float = 0.12
     dark_dropout: float = 0.8
@@ -142,17 +142,17 @@ class SensorProfile:
 KINECT_V1_REALISTIC = SensorProfile(
     name="kinect-v1", intrinsics=KINECT_V1, kind="structured-light", min_range=0.5, max_range=8.0,
     baseline=0.075, disparity_focal=580.0, disparity_sigma=AXIAL_SIGMA_PER_Z2 * DISPARITY_FOCAL_BASELINE,
-    disparity_step=DISPARITY_STEP, flying_rate=0.07, border=(10, 10, 10, 26),
+    disparity_step=DISPARITY_STEP, flying_rate=0.07, border=(10, 10, 10, 26), dropout_rate=0.001,
 )
 KINECT_V2_REALISTIC = SensorProfile(
     name="kinect-v2", intrinsics=KINECT_V2, kind="time-of-flight", min_range=0.5, max_range=8.0,
-    tof_sigma=(1.5e-3, 2.5e-4), dark_luminance=0.1, dark_dropout=0.6, edge_jump=0.04, edge_band=2,
+    tof_sigma=(1.5e-3, 2.5e-4), dropout_rate=0.001, dark_luminance=0.1, dark_dropout=0.6, edge_jump=0.04, edge_band=2,
     edge_dropout=0.1, flying_rate=0.05, shadow=False, shiny_dropout=0.35, vignette=(0.95, 0.12),
 )
 REALSENSE_D435_REALISTIC = SensorProfile(
     name="realsense-d435", intrinsics=REALSENSE_D435, kind="stereo", min_range=0.3, max_range=6.0,
     baseline=0.050, disparity_focal=425.0, disparity_sigma=0.08, disparity_step=1.0 / 32.0,
-    dark_dropout=0.5, edge_dropout=0.35, flying_rate=0.1, dropout_rate=0.01,
+    dark_dropout=0.5, edge_dropout=0.35, flying_rate=0.1, dropout_rate=0.005,
 )
 PROFILES: dict[str, SensorProfile] = {
     "realistic": KINECT_V1_REALISTIC,

@@ -128,7 +128,8 @@ def perceive_points(points: np.ndarray, model: Model = None, options: dict[str, 
 def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dict[str, Any] | None = None, *,
                   options: dict[str, Any] | None = None, details: bool = False) -> dict[str, Any] | Perceived:
     """The scene perceived in a capture file: ``{"id", "objects": [{"id", "category", "confidence",
-    "centre", "size", "facing"}]}`` in the observer floor frame. ``params`` (knowledge-base parameter
+    "centre", "size", "facing"}], "rejected"?: [{"centre", "size", "points", "reason"}]}`` in the observer
+    floor frame (``rejected``: the clusters set aside, when there are any). ``params`` (knowledge-base parameter
     overrides, names as in kb/params.pl) are validated and stored as the scene's ``params``; ``options``
     are perception options (see :data:`perception.capture.DEFAULT_OPTIONS`). With ``details`` the whole
     :class:`~perception.capture.Perceived` is returned (rejected clusters, camera height, per-stage
@@ -140,6 +141,8 @@ def perceive_file(path: str | os.PathLike[str], model: Model = None, params: dic
     _with_taught(perceived.scene, taught)
     if checked_params:
         perceived.scene["params"] = checked_params
+    if perceived.rejected:  # what was set aside travels with the scene (kb.scene_format's "rejected")
+        perceived.scene["rejected"] = perceived.rejected
     return perceived if details else perceived.scene
 
 
@@ -198,6 +201,8 @@ def describe(path: str | os.PathLike[str], model: Model = None, params: dict[str
                      f"size no furniture or no likely category has) were not further processed")
     answer: dict[str, Any] = {"objects": scene["objects"], "facts": facts, "narratives": texts,
                               "rejected": perceived.rejected}
+    if "categories" in scene:  # the words of taught categories: the JSON narrates again (qsn3d narrate)
+        answer["categories"] = scene["categories"]
     if details:
         answer |= {"id": scene["id"], "camera_height": perceived.camera_height,
                    "points": perceived.points, "notes": notes, "timings": timings}

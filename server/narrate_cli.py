@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qsn3d.kb import narrative
+from qsn3d.kb import api, narrative
 from qsn3d.kb.fact_text import prolog_text
 from qsn3d.kb.scene_format import SceneError, validate_scene
 from qsn3d.server.facts_cli import add_parameter_option, parameters
@@ -81,6 +81,8 @@ def narrate_input(
             scene = validate_scene(data)
         except SceneError as error:
             raise SceneError(f"{name}: {error}") from None
+        if isinstance(data, dict) and isinstance(data.get("categories"), dict):  # taught words (qsn3d train)
+            api.use_category_words(data["categories"])
         return narrative.narrate(scene, saliency, style, starts or None, params)
     if params:
         raise SceneError("--set applies to a scene JSON; a fact file's facts are already qualitative")

@@ -142,7 +142,8 @@ def run_describe(args: argparse.Namespace) -> int:
         print(f"qsn3d: note: {note}", file=sys.stderr)
     if args.format == "json":
         json.dump({"objects": result["objects"], "facts": result["facts"], "narratives": result["narratives"],
-                   "rejected": result["rejected"]}, sys.stdout, indent=1)
+                   "rejected": result["rejected"]} | ({"categories": result["categories"]}
+                                                      if "categories" in result else {}), sys.stdout, indent=1)
         sys.stdout.write("\n")
     elif args.format == "prolog":
         sys.stdout.write(prolog_text(f"qualitative facts perceived in {args.scene} (QSn3D, Table 1)", result["facts"]))

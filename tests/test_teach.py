@@ -60,6 +60,59 @@ def test_given_words_win_and_oriented_comes_from_most_views() -> None:
     assert derived_words("bench", None, [])["oriented"] is False
 
 
+# --- a taught category in the knowledge base ---------------------------------------------------------------
+
+DINING_CHAIR = {"parent": "chair", "noun": "dining chair", "plural": "dining chairs", "article": "a",
+                "oriented": True, "size": {"height": [0.7, 1.1]}}
+
+
+def chair(identifier: str, category: str, x: float, z: float, facing: list[float] | None) -> dict:
+    return {"id": identifier, "category": category, "centre": [x, 0.5, z], "size": [0.5, 0.9, 0.5], "facing": facing}
+
+
+ROOM = {"id": "before", "objects": [chair("o1", "dining-chair", 0.5, 2.0, [0, 0, -1]),
+                                    chair("o2", "dining-chair", 1.2, 2.2, [0, 0, -1]),
+                                    chair("o3", "armChair", -0.8, 3.0, [0, 0, -1]),
+                                    chair("o4", "sideboard", -1.5, 1.5, None)]}
+
+
+def test_a_taught_category_is_narrated_grouped_asked_about_and_tidied() -> None:
+    from qsn3d.kb import api, narrative, reasoning
+
+    taught = api.use_category_words({"dining-chair": DINING_CHAIR, "armChair": {"noun": "arm", "size": {}},
+                                     "sideboard": {"noun": "sideboard", "plural": "sideboards", "article": "a",
+                                                   "parent": None, "oriented": False}})
+    assert taught == ["dining-chair", "sideboard"]  # armChair is the table's: its words stay the paper's
+    try:
+        texts = narrative.narratives(ROOM)
+        assert "two dining chairs" in texts["A"] and "a sideboard" in texts["A"] and "an armchair" in texts["A"]
+        assert "is_categorized('dining-chair', chair)." in api.fact_clauses(ROOM)
+        assert reasoning.ask("how many dining chairs are there?", ROOM)["answer"] == "There are two dining chairs."
+        assert reasoning.ask("how many chairs are there?", ROOM)["answer"].startswith("There are three chairs")
+        assert reasoning.ask("where is the sideboard?", ROOM)["answer"].startswith("The sideboard is on the left")
+        after = {"id": "after", "objects": [chair("o1", "dining-chair", -0.2, 3.6, [1, 0, 0]), *ROOM["objects"][1:]]}
+        steps = reasoning.diff(ROOM, after)["steps"]
+        assert steps and steps[0]["category"] == "dining-chair" and "Put the dining chair back" in steps[0]["text"]
+    finally:
+        api.use_category_words({})
+    with pytest.raises(Exception, match="no words in the lexicon"):  # untaught again
+        narrative.narratives(ROOM)
+
+
+def test_narrate_reads_the_words_a_described_scene_carries(tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    scene = tmp_path / "scene.json"
+    scene.write_text(json.dumps({"objects": ROOM["objects"][:2], "categories": {"dining-chair": DINING_CHAIR}}))
+    status, out, err = run(capsys, "narrate", str(scene))
+    assert status == 0 and "two dining chairs" in out, err
+    from qsn3d.kb import api
+
+    api.use_category_words({})  # as in a fresh process: without the words the scene carried, exit 2
+    scene.write_text(json.dumps({"objects": ROOM["objects"][:2]}))
+    status, _, err = run(capsys, "narrate", str(scene))
+    assert status == 2 and "dining-chair" in err
+
+
 # --- training on a directory ------------------------------------------------------------------------------
 
 
@@ -193,4 +246,6 @@ def test_teach_the_dining_room_then_describe_a_frame_not_trained_on(tmp_path: Pa
     near_left = [obj for obj in f5["objects"] if obj["centre"][0] < -0.3 and obj["centre"][2] < 2.5]
     assert [obj["category"] for obj in near_left] == ["sideboard"]
     assert "there is a sideboard on the left" in f5["narratives"]["B"]
+    assert f5["categories"]["sideboard"] == {"parent": None, "noun": "sideboard", "plural": "sideboards",
+                                             "article": "a", "oriented": False}  # for narrating it later
     assert "facts" in f5 and any("is_categorized(object_" in fact and "sideboard" in fact for fact in f5["facts"])

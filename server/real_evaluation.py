@@ -310,6 +310,9 @@ def evaluate(fixtures: str | Path = DEFAULT_FIXTURES, reference: str | Path = DE
     annotations = load_annotations(fixtures)
     if captures is not None:
         names = set(captures)
+        unknown = sorted(names - {a["capture"] for a in annotations})
+        if unknown:
+            raise ValueError(f"{unknown[0]}: not an annotated capture (see {fixtures})")
         annotations = [a for a in annotations if a["capture"] in names]
     parents = category_parents()
     results = [evaluate_capture(a, reference, model, parents) for a in annotations]

@@ -190,6 +190,8 @@ def test_a_missing_reference_directory_is_one_line_and_status_2(tmp_path: Path,
     assert err.count("\n") == 1 and "no reference directory" in err
     assert main(["evaluate-real", "--reference", str(tmp_path), "--fixtures", str(tmp_path / "none")]) == 2
     assert "no annotation directory" in capsys.readouterr().err
+    assert main(["evaluate-real", "--reference", str(tmp_path), "--capture", "nowhere.pcd"]) == 2
+    assert "nowhere.pcd: not an annotated capture" in capsys.readouterr().err
 
 
 # --- the real captures ---------------------------------------------------------------------------------------

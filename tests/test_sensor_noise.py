@@ -202,6 +202,33 @@ def test_dark_and_shiny_surfaces_lose_depth() -> None:
         assert (~np.isfinite(rendered.points[rendered.labels == 0, 2])).mean() < 0.08
 
 
+def test_a_metal_frame_loses_depth_on_its_thin_parts_only() -> None:
+    """An office chair with a metal frame: its five-star base and column (thin parts) lose more depth
+    than the same chair's matte base; its seat and back (not thin) do not."""
+    def shares(material: str) -> tuple[float, float]:
+        layout = {"camera": {"height": 1.0, "pitch_deg": 30.0, "roll_deg": 0.0}, "walls": False,
+                  "objects": [{"category": "officeChair", "x": 0.0, "z": 1.6, "yaw_deg": 0.0, "seed": 2,
+                               "colour": [200, 200, 200], "material": material}]}
+        low, high = [0, 0], [0, 0]
+        for seed in range(2):
+            rendered = synth.render_scene(layout, seed=seed, sensor="realistic")
+            clean = synth.render_scene(layout, seed=seed, noise=False, sensor="realistic")
+            mine = clean.labels == 0
+            heights = clean.camera.height - clean.points[mine] @ clean.camera_to_floor[1, :3]
+            missing = ~np.isfinite(rendered.points[mine, 2])
+            for counts, part in ((low, heights < 0.3), (high, heights > 0.45)):
+                counts[0] += int(missing[part].sum())
+                counts[1] += int(part.sum())
+        return low[0] / low[1], high[0] / high[1]
+
+    matte_base, matte_top = shares("matte")
+    metal_base, metal_top = shares("metal-frame")
+    assert metal_base > matte_base + 0.15
+    assert abs(metal_top - matte_top) < 0.05
+    thin = synth.scene.thin_parts(synth.furniture_mesh("officeChair", 2))
+    assert thin.any() and not thin.all()
+
+
 def test_the_emitter_shadow_falls_left_of_foreground_edges() -> None:
     """Kinect v1: background pixels just left of a nearer object (the projector is 7.5 cm to the right)
     have no depth; just right of it they do."""

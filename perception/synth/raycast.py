@@ -38,6 +38,19 @@ def camera_rays(directions_camera: np.ndarray, camera: Camera) -> tuple[np.ndarr
     return directions_floor, o3d.core.Tensor(rays)
 
 
+def _pixel_flags(meshes: Sequence[Mesh], flags: Sequence[np.ndarray | bool] | None, mesh_index: np.ndarray,
+                 triangle: np.ndarray) -> np.ndarray:
+    """Each pixel's flag from per-mesh flags (a bool or one per triangle); False where no mesh was hit."""
+    if flags is None:
+        return np.zeros(mesh_index.shape, dtype=bool)
+    per_triangle = [np.broadcast_to(np.asarray(flag, dtype=bool), (len(mesh.triangles),))
+                    for mesh, flag in zip(meshes, flags, strict=True)]
+    offsets = np.concatenate([[0], np.cumsum([len(f) for f in per_triangle])])
+    table = np.concatenate([*per_triangle, [False]])
+    hit = mesh_index >= 0
+    return np.where(hit, table[np.where(hit, offsets[np.maximum(mesh_index, 0)] + triangle, -1)], False)
+
+
 def raycast(
     meshes: Sequence[Mesh],
     camera: Camera,
@@ -46,12 +59,12 @@ def raycast(
     *,
     sensor: SensorProfile | None = None,
     luminance: np.ndarray | None = None,
-    shiny: np.ndarray | None = None,
+    shiny: Sequence[np.ndarray | bool] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cast one ray per pixel into ``meshes`` (floor frame); returns camera points, mesh index and the
     cosine of each ray's incidence on the surface it hit.  With a ``sensor`` profile (and ``noise``), its
     pixels and its depth model (:func:`.sensor.realistic_depth`), given each mesh's albedo ``luminance``
-    and ``shiny`` flag; without, the default Kinect v1 frame."""
+    and ``shiny`` flag (a bool, or one per triangle); without, the default Kinect v1 frame."""
     scene, lookup = ray_scene(meshes)
     directions_camera = pixel_rays() if sensor is None else profile_rays(sensor.intrinsics)
     directions_floor, rays = camera_rays(directions_camera, camera)
@@ -67,9 +80,9 @@ def raycast(
     )
     if noise and sensor is not None:
         per_mesh_luminance = np.append(np.ones(len(meshes)) if luminance is None else luminance, 1.0)
-        per_mesh_shiny = np.append(np.zeros(len(meshes), bool) if shiny is None else shiny, False)
+        triangle = hits["primitive_ids"].numpy().astype(np.int64)
         depth = realistic_depth(np.where(hit, depth, np.inf), cos_incidence, per_mesh_luminance[mesh_index],
-                                per_mesh_shiny[mesh_index], rng, sensor)
+                                _pixel_flags(meshes, shiny, mesh_index, triangle), rng, sensor)
     elif noise:
         depth = kinect_depth(np.where(hit, depth, np.inf), cos_incidence, rng)
     else:

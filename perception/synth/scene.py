@@ -114,19 +114,44 @@ def object_visibility(layout: Mapping[str, Any], step: int = 2) -> list[float]:
     return [round(float(a) / float(b), 4) if b else 0.0 for a, b in zip(seen, crossed, strict=True)]
 
 
-def _materials(layout: Mapping[str, Any], albedo: np.ndarray, n_objects: int, profile: SensorProfile,
-               seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Each mesh's albedo luminance and shiny flag for a sensor profile: an object's ``"material"``
-    (``"dark"``: luminance 0.03 whatever its colour; ``"shiny"``; ``"matte"``), else shiny with the
-    profile's share (one draw per object from the frame's seed); clutter, floor and walls matte."""
+MATERIALS = ("dark", "shiny", "matte", "metal-frame")
+
+
+def thin_parts(mesh: Mesh, thickness: float = 0.07) -> np.ndarray:
+    """One flag per triangle: whether its part (a connected piece of the mesh) is thin, its two smaller
+    principal extents under ``thickness`` m: legs, columns, the arms of a five-star base, frames."""
+    parts = np.asarray(mesh.cluster_connected_triangles()[0])
+    triangles, vertices = np.asarray(mesh.triangles), np.asarray(mesh.vertices)
+    thin = np.zeros(parts.max() + 1 if parts.size else 0, dtype=bool)
+    for part in range(thin.size):
+        corners = vertices[np.unique(triangles[parts == part])]
+        centred = corners - corners.mean(axis=0)
+        axes = np.linalg.svd(centred, full_matrices=False)[2] if len(corners) > 2 else np.eye(3)
+        extents = np.sort(np.ptp(centred @ axes.T, axis=0))
+        thin[part] = len(extents) == 3 and extents[1] < thickness
+    return thin[parts]
+
+
+def _materials(layout: Mapping[str, Any], meshes: Sequence[Mesh], albedo: np.ndarray, profile: SensorProfile,
+               seed: int) -> tuple[np.ndarray, list[np.ndarray | bool]]:
+    """Each mesh's albedo luminance and shiny flags (per mesh, or per triangle) for a sensor profile: an
+    object's ``"material"`` (``"dark"``: luminance 0.03 whatever its colour; ``"shiny"``; ``"matte"``;
+    ``"metal-frame"``: its thin parts shiny, :func:`thin_parts`), else shiny, or with a metal frame, with
+    the profile's shares (two draws per object from the frame's seed); clutter, floor and walls matte."""
+    n_objects = len(meshes)
     luminance = albedo @ np.array([0.2126, 0.7152, 0.0722])
-    drawn = np.random.default_rng([seed, 0x5A1]).random(n_objects) < profile.shiny_share
-    shiny = np.zeros(len(albedo), dtype=bool)
+    draws = np.random.default_rng([seed, 0x5A1])
+    drawn = draws.random(n_objects) < profile.shiny_share
+    framed = draws.random(n_objects) < profile.metal_frame_share
+    shiny: list[np.ndarray | bool] = [False] * len(albedo)
     for index, spec in enumerate(layout.get("objects", [])):
         material = spec.get("material")
-        if material not in (None, "dark", "shiny", "matte"):
-            raise ValueError(f"an object's material is 'dark', 'shiny' or 'matte', got {material!r}")
-        shiny[index] = material == "shiny" or (material is None and drawn[index])
+        if material not in (None, *MATERIALS):
+            raise ValueError(f"an object's material is one of {', '.join(MATERIALS)}, got {material!r}")
+        if material == "shiny" or (material is None and drawn[index]):
+            shiny[index] = True
+        elif material == "metal-frame" or (material is None and framed[index]):
+            shiny[index] = thin_parts(meshes[index])
         if material == "dark":
             luminance[index] = min(luminance[index], 0.03)
     return luminance, shiny
@@ -167,7 +192,7 @@ def render_scene(layout: Mapping[str, Any], seed: int, noise: bool = True,
     if profile is None:
         points, mesh_index, cos_incidence = raycast(everything, camera, np.random.default_rng(seed), noise)
     else:
-        luminance, shiny = _materials(layout, albedo, n_objects, profile, seed)
+        luminance, shiny = _materials(layout, meshes, albedo, profile, seed)
         points, mesh_index, cos_incidence = raycast(everything, camera, np.random.default_rng(seed), noise,
                                                     sensor=profile, luminance=luminance, shiny=shiny)
     first_room = n_objects + n_clutter

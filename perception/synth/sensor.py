@@ -24,7 +24,8 @@ floor (:mod:`.clutter`).  Every draw comes from a generator seeded by the frame'
   their clusters become ``clutter`` training clusters); set ``layout["camera"] =
   KINECT_V1_REALISTIC.hand_held_camera(rng)`` first for a hand-held pose;
 * ``render_training_views(category, n, seed, sensor="realistic")`` — views from hand-held cameras;
-* a layout object's ``"material": "dark" | "shiny" | "matte"`` (else shiny with the profile's share).
+* a layout object's ``"material": "dark" | "shiny" | "matte" | "metal-frame"`` (its thin parts, legs, bases
+  and frames, shiny), else shiny, or with a metal frame, with the profile's shares.
 
 :func:`depth_statistics` measures a depth image (missing share, floating pixels, the step at 3-4 m) to
 compare synthetic frames with real ones.
@@ -116,6 +117,7 @@ class SensorProfile:
     dark_dropout: float = 0.8
     shiny_share: float = 0.15  # share of furniture drawn shiny when its layout does not say
     shiny_dropout: float = 0.5
+    metal_frame_share: float = 0.3  # share of furniture whose thin parts (legs, bases, frames) are metal
     edge_jump: float = 0.06  # fraction of the depth
     edge_band: int = 1  # px
     edge_dropout: float = 0.3

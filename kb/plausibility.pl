@@ -29,8 +29,8 @@ margin) and stated here as category_size_range/4 facts when a model is used
 | top     | the height of its top above the floor |
 
 Over the sizes of the categories stand the limits of furniture in general
-(plausibility_param/2 of qsn3d_params): nothing whose top is higher than 2.2 m above the floor,
-nothing wider than 3.5 m, and no thin slab (a wall piece, a door, a curtain: thinner than 5 cm one
+(plausibility_param/2 of qsn3d_params): nothing whose top is higher than 2.2 m above the floor
+(or lower than 0.1 m), nothing wider than 3.5 m, and no thin slab (a wall piece, a door, a curtain: thinner than 5 cm one
 way and taller than 0.5 m, or thinner than 8 cm and taller or wider than 1 m) is furniture.
 
 The choice for a cluster (cluster_choice/4), from the classifier's candidates ranked by
@@ -136,13 +136,18 @@ measure_words(depth, size(_, _, D, _), Words) :-
 %!  not_furniture(+Size, -Reason) is nondet.
 %
 %   A cluster of Size is no piece of furniture whatever its category, for Reason (a string):
-%   "too tall for furniture: ...", "too wide for furniture: ..." or "wall piece: ..." (a thin
-%   slab: a wall piece, a door, a curtain).  The limits are plausibility_param/2's.
+%   "too tall for furniture: ...", "too low for furniture: ...", "too wide for furniture: ..." or
+%   "wall piece: ..." (a thin slab: a wall piece, a door, a curtain).  The limits are
+%   plausibility_param/2's.
 
 not_furniture(size(_, _, _, Top), Reason) :-
     plausibility_param(furniture_max_top, Limit),
     Top > Limit,
     format(string(Reason), "too tall for furniture: ~2f m tall", [Top]).
+not_furniture(size(_, _, _, Top), Reason) :-
+    plausibility_param(furniture_min_top, Limit),
+    Top < Limit,
+    format(string(Reason), "too low for furniture: ~2f m tall", [Top]).
 not_furniture(size(_, Width, _, _), Reason) :-
     plausibility_param(furniture_max_width, Limit),
     Width > Limit,

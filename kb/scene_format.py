@@ -1,10 +1,13 @@
 """The scene format: perceived objects as JSON, validated before they reach Prolog.
 
-A scene is ``{"id": str, "objects": [object, ...], "params": {...}?, "name"?, "tags"?}``; an
-object is ``{"id": str, "category": str, "centre": [x, y, z], "size": [w, h, d],
+A scene is ``{"id": str, "objects": [object, ...], "params": {...}?, "name"?, "tags"?,
+"rejected"?}``; an object is ``{"id": str, "category": str, "centre": [x, y, z], "size": [w, h, d],
 "facing": [x, y, z] | null, "confidence": float?}`` in the observer's floor frame (metres,
 x right, y down, z forward). ``facing`` is the object's front, a non-zero horizontal vector
-normalised here; null for a non-oriented object.
+normalised here; null for a non-oriented object. ``rejected`` (optional) lists what perception
+set aside, no objects of the scene and no facts: ``{"centre", "size", "points", "reason"}`` of each
+cluster (``describe``'s ``rejected``: "clutter", "unsure", "wall piece: ...", "implausible size for
+officeChair: 3.76 m tall", ...).
 
 The limits below are stated once: the validators check them and :func:`scene_json_schema`
 documents them (the HTTP service's OpenAPI document takes its scene body from there).
@@ -38,6 +41,8 @@ _LABEL = re.compile(LABEL_PATTERN)
 MAX_TEXT = 200            # characters of an object's id or category, and of a scene's id
 MAX_COORDINATE = 1e6      # metres: a room's coordinates and sizes, far inside Prolog's float range
 MIN_FACING = 1e-9         # a facing whose x and z are both smaller than this has no direction
+MAX_REASON = 500          # characters of the reason a cluster was set aside
+MAX_POINTS = 10**9        # points in a cluster set aside
 
 class SceneError(ValueError):
     """A scene or a parameter that is not in the documented format."""
@@ -115,6 +120,38 @@ def validate_object(obj: Any, index: int) -> dict[str, Any]:
         if number is None or not 0.0 <= number <= 1.0:
             raise SceneError(f"{where}.confidence must be a number in [0, 1]")
         out["confidence"] = number
+    return out
+
+
+def validate_rejected(rejected: Any) -> list[dict[str, Any]]:
+    """A validated copy of a scene's ``rejected`` clusters (None: none)."""
+    if rejected is None:
+        return []
+    if not isinstance(rejected, list):
+        raise SceneError("rejected must be a list of {centre, size, points, reason}")
+    out = []
+    for index, cluster in enumerate(rejected):
+        where = f"rejected[{index}]"
+        if not isinstance(cluster, dict):
+            raise SceneError(f"{where} must be an object")
+        for key in ("centre", "size", "reason"):
+            if key not in cluster:
+                raise SceneError(f"{where} has no {key!r}")
+        entry: dict[str, Any] = {"centre": _vector(cluster["centre"], f"{where}.centre"),
+                                 "size": _vector(cluster["size"], f"{where}.size")}
+        if any(s < 0 for s in entry["size"]):
+            raise SceneError(f"{where}.size must not be negative")
+        points = cluster.get("points")
+        if points is not None:
+            number = _finite(points)  # JSON Schema's integer: 5 or 5.0
+            if number is None or not number.is_integer() or not 0 <= number <= MAX_POINTS:
+                raise SceneError(f"{where}.points must be a whole number from 0 to {MAX_POINTS}")
+            entry["points"] = int(number)
+        reason = cluster["reason"]
+        if not isinstance(reason, str) or not re.search(NOT_BLANK, reason) or len(reason) > MAX_REASON:
+            raise SceneError(f"{where}.reason must be a non-empty string of at most {MAX_REASON} characters")
+        entry["reason"] = reason
+        out.append(entry)
     return out
 
 
@@ -200,6 +237,9 @@ def validate_scene(scene: Any) -> dict[str, Any]:
     for key in ("name", "source"):
         if isinstance(scene.get(key), str):
             out[key] = scene[key]
+    rejected = validate_rejected(scene.get("rejected"))
+    if rejected:
+        out["rejected"] = rejected
     if "tags" in scene:
         tags = scene["tags"]
         if not isinstance(tags, list) or not all(isinstance(t, str) for t in tags):
@@ -256,6 +296,23 @@ def object_json_schema() -> dict[str, Any]:
     }
 
 
+def rejected_json_schema() -> dict[str, Any]:
+    """One cluster perception set aside, as :func:`validate_rejected` takes it."""
+    return {
+        "type": "object",
+        "description": "a cluster that is no object of the scene, and why (observer's floor frame, metres)",
+        "required": ["centre", "size", "reason"],
+        "properties": {
+            "centre": _vector_schema(-MAX_COORDINATE, "x, y, z"),
+            "size": _vector_schema(0, "width (x), height (y), depth (z)"),
+            "points": {"type": "integer", "minimum": 0, "maximum": MAX_POINTS},
+            "reason": {"type": "string", "minLength": 1, "maxLength": MAX_REASON, "pattern": NOT_BLANK,
+                       "examples": ["clutter", "unsure", "wall piece: 0.04 m thin, 1.63 m tall or wide",
+                                    "implausible size for officeChair: 3.76 m tall"]},
+        },
+    }
+
+
 def scene_json_schema() -> dict[str, Any]:
     """A scene, as :func:`validate_scene` takes it. Two rules are beyond JSON Schema and said in the
     descriptions: object ids are unique within a scene, and a parameter's numbers are increasing."""
@@ -273,6 +330,9 @@ def scene_json_schema() -> dict[str, Any]:
                        "description": "parameter overrides, names as in kb/params.pl"},
             "objects": {"type": "array", "items": object_json_schema(),
                         "description": "the perceived objects; no two with the same id"},
+            "rejected": {"anyOf": [{"type": "array", "items": rejected_json_schema()}, {"type": "null"}],
+                         "description": "the clusters perception set aside (no objects, no facts), each "
+                                        "with the reason"},
         },
     }
 

@@ -78,7 +78,9 @@ the knowledge base can say whether a cluster can be what the classifier says it 
   ``height`` range; a cluster whose lower part is hidden has a top higher than its height.
 
 Each range is ``[low, high]``: the ``low_percentile`` and ``high_percentile`` of the category's views,
-widened by ``relative_margin`` of the value and ``absolute_margin`` metres (low not below 0). The
+widened by a share of the value (``relative_margin`` up, ``low_relative_margin`` down: a part of an object
+that a nearer one hides is smaller than any whole view, seldom bigger) and ``absolute_margin`` metres (low
+not below 0). The
 background class (:data:`CLUTTER`) has no sizes. Sizes are computed when a model is fitted and, for a
 file without them, when it is loaded, so that a retrained model's ranges follow its training views.
 """
@@ -164,8 +166,9 @@ class SizeRangeSettings:
 
     low_percentile: float = 2.0  # robust ends: a few odd views (a fragment, a merged pair) do not widen ...
     high_percentile: float = 98.0  # ... the range
-    relative_margin: float = 0.1  # the ends are widened by this share of their value ...
-    absolute_margin: float = 0.03  # ... and by this many metres (the depth noise of a real frame)
+    relative_margin: float = 0.1  # the high end is widened by this share of its value ...
+    low_relative_margin: float = 0.5  # ... the low end by this share (occlusion leaves parts of objects) ...
+    absolute_margin: float = 0.03  # ... and both by this many metres (the depth noise of a real frame)
     min_views: int = 2  # a category with fewer training views has no sizes
 
 
@@ -195,7 +198,7 @@ def size_ranges(features_matrix: np.ndarray, labels: Sequence[str],
             continue
         low = np.percentile(rows, settings.low_percentile, axis=0)
         high = np.percentile(rows, settings.high_percentile, axis=0)
-        low = np.maximum(0.0, low * (1.0 - settings.relative_margin) - settings.absolute_margin)
+        low = np.maximum(0.0, low * (1.0 - settings.low_relative_margin) - settings.absolute_margin)
         high = high * (1.0 + settings.relative_margin) + settings.absolute_margin
         ranges = {measure: [round(float(low[i]), 3), round(float(high[i]), 3)]
                   for i, measure in enumerate(("height", "width", "depth"))}

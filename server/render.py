@@ -15,7 +15,9 @@ linked.
 Camera view: a Kinect v1 image (640×480, fx = fy = 525). With a ``cloud`` (``{"points": (N, 3)
 camera frame, "labels": (N,) cluster index, -1 floor, other negatives for anything else}``; cluster i
 is the scene's object i) the points are projected and coloured by cluster; without one, each
-object's box is projected from a camera at the observer frame's origin looking along +z.
+object's box is projected from a camera at the observer frame's origin looking along +z, and so, in
+grey and dashed, is the box of each cluster perception set aside (the scene's ``rejected``: clutter,
+unsure, a wall piece, a size no likely category has), which is no object and has no facts.
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ _PARAMETER_GOAL = (
 
 FLOOR_GREY = (0.72, 0.72, 0.72)
 OTHER_GREY = (0.88, 0.88, 0.88)
+REJECTED_GREY = (0.62, 0.62, 0.62)  # the boxes of clusters set aside (no objects)
 REGION_COLOUR = "0.35"
 BOUND_COLOUR = "0.15"
 VAGUE_COLOUR = (1.0, 0.65, 0.0, 0.22)
@@ -595,8 +598,20 @@ def draw_camera_view(ax: Any, scene: dict[str, Any], cloud: dict[str, Any] | Non
                 anchors.append((float(np.clip(np.mean(uv[:, 0]), 0, IMAGE_WIDTH - 1)),
                                 float(np.clip(uv[:, 1].min(), 0, IMAGE_HEIGHT - 1))))
                 label_objects.append(index)
+        rejected = scene.get("rejected") or []
+        for index, cluster in enumerate(rejected):  # set aside: greyed, under the objects
+            corners = box_corners({"centre": cluster["centre"], "size": cluster["size"], "facing": None})
+            for a, b in BOX_EDGES:
+                segment = _clipped_segment(corners[a], corners[b])
+                if segment is not None:
+                    uv = project(np.array(segment))
+                    (edge,) = ax.plot(uv[:, 0], uv[:, 1], color=REJECTED_GREY, lw=1.2, ls=(0, (3, 2)), zorder=2.5)
+                    edge.set_gid(f"rejected-{index}")
         handles += [Line2D([], [], color=FLOOR_GREY, lw=1, label="floor grid (1 m)"),
                     Patch(facecolor="0.6", alpha=0.25, label="front face of an oriented object")]
+        if rejected:
+            handles.append(Line2D([], [], color=REJECTED_GREY, lw=1.2, ls=(0, (3, 2)),
+                                  label=f"set aside, no object ({len(rejected)})"))
     handles = [Patch(facecolor=c, label=n) for c, n in zip(colours, names, strict=True)] + handles
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False,
               title="legend", title_fontsize=9, alignment="left")

@@ -26,6 +26,16 @@ class PerceivedObject(BaseModel):
     confidence: float | None = Field(None, ge=0, le=1)
 
 
+class RejectedCluster(BaseModel):
+    """A cluster perception set aside: no object of the scene, no facts (kb/plausibility.pl says why)."""
+
+    centre: list[float] = Field(min_length=3, max_length=3, description="x, y, z (metres, observer floor frame)")
+    size: list[float] = Field(min_length=3, max_length=3, description="width (x), height (y), depth (z)")
+    points: int | None = Field(None, ge=0, description="points in the cluster")
+    reason: str = Field(examples=["clutter", "unsure", "wall piece: 0.04 m thin, 1.63 m tall or wide",
+                                  "implausible size for officeChair: 3.76 m tall"])
+
+
 class Narratives(BaseModel):
     """The two narratives of the paper (section 6): A by saliency, B along the observer's view."""
 
@@ -38,6 +48,8 @@ class SceneCreated(BaseModel):
     objects: list[PerceivedObject]
     facts: list[str] = Field(description="the paper's facts (Table 1) as Prolog clauses")
     narratives: Narratives
+    rejected: list[RejectedCluster] = Field(default_factory=list, description="what perception set aside in a "
+                                            "point cloud (or the scene's own \"rejected\"), and why")
 
 
 class SceneSummary(BaseModel):
@@ -60,6 +72,8 @@ class StoredSceneOut(BaseModel):
     time: str
     params: dict[str, Any]
     objects: list[PerceivedObject]
+    rejected: list[RejectedCluster] = Field(default_factory=list, description="the clusters set aside when the "
+                                            "scene was perceived, as long as the process that stored it runs")
 
 
 class Deleted(BaseModel):

@@ -54,6 +54,10 @@ class SceneService:
         self._narratives = LRUCache(cache_size)
         self._diffs = LRUCache(cache_size)
         self._pictures = LRUCache(min(cache_size, PICTURE_CACHE_SIZE))
+        # The clusters perception set aside in the scenes stored here (a scene's "rejected"): no objects and
+        # no facts, shown greyed in the camera view. The store keeps a scene's objects only, so they are
+        # known to the process that stored the scene, until it stops (issue 17, part 2).
+        self._rejected = LRUCache(cache_size)
         # matplotlib's rc settings, which render_scene sets while it saves, are process-global.
         self._render_lock = threading.Lock()
 
@@ -90,7 +94,11 @@ class SceneService:
             raise SceneError(str(error)) from None
         self._facts.put(stored.id, facts)
         self._narratives.put((stored.id, "both", "paper"), narratives)
-        return SceneCreated(id=stored.id, objects=stored.objects, facts=facts, narratives=narratives)
+        rejected = checked.get("rejected", [])
+        if rejected:
+            self._rejected.put(stored.id, rejected)
+        return SceneCreated(id=stored.id, objects=stored.objects, facts=facts, narratives=narratives,
+                            rejected=rejected)
 
     def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None) -> SceneCreated:
         """Store the scene perceived in a point cloud, named after its file when it came as one."""
@@ -102,7 +110,7 @@ class SceneService:
             path = Path(directory) / f"upload{suffix}"
             path.write_bytes(data)
             try:
-                scene = perceive_file(str(path))
+                scene = perceive_file(str(path))  # with the clusters set aside ("rejected")
             except (ValueError, OSError) as error:
                 raise SceneError(f"the point cloud could not be perceived: {error}") from None
         name = Path(file_name).stem[:200] if file_name else ""
@@ -122,7 +130,7 @@ class SceneService:
             self._forget(identifier)
 
     def _forget(self, identifier: str) -> None:
-        for cache in (self._facts, self._narratives, self._pictures):
+        for cache in (self._facts, self._narratives, self._pictures, self._rejected):
             cache.drop(lambda key: key == identifier or (isinstance(key, tuple) and key[0] == identifier))
         self._diffs.drop(lambda key: identifier in key)
 
@@ -135,7 +143,7 @@ class SceneService:
     def stored(self, identifier: str) -> StoredSceneOut:
         s = self.scene(identifier)
         return StoredSceneOut(id=s.id, name=s.name, tags=s.tags, time=iso(s.time), params=s.params,
-                              objects=s.objects)
+                              objects=s.objects, rejected=self._rejected.get(s.id) or [])
 
     # -- derived, cached ---------------------------------------------------------------------
 
@@ -175,11 +183,14 @@ class SceneService:
         cached = self._pictures.get(key)
         if cached is None:
             stored = self.scene(identifier)
+            scene = stored.scene
+            if self._rejected.get(identifier):
+                scene = {**scene, "rejected": self._rejected.get(identifier)}
             # Imported on the first picture: matplotlib adds about a second to start-up.
             from qsn3d.server.render import render_scene
 
             with self._render_lock, tempfile.TemporaryDirectory(prefix="qsn3d-picture-") as directory:
-                path = render_scene(stored.scene, Path(directory) / f"picture.{picture_format}", view=view)
+                path = render_scene(scene, Path(directory) / f"picture.{picture_format}", view=view)
                 cached = path.read_bytes()
             self._pictures.put(key, cached)
         return cached

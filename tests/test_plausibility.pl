@@ -64,6 +64,10 @@ test(limits_of_furniture, all(R == ["too tall for furniture: 2.30 m tall",
         "too wide for furniture: 3.60 m wide"])) :-
     not_furniture(size(2.0, 3.6, 1.0, 2.3), R).
 
+test(a_strip_of_floor_is_no_furniture) :-
+    once(not_furniture(size(0.03, 1.1, 0.2, 0.06), Reason)),
+    assertion(Reason == "too low for furniture: 0.06 m tall").
+
 test(a_thin_slab_is_a_wall_piece) :-
     not_furniture(size(1.63, 0.31, 0.06, 2.2), Reason),
     assertion(sub_string(Reason, 0, _, _, "wall piece")).

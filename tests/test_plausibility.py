@@ -97,7 +97,7 @@ def test_the_bundled_model_knows_the_sizes_of_its_categories() -> None:
 # --- the choice, in the knowledge base --------------------------------------------------------------
 
 MEASURES = ("height", "width", "depth", "top")
-LIMITS = {"top": 2.2, "width": 3.5}  # kb/params.pl: furniture_max_top, furniture_max_width
+LIMITS = {"top": 2.2, "width": 3.5, "low": 0.1}  # kb/params.pl: furniture_max_top, _max_width, _min_top
 
 
 def _fits(size: dict[str, float], ranges: dict[str, list[float]]) -> bool:
@@ -192,6 +192,7 @@ def test_the_choice_never_names_a_category_whose_range_the_size_violates() -> No
             assert cluster["candidates"][0][1] >= threshold  # type: ignore[index]
             if category in ranges:
                 assert _fits(size, ranges[category]), (category, size, ranges[category])
-            assert size["top"] <= LIMITS["top"] and size["width"] <= LIMITS["width"] and not _slab(size)
+            assert LIMITS["low"] <= size["top"] <= LIMITS["top"] and size["width"] <= LIMITS["width"]
+            assert not _slab(size)
 
     check()

@@ -174,3 +174,60 @@ def test_published_scenes_and_a_point_cloud(browser_page: tuple[Any, Server]) ->
             if path.suffix == ".pcd":
                 expect(page.locator("#scene-title")).to_have_text(f"{identifier} — living-room")
                 page.screenshot(path=str(ARTIFACTS / "web-ui-point-cloud.png"), full_page=True)
+
+
+def _room_with_a_column(path: Path) -> None:
+    """The bundled living-room cloud with a column 2.6 m tall standing on its floor (1.5 m right, 4 m ahead):
+    no furniture is that tall, so perception sets it aside."""
+    import numpy as np
+    from qsn3d.perception.cloud_io import read_cloud, write_pcd
+    from qsn3d.server.capture import camera_to_floor
+
+    source = ROOT / "scenes" / "living-room.pcd"
+    cloud = read_cloud(source)
+    to_floor = camera_to_floor(source)
+    points = cloud.points[np.isfinite(cloud.points).all(axis=1)]
+    floor_height = float(np.percentile((points @ to_floor[:3, :3].T + to_floor[:3, 3])[:, 1], 99))  # y down
+
+    def grid(low: float, high: float) -> np.ndarray:
+        return np.arange(low, high, 0.01)
+
+    across, up = np.meshgrid(grid(1.35, 1.65), grid(floor_height - 2.6, floor_height))
+    along, up_side = np.meshgrid(grid(3.85, 4.15), grid(floor_height - 2.6, floor_height))
+    column = np.vstack([np.c_[across.ravel(), up.ravel(), np.full(across.size, 3.85)],
+                        np.c_[np.full(along.size, 1.35), up_side.ravel(), along.ravel()]])
+    back = np.linalg.inv(to_floor)
+    write_pcd(path, np.vstack([points, column @ back[:3, :3].T + back[:3, 3]]))
+
+
+def test_clusters_set_aside_are_greyed_in_the_camera_view(browser_page: tuple[Any, Server], tmp_path: Path) -> None:
+    """Issue 17, part 2: a point cloud with a column no furniture can be: the page says it was set aside and
+    why, and the camera view draws its box greyed and dashed, apart from the objects."""
+    from playwright.sync_api import expect
+
+    page, server = browser_page
+    with httpx.Client(base_url=server.url, timeout=60) as api:
+        if not api.get("/health").json()["available"]["perception"]:
+            pytest.skip("the service has no perception")
+        path = tmp_path / "room-with-a-column.pcd"
+        _room_with_a_column(path)
+        page.goto(server.url + "/")
+        page.wait_for_selector("body[data-ready='true']")
+        identifier = upload(page, path)
+        expect(page.locator("#upload-status")).to_contain_text("(4 objects, 1 set aside)")
+        expect(page.locator("#rejected-list li")).to_have_count(1)
+        expect(page.locator("#rejected-list li")).to_contain_text("set aside: too tall for furniture: 2.")
+        wait_for_pictures(page, "picture-top", "picture-camera")
+        expect(page.locator("#error")).to_be_hidden()
+        stored = api.get(f"/scenes/{identifier}").json()
+        assert [cluster["reason"][:23] for cluster in stored["rejected"]] == ["too tall for furniture:"]
+        assert len(stored["objects"]) == 4
+        camera = api.get(f"/scenes/{identifier}/render", params={"view": "camera", "format": "svg"}).text
+        assert 'id="rejected-0"' in camera and "#9e9e9e" in camera  # greyed: (0.62, 0.62, 0.62)
+        assert 'id="box-object_0"' in camera
+        page.locator("#picture-camera").screenshot(path=str(ARTIFACTS / "web-ui-set-aside.png"))
+        # Another scene has nothing set aside: the list is hidden again.
+        page.goto(server.url + "/")
+        page.wait_for_selector("body[data-ready='true']")
+        upload(page, LIVING_ROOM)
+        expect(page.locator("#rejected-list")).to_be_hidden()

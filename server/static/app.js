@@ -208,7 +208,8 @@ async function upload(event) {
   $("upload-button").disabled = true;
   try {
     const created = await api("/scenes", { method: "POST", body: form });
-    $("upload-status").textContent = `stored ${file.name} as ${created.id} (${created.objects.length} objects)`;
+    const aside = created.rejected && created.rejected.length ? `, ${created.rejected.length} set aside` : "";
+    $("upload-status").textContent = `stored ${file.name} as ${created.id} (${created.objects.length} objects${aside})`;
     $("upload-form").reset();
     await loadScenes();
     location.hash = `#/scene/${encodeURIComponent(created.id)}`;
@@ -229,6 +230,7 @@ async function showScene(id) {
   }
   $("scene-title").textContent = id;
   $("scene-meta").textContent = "";
+  showRejected([]);
   $("narrative-a").textContent = "…";
   $("narrative-b").textContent = "…";
   $("facts").textContent = "…";
@@ -248,9 +250,25 @@ async function showScene(id) {
   const categories = stored.objects.map((o) => o.category).join(", ");
   const tags = stored.tags.length ? ` · tags: ${stored.tags.join(", ")}` : "";
   $("scene-meta").textContent = `${stored.objects.length} objects (${categories}) · ${stored.time}${tags}`;
+  showRejected(stored.rejected || []);
   $("narrative-a").textContent = described.narratives.A || "(no narrative)";
   $("narrative-b").textContent = described.narratives.B || "(no narrative)";
   $("facts").textContent = facts;
+}
+
+// The clusters perception set aside (no objects, no facts), greyed as in the camera view, with the reason.
+function showRejected(rejected) {
+  const list = $("rejected-list");
+  list.replaceChildren();
+  for (const cluster of rejected) {
+    const item = document.createElement("li");
+    const [x, , z] = cluster.centre;
+    const [w, h, d] = cluster.size;
+    item.textContent = `set aside: ${cluster.reason} — at x ${x.toFixed(2)}, z ${z.toFixed(2)} m, `
+      + `${w.toFixed(2)} × ${h.toFixed(2)} × ${d.toFixed(2)} m`;
+    list.append(item);
+  }
+  list.hidden = rejected.length === 0;
 }
 
 function askKind() {

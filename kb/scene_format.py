@@ -305,7 +305,7 @@ def rejected_json_schema() -> dict[str, Any]:
         "properties": {
             "centre": _vector_schema(-MAX_COORDINATE, "x, y, z"),
             "size": _vector_schema(0, "width (x), height (y), depth (z)"),
-            "points": {"type": "integer", "minimum": 0, "maximum": MAX_POINTS},
+            "points": {"anyOf": [{"type": "integer", "minimum": 0, "maximum": MAX_POINTS}, {"type": "null"}]},
             "reason": {"type": "string", "minLength": 1, "maxLength": MAX_REASON, "pattern": NOT_BLANK,
                        "examples": ["clutter", "unsure", "wall piece: 0.04 m thin, 1.63 m tall or wide",
                                     "implausible size for officeChair: 3.76 m tall"]},

@@ -380,7 +380,8 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     brought to about that many by perturbed copies of them (:func:`perturbed_view`), so that a few real
     views weigh against the bundled model's hundreds (the cross-validated accuracy of such a category is
     then optimistic: copies of one view fall in different folds). ``model.training_sources_`` is set to
-    the number of views per category that came from the directory."""
+    the number of views per category that came from the directory, ``model.training_copies_`` to the
+    number of perturbed copies."""
     model = model or CategoryClassifier()
     directory = Path(directory)
     given = read_categories_file(directory)  # a bad categories.json fails before any feature is computed
@@ -412,6 +413,9 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
         info[name] = {**info.get(name, {}), **derived_words(name, given.get(name), votes)}
     model.category_info = info
     model.training_sources_ = {str(name): int(count) for name, count in own.items()}
+    copies = dict(zip(*np.unique(labels[len(files):len(labels) - (len(bundled_labels) if with_bundled else 0)],
+                                 return_counts=True), strict=True))
+    model.training_copies_ = {str(name): int(count) for name, count in copies.items()}
     if output is not None:
         output = Path(output)
         temporary = output.with_name(f".{output.name}.tmp")
@@ -429,9 +433,15 @@ def training_report(model: CategoryClassifier) -> str:
     views, as text."""
     summary = model.describe()
     own = getattr(model, "training_sources_", None)
-    views = ", ".join(f"{name} {count}" + (f" ({own.get(name, 0)} yours)" if own is not None and
-                                           own.get(name, 0) != count and own.get(name, 0) else "")
-                      for name, count in summary["views"].items())
+    copies = getattr(model, "training_copies_", None) or {}
+
+    def origin(name: str, count: int) -> str:
+        parts = [f"{own.get(name, 0)} yours"] if own is not None and own.get(name, 0) != count and own.get(name, 0) \
+            else []
+        parts += [f"{copies[name]} perturbed copies"] if copies.get(name) else []
+        return f" ({', '.join(parts)})" if parts else ""
+
+    views = ", ".join(f"{name} {count}{origin(name, count)}" for name, count in summary["views"].items())
     which = "geometry and colour" if model.uses_colour else "geometry only (the views have no colour)"
     folds = max(2, min(model.cv, min(summary["views"].values())))
     lines = [f"views: {sum(summary['views'].values())} ({views})",
@@ -454,7 +464,7 @@ def training_report(model: CategoryClassifier) -> str:
             lines.append(f"category {name}: {words['article']} {words['noun']}, {words['plural']}; parent "
                          f"{words.get('parent') or 'none'}; {'oriented' if words['oriented'] else 'not oriented'}")
     for name, count in summary["views"].items():
-        real = own.get(name, count) if own is not None and own.get(name, 0) else count
+        real = count - copies.get(name, 0)
         if real < FEW_VIEWS:
             lines.append(f"warning: {name} has only {real} view(s) (fewer than {FEW_VIEWS})"
                          + (f", brought to {count} by perturbed copies: its cross-validated accuracy is "

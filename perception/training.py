@@ -411,6 +411,11 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     for name in taught:
         votes = [bool(v) for v, label in zip(seat_and_back, labels, strict=False) if label == name]
         info[name] = {**info.get(name, {}), **derived_words(name, given.get(name), votes)}
+    # A category of categories.json with no views of its own is a parent only ("seat" of "bench-seat"): its
+    # words go with the model too, unless the knowledge base has it already.
+    parents = {entry.get("parent") for name, entry in given.items() if name in taught}
+    for name in sorted(parents & given.keys() - set(taught) - set(known_categories or ())):
+        info[name] = {**info.get(name, {}), **derived_words(name, given[name])}
     model.category_info = info
     model.training_sources_ = {str(name): int(count) for name, count in own.items()}
     copies = dict(zip(*np.unique(labels[len(files):len(labels) - (len(bundled_labels) if with_bundled else 0)],

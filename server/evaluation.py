@@ -1,9 +1,11 @@
 """Evaluation on rendered scenes with known ground truth: how well perception feeds the knowledge base.
 
 ``qsn3d evaluate``. The data's path, for each scene: :func:`perception.ground_truth.random_layout` ->
-:func:`perception.synth.render_scene` (a frame and its ground-truth scene) -> perception
-(:func:`server.capture.perceive_points`) -> :func:`perception.ground_truth.match` (perceived objects to
-ground truth) -> the facts of both scenes from the knowledge base (:func:`kb.api.derive`), compared.
+:func:`perception.synth.render_scene` (a frame and its ground-truth scene) -> perception and the knowledge
+base's choice of what each cluster is (:func:`server.capture.perceive_points`: the classifier's candidates,
+weighed against the categories' sizes in ``kb/plausibility.pl``, as ``describe`` and ``bench`` choose) ->
+:func:`perception.ground_truth.match` (perceived objects to ground truth) -> the facts of both scenes from
+the knowledge base (:func:`kb.api.derive`), compared. The clusters set aside are counted by reason.
 
 Each scene is a random layout of 2-5 pieces of furniture (the seven categories) in a room with a back and
 a left wall, seen by a Kinect v1 at a random height and pitch. No scene shares a seed or a pose with the
@@ -83,6 +85,7 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
               "spurious": 0, "rejected": 0, "hidden": 0, "hidden_recognised": 0, "category_all": 0,
               "matched_visible": 0}
     failures: list[str] = []
+    reasons: dict[str, int] = {}  # clusters set aside, by the kind of reason ("clutter", "implausible size", ...)
     bar = ProgressBar(scenes, "evaluate", enabled=progress)
     start = time.perf_counter()
     for index in range(scenes):
@@ -99,6 +102,9 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
             perceived = None
         objects = perceived.scene["objects"] if perceived else []
         counts["rejected"] += len(perceived.rejected) if perceived else 0
+        for cluster in perceived.rejected if perceived else []:
+            kind = cluster["reason"].split(":")[0].split(" for ")[0]
+            reasons[kind] = reasons.get(kind, 0) + 1
         pairs = match(truth, objects, match_distance)
         truth_facts = _facts_by_object(truth_scene)
         seen_facts = _facts_by_object({"id": f"scene{index}", "objects": objects})
@@ -134,6 +140,7 @@ def evaluate(scenes: int = 50, seed: int = 1, model: CategoryClassifier | str | 
         "hidden_objects": counts["hidden"],
         "hidden_recognised": counts["hidden_recognised"], "min_visible": min_visible,
         "matched": counts["matched"], "spurious": counts["spurious"], "rejected_clusters": counts["rejected"],
+        "rejected_reasons": dict(sorted(reasons.items())),
         "category_accuracy": counts["category"] / total,
         "category_accuracy_all": counts["category_all"] / max(1, counts["objects"] + counts["hidden"]),
         "category_accuracy_matched": counts["category"] / visible_matched,
@@ -159,6 +166,8 @@ def report(result: dict[str, Any]) -> str:
         f"({result['hidden_objects']} hidden: less than {percent(result['min_visible'])} visible), "
         f"{result['matched']} matched, {result['spurious']} spurious, {result['rejected_clusters']} clusters "
         f"rejected, {result['seconds']} s",
+        "clusters set aside: " + (", ".join(f"{kind} {n}" for kind, n in result.get("rejected_reasons", {}).items())
+                                  or "none"),
         f"category accuracy:            {percent(result['category_accuracy'])} of the {result['objects']} visible "
         f"objects ({percent(result['category_accuracy_matched'])} of those matched)   target >= 95 %",
         f"                              {percent(result['category_accuracy_all'])} of all {everything} objects "

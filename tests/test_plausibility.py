@@ -196,3 +196,13 @@ def test_the_choice_never_names_a_category_whose_range_the_size_violates() -> No
             assert not _slab(size)
 
     check()
+
+
+def test_evaluate_goes_through_the_same_choice_and_counts_its_reasons() -> None:
+    from qsn3d.server.evaluation import evaluate, report
+
+    result = evaluate(scenes=4, seed=2, progress=False)
+    assert sum(result["rejected_reasons"].values()) == result["rejected_clusters"]
+    assert set(result["rejected_reasons"]) <= {"clutter", "unsure", "implausible size", "too tall", "too low",
+                                               "too wide", "wall piece"}
+    assert "clusters set aside: " in report(result)

@@ -23,7 +23,7 @@ its variable names (never formatted into a goal by the caller), and runs only if
 
 It then runs, as pengines do, in a fresh temporary module that holds nothing but the scene's
 facts (from qsn3d_model:scene_facts/2), which is destroyed afterwards, so it cannot reach or
-change anything else; in a thread of its own with a small stack limit, under a time limit
+change anything else; in a worker thread with a small stack limit, under a time limit
 (call_with_time_limit/2) and an inference limit (call_with_inference_limit/3); at most
 `answers` answers are kept, and answers larger than `cells` cells are refused.
 
@@ -132,11 +132,8 @@ sandbox_query_(Text, Scene, Limits, Answers, Truncated) :-
     scene_term(Scene, SceneTerm),
     scene_facts(SceneTerm, Facts),
     get_dict(stack, Limits, Stack),
-    message_queue_create(Queue),
-    setup_call_cleanup(
-        thread_create(worker(Goal, Names, Facts, Limits, Queue), Thread, [stack_limit(Stack)]),
-        thread_get_message(Queue, Result),
-        ( thread_join(Thread, _), message_queue_destroy(Queue) )),
+    get_dict(time, Limits, Seconds),
+    in_worker(goal(Goal, Names, Facts, Limits), Stack, Seconds, Result),
     (   Result = answers(Answers, Truncated)
     ->  true
     ;   Result = failed(Error),
@@ -172,14 +169,54 @@ read_goal(Text0, Limits, Goal, Names) :-
 scene_term(Scene, Scene) :- compound(Scene), Scene = scene(_, _, _), !.
 scene_term(Dict, Scene) :- scene_from_dict(Dict, Scene).
 
-%   worker(+Goal, +Names, +Facts, +Limits, +Queue)
-%   Runs in a thread of its own: the goal, against Facts in a temporary module.
-worker(Goal, Names, Facts, Limits, Queue) :-
+%   Goals run in worker threads with the goal's stack limit, kept for the next goal: a thread
+%   created for each goal, with the temporary module made in it, cost about 2 ms of CPU a goal,
+%   more than most goals themselves.  Each worker has a queue of its own and is given one goal
+%   at a time, only while idle (idle_worker(Stack, Queue)); a goal that finds no idle worker
+%   starts one more (kb/query.py lets only a few goals run at once), so no goal ever waits
+%   behind another, as with a thread per goal.
+:- dynamic idle_worker/2.
+
+%   in_worker(+Job, +Stack, +Seconds, -Result)
+%   Result of goal(Goal, Names, Facts, Limits) run by an idle worker; a worker that does not
+%   answer well after the goal's time limit is given up on (and never given another goal).
+in_worker(Job, Stack, Seconds, Result) :-
+    with_mutex(qsn3d_sandbox_pool, take_worker(Stack, Queue)),
+    message_queue_create(Reply),
+    Wait is Seconds * 2 + 5,
+    call_cleanup(
+        (   thread_send_message(Queue, job(Job, Reply)),
+            thread_get_message(Reply, Result0, [timeout(Wait)])
+        ->  Result = Result0,
+            with_mutex(qsn3d_sandbox_pool, assertz(idle_worker(Stack, Queue)))
+        ;   Result = failed(sandbox(error, "the sandbox did not answer in ~w seconds"-[Wait]))
+        ),
+        message_queue_destroy(Reply)).
+
+take_worker(Stack, Queue) :-
+    (   retract(idle_worker(Stack, Queue))
+    ->  true
+    ;   message_queue_create(Queue),
+        thread_create(serve_jobs(Queue), _, [stack_limit(Stack), detached(true)])
+    ).
+
+%   serve_jobs(+Queue): a worker's life: each goal against its facts in a temporary module of
+%   its own, destroyed afterwards, then the stacks given back.  Nothing ends it: whatever is
+%   raised (also a signal that arrives late, between goals) is caught.
+serve_jobs(Queue) :-
+    repeat,
+    catch(serve_job(Queue), _, true),
+    fail.
+
+serve_job(Queue) :-
+    thread_get_message(Queue, job(goal(Goal, Names, Facts, Limits), Reply)),
     catch(in_temporary_module(Module, prepare_module(Module, Facts),
                               answers(Module, Goal, Names, Limits, Result)),
           Error,
           Result = failed(Error)),
-    thread_send_message(Queue, Result).
+    catch(thread_send_message(Reply, Result), _, true),   % its caller may have given up
+    garbage_collect,
+    trim_stacks.
 
 prepare_module(Module, Facts) :-
     set_module(Module:base(system)),

@@ -248,8 +248,9 @@ def _has_seat_and_back(points: np.ndarray, frame: dict[str, Any] | None) -> bool
 
 def read_categories_file(directory: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
     """The entries of ``directory/categories.json`` ({} when there is none), checked: every name a valid
-    category name, every entry an object of ``parent`` (a category name or null), ``noun`` and ``plural``
-    (lower-case words), ``article`` ("a" or "an") and ``oriented`` (a boolean), each optional."""
+    category name, every entry an object of ``parent`` (a category name; null or "none": no parent),
+    ``noun`` and ``plural`` (lower-case words), ``article`` ("a" or "an") and ``oriented`` (a boolean), each
+    optional (null as if it were missing)."""
     path = Path(directory) / CATEGORIES_FILE
     if not path.exists():
         return {}
@@ -271,8 +272,12 @@ def read_categories_file(directory: str | os.PathLike[str]) -> dict[str, dict[st
         for key, value in entry.items():
             if key not in WORD_KEYS:
                 raise TrainingDataError(f"{path}: {name}: unknown key {key!r} (known: {', '.join(WORD_KEYS)})")
-            if not isinstance(value, WORD_KEYS[key]) or (key != "oriented" and isinstance(value, bool)):
+            if value is not None and (not isinstance(value, WORD_KEYS[key])
+                                      or (key != "oriented" and isinstance(value, bool))):
                 raise TrainingDataError(f"{path}: {name}.{key}: wrong type {type(value).__name__}")
+        # null, like a missing key, leaves the value to be derived; "parent": "none" is no parent
+        entry = {key: value for key, value in entry.items() if value is not None
+                 and not (key == "parent" and value == "none")}
         if entry.get("parent") is not None and not valid_category_name(entry["parent"]):
             raise TrainingDataError(f"{path}: {name}.parent: {entry['parent']!r} is not a valid category name")
         if entry.get("parent") == name:

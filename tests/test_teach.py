@@ -136,8 +136,8 @@ def test_train_writes_the_words_into_the_model(views: Path, tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:
     directory = copy_of(views, tmp_path)
     (directory / "categories.json").write_text(json.dumps({"footstool": {"parent": "stool", "oriented": False},
-                                                           "waste-bin": {"parent": "receptacle"},
-                                                           "receptacle": {}, "unused": {}}))
+                                                           "waste-bin": {"parent": "receptacle", "noun": None},
+                                                           "receptacle": {"parent": "none"}, "unused": {}}))
     (directory / "unlabelled").mkdir()
     (directory / "unlabelled" / "junk.pcd").write_text("not a cloud: unlabelled/ is never read")
     model = tmp_path / "model.npz"
@@ -149,6 +149,7 @@ def test_train_writes_the_words_into_the_model(views: Path, tmp_path: Path,
                                                  "article": "a", "oriented": False, "size": None}
     assert info["waste-bin"]["noun"] == "waste bin" and info["waste-bin"]["parent"] == "receptacle"
     assert info["receptacle"]["noun"] == "receptacle" and "unused" not in info  # a parent without views
+    assert info["receptacle"]["parent"] is None
     assert "cross-validated accuracy per category: footstool" in out and "confusion matrix" in out
     assert "warning: footstool has only 4 view(s) (fewer than 10)" in out
     assert "category footstool: a footstool, footstools; parent stool; not oriented" in out

@@ -1,14 +1,18 @@
 """Throughput and latency of the HTTP service (a real `qsn3d serve` on 127.0.0.1, a subprocess).
 
     .venv/bin/python bench/bench_service.py [--clients 16] [--describes 5000] [--posts 1000]
-    .venv/bin/python bench/bench_service.py --workers 1,2,4 [--clients 16] [--asks 600] [--rounds 2]
+    .venv/bin/python bench/bench_service.py --workers 1,2,4 [--clients 16] [--asks 600] [--rounds 2] [--store URL]
 
 Targets: GET /scenes/{id}/describe >= 500 requests/s with 16 concurrent clients and p99 < 50 ms;
 POST /scenes (scene JSON) >= 200/s.  With ``--workers``: the throughput of describe and of uncached
 ``POST /ask`` of ``qsn3d serve --workers N`` for each N, the servers measured in turn, round after
 round (the machine is shared: the rounds show the noise); target: 2 workers >= 1.3x the ask
-throughput of 1.  The client is a small asyncio HTTP/1.1 keep-alive client (one connection per
-simulated client), so that the figures measure the server, not httpx.
+throughput of 1.  Each measurement also says how many cores the server's processes and the client
+used (from /proc) and how idle the machine was: on a machine that other work keeps busy, the
+kernel's fair share per session (autogroup) gives the bench one share however many workers it
+runs, and the ratio says nothing about scaling.  ``POST /ask`` is never cached by the service.
+The client is a small asyncio HTTP/1.1 keep-alive client (one connection per simulated client,
+about 0.4 ms of CPU a request), so that the figures measure the server, not httpx.
 """
 
 from __future__ import annotations
@@ -16,7 +20,9 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -99,6 +105,43 @@ def report(name: str, total: int, elapsed: float, latencies: list[float]) -> flo
     return rate
 
 
+def tree_cpu_seconds(pid: int) -> float:
+    """CPU seconds (user + system) used so far by process ``pid`` and all its descendants."""
+    total, pending, seen = 0.0, [pid], set()
+    tick = os.sysconf("SC_CLK_TCK")
+    while pending:
+        current = pending.pop()
+        if current in seen:
+            continue
+        seen.add(current)
+        try:
+            fields = Path(f"/proc/{current}/stat").read_text().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick
+            for task in os.listdir(f"/proc/{current}/task"):
+                pending += [int(c) for c in Path(f"/proc/{current}/task/{task}/children").read_text().split()]
+        except (FileNotFoundError, ProcessLookupError):
+            pass
+    return total
+
+
+def machine_idle() -> tuple[float, float]:
+    """(idle, total) jiffies of all cores so far (/proc/stat), to tell how idle the machine was."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    return float(fields[3] + fields[4]), float(sum(fields[:8]))
+
+
+def measured(port: int, pid: int, clients: int, total: int, make: object) -> tuple[float, list[float], str]:
+    """``load`` with what it cost: (seconds, latencies, 'server X cores, client Y cores, machine Z % idle')."""
+    server_before, client_before = tree_cpu_seconds(pid), time.process_time()
+    idle_before, all_before = machine_idle()
+    elapsed, latencies, _ = asyncio.run(load(port, clients, total, make))
+    server = (tree_cpu_seconds(pid) - server_before) / elapsed
+    client = (time.process_time() - client_before) / elapsed
+    idle_after, all_after = machine_idle()
+    idle = (idle_after - idle_before) / max(1.0, all_after - all_before)
+    return elapsed, latencies, f"server {server:.2f} cores, client {client:.2f} cores, machine {100 * idle:.0f} % idle"
+
+
 def start_server(data: str, *args: str) -> tuple[subprocess.Popen[bytes], int]:
     port = free_port()
     server = subprocess.Popen([sys.executable, "-m", "qsn3d.server.cli", "serve", "--host", HOST,
@@ -126,11 +169,12 @@ def scaling(args: argparse.Namespace, scene: dict[str, object]) -> int:
     counts = [int(n) for n in args.workers.split(",")]
     TOKEN = "bench-token-0123456789abcdef"
     rates: dict[int, list[float]] = {n: [] for n in counts}
+    idle_shares: list[float] = []
     with tempfile.TemporaryDirectory(prefix="qsn3d-bench-workers-") as directory:
         tokens = Path(directory) / "tokens"
         tokens.write_text(f"{TOKEN} write\n")
         tokens.chmod(0o600)
-        data = str(Path(directory) / "data")
+        data = args.store or str(Path(directory) / "data")
         servers = {n: start_server(data, "--workers", str(n), "--token-file", str(tokens)) for n in counts}
         try:
             port = servers[counts[0]][1]
@@ -153,21 +197,34 @@ def scaling(args: argparse.Namespace, scene: dict[str, object]) -> int:
                     asyncio.run(load(servers[n][1], args.clients, 40 * n, ask))
                     asyncio.run(load(servers[n][1], args.clients, len(ids) * 3 * n, describe))
             for round_number in range(1, args.rounds + 1):
-                for n in counts:
-                    port = servers[n][1]
-                    elapsed, latencies, _ = asyncio.run(load(port, args.clients, args.describes, describe))
-                    report(f"round {round_number}, {n} worker(s): GET describe (cached, {args.clients} clients)",
-                           args.describes, elapsed, latencies)
-                    elapsed, latencies, _ = asyncio.run(load(port, args.clients, args.asks, ask))
+                before = machine_idle()         # how idle the machine is with the bench quiet
+                time.sleep(1.0)
+                after = machine_idle()
+                idle_shares.append((after[0] - before[0]) / max(1.0, after[1] - before[1]))
+                print(f"round {round_number}: the machine is {100 * idle_shares[-1]:.0f} % idle with the bench quiet")
+                # Alternate the order, so that neither count is always measured first after a pause.
+                for n in (counts if round_number % 2 else counts[::-1]):
+                    server, port = servers[n]
+                    if args.describes:
+                        elapsed, latencies, cost = measured(port, server.pid, args.clients, args.describes, describe)
+                        report(f"round {round_number}, {n} worker(s): GET describe (cached, {args.clients} clients; "
+                               f"{cost})", args.describes, elapsed, latencies)
+                    elapsed, latencies, cost = measured(port, server.pid, args.clients, args.asks, ask)
                     rates[n].append(report(f"round {round_number}, {n} worker(s): POST /ask (uncached, half goals, "
-                                           f"half questions, {args.clients} clients)", args.asks, elapsed, latencies))
+                                           f"half questions, {args.clients} clients; {cost})", args.asks, elapsed,
+                                           latencies))
         finally:
             for server, _ in servers.values():
                 server.terminate()
                 server.wait(timeout=30)
     best = {n: max(values) for n, values in rates.items()}
+    median = {n: statistics.median(values) for n, values in rates.items()}
     for n in counts:
-        print(f"POST /ask with {n} worker(s): best {best[n]:.0f}/s ({best[n] / best[counts[0]]:.2f}x of {counts[0]})")
+        print(f"POST /ask with {n} worker(s): best {best[n]:.0f}/s ({best[n] / best[counts[0]]:.2f}x of {counts[0]}), "
+              f"median {median[n]:.0f}/s ({median[n] / median[counts[0]]:.2f}x)")
+    if statistics.median(idle_shares) < 0.8:
+        print(f"note: the machine was only {100 * statistics.median(idle_shares):.0f} % idle with the bench quiet "
+              "(median): other work took the cores, so these ratios do not measure how the workers scale")
     if 1 in best and 2 in best:
         ok = best[2] >= 1.3 * best[1]
         print(f"target (2 workers >= 1.3x the ask throughput of 1): {'met' if ok else 'NOT met'}")
@@ -184,6 +241,8 @@ def main() -> int:
                         help="measure describe and ask throughput of `serve --workers N` for each N instead")
     parser.add_argument("--asks", type=int, default=600, help="POST /ask requests a measurement (with --workers)")
     parser.add_argument("--rounds", type=int, default=2, help="rounds over the servers (with --workers)")
+    parser.add_argument("--store", metavar="URL", default=None,
+                        help="with --workers: serve this store (e.g. a postgresql:// URL) instead of a fresh directory")
     args = parser.parse_args()
     scene = json.loads((ROOT / "scenes" / "living-room.json").read_text())
     if args.workers:

@@ -229,3 +229,24 @@ def test_postgres_server_crash_mid_write_loses_no_acknowledged_scene(postgres: P
         store.close()
     finally:
         server.stop()
+
+
+def test_the_commands_take_the_store_as_a_url(location: str) -> None:
+    """`qsn3d ask --store` reads either back end; `--data` is the same option."""
+    store = SceneStore.open(location)
+    store.add(scene(1))
+    store.close()
+    for option in ("--store", "--data"):
+        command = [sys.executable, "-m", "qsn3d.server.cli", "ask", "is there a stool?", option, location]
+        result = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=ROOT)
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.startswith("Yes"), result.stdout
+
+
+def test_an_unreachable_database_is_one_line_and_exit_2_without_its_password(tmp_path: Path) -> None:
+    url = f"postgresql://qsn3d:s3cret-pass@/qsn3d?host={tmp_path / 'no-server-here'}"
+    result = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "serve", "--store", url, "--port", "1"],
+                            capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr.startswith("qsn3d: error: cannot connect to postgresql://qsn3d@/qsn3d")
+    assert len(result.stderr.strip().splitlines()) == 1 and "s3cret" not in result.stderr

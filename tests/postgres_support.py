@@ -85,9 +85,11 @@ class PostgresServer:
         self._run(str(self.bin_dir / "pg_ctl"), "-D", str(self.data), "-m", "immediate", "-w", "stop")
 
     def stop(self) -> None:
+        """Stop the server and remove the cluster (``-m immediate``: no shutdown checkpoint to wait
+        for, the files are thrown away)."""
         try:
             if (self.data / "postmaster.pid").exists():
-                self._run(str(self.bin_dir / "pg_ctl"), "-D", str(self.data), "-m", "fast", "-w", "stop")
+                self._run(str(self.bin_dir / "pg_ctl"), "-D", str(self.data), "-m", "immediate", "-w", "stop")
         finally:
             shutil.rmtree(self.directory, ignore_errors=True)
 
@@ -111,11 +113,13 @@ def start_or_skip() -> PostgresServer:
     if bin_dir is None:
         reason = "PostgreSQL is not installed (no initdb; scripts/setup.sh installs Debian's postgresql as root)"
         pytest.fail(reason) if strict else pytest.skip(reason)
-    server = PostgresServer(bin_dir)
+    server = None
     try:
+        server = PostgresServer(bin_dir)
         return server.start()
     except (RuntimeError, OSError, subprocess.TimeoutExpired) as error:
-        server.stop()
+        if server is not None:
+            server.stop()
         reason = f"PostgreSQL could not be started: {error}"
         pytest.fail(reason) if strict else pytest.skip(reason)
     raise AssertionError("unreachable")

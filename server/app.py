@@ -3,7 +3,7 @@ the routes (server/routes/), the middleware and the error answers.
 
     request ─► Gate: token, role, rate (middleware.py, auth.py, limits.py) ─► BodyLimit ─► FollowStore
             ─► a route (routes/*.py) ─► SceneService (service.py)
-            ─► store.py (SQLite) and kb/ (Prolog), server/capture.py (perception), render.py
+            ─► store.py (SQLite; store_postgres.py) and kb/ (Prolog), server/capture.py (perception), render.py
 """
 
 from __future__ import annotations

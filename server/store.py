@@ -7,8 +7,9 @@ name and tags, under an id the store gives it (``s1``, ``s2``, ...; never reused
 keeps every scene in memory too — the service reads from memory, the database is the durable copy —
 so reads never touch the disk and start-up is one sequential scan.  Every row carries a SHA-256 of
 its content: a row that does not match (damage below the database) is left there, skipped, and
-reported, never fatal.  :class:`SceneStore` holds what both back ends share: the copy in memory,
-reading, rows, checksums and what following other processes does with the rows it read.
+reported, never fatal.  :class:`SceneStore` (server/stored_scenes.py) holds what both back ends
+share: the copy in memory, reading, rows, checksums and what following other processes does with
+the rows it read; this module adds the SQLite back end and the choice of back end (back_end).
 
 Several processes may share one store (``qsn3d serve --workers N``; with PostgreSQL, several
 machines): each keeps its own copy in memory and :meth:`SceneStore.refresh` brings it up to date
@@ -28,19 +29,30 @@ This module knows nothing of Prolog or HTTP.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 import sqlite3
 import struct
-import threading
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-SCHEMA_VERSION = 1
+from qsn3d.server.stored_scenes import (
+    ROW_COLUMNS,
+    SCHEMA_VERSION,
+    OpenReport,
+    Row,
+    SceneStore,
+    StoredScene,
+    StoreError,
+    _seq,
+    scene_id,
+)
+
+__all__ = ["DATABASE_NAME", "OpenReport", "SQLiteStore", "SceneStore", "StoreError", "StoredScene", "WalReport",
+           "add_store_option", "default_data_dir", "inspect_wal", "is_postgres_url", "scene_id"]
+
 DATABASE_NAME = "scenes.db"
 
 _SCHEMA = """
@@ -75,51 +87,6 @@ def add_store_option(parser: Any, purpose: str = "") -> None:
     parser.add_argument("--store", "--data", dest="data", metavar="DIR|URL", default=None,
                         help=f"the scene store{purpose}: a directory (SQLite, DIR/{DATABASE_NAME}) or a "
                              f"postgresql://USER@HOST/DB URL (default {default_data_dir()})")
-
-
-def scene_id(seq: int) -> str:
-    return f"s{seq}"
-
-
-def _seq(identifier: str) -> int | None:
-    if len(identifier) < 2 or identifier[0] != "s" or not identifier[1:].isdigit() or len(identifier) > 20:
-        return None
-    return int(identifier[1:])
-
-
-def _checksum(time_stamp: float, name: str | None, tags: str, params: str, objects: str) -> str:
-    digest = hashlib.sha256()
-    for part in (repr(float(time_stamp)), name if name is not None else "\0", tags, params, objects):
-        digest.update(part.encode("utf-8"))
-        digest.update(b"\x1f")
-    return digest.hexdigest()
-
-
-def _dumps(value: Any) -> str:
-    return json.dumps(value, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
-
-
-@dataclass(frozen=True)
-class StoredScene:
-    """One stored scene; ``scene`` is the dict the knowledge base takes (the scene format)."""
-
-    id: str
-    time: float
-    name: str | None
-    tags: list[str]
-    params: dict[str, Any]
-    objects: list[dict[str, Any]]
-
-    @property
-    def scene(self) -> dict[str, Any]:
-        scene: dict[str, Any] = {"id": self.id, "objects": self.objects}
-        if self.params:
-            scene["params"] = self.params
-        if self.name is not None:
-            scene["name"] = self.name
-        if self.tags:
-            scene["tags"] = self.tags
-        return scene
 
 
 @dataclass
@@ -195,173 +162,9 @@ def inspect_wal(path: str | os.PathLike[str]) -> WalReport:
     return report
 
 
-@dataclass
-class OpenReport:
-    """What opening the store found: how many scenes it loaded and what it had to drop."""
-
-    loaded: int = 0
-    seconds: float = 0.0
-    dropped: list[str] = field(default_factory=list)
-
-
-class StoreError(ValueError):
-    """A scene the store cannot hold (e.g. not JSON-serialisable)."""
-
-
-ROW_COLUMNS = "seq, time, name, tags, params, objects, checksum"    # a row as both back ends read it
-Row = tuple[Any, ...]
-
-
 def is_postgres_url(location: str | os.PathLike[str]) -> bool:
     """Whether ``location`` names a PostgreSQL database (``postgresql://...``) rather than a directory."""
     return isinstance(location, str) and location.startswith(("postgresql://", "postgres://"))
-
-
-class SceneStore:
-    """The stored scenes, in memory and in a database: open with :meth:`open`, then add, get, delete.
-
-    The back ends (:class:`SQLiteStore`, store_postgres.PostgresStore) write and read the database;
-    this class keeps the copy in memory that every read is answered from.
-    """
-
-    location: str           # where the database is, for messages (a path; a URL without its password)
-
-    def __init__(self) -> None:
-        self.report = OpenReport()
-        self._scenes: dict[str, StoredScene] = {}   # insertion order = seq order
-        self._lock = threading.Lock()                # the writing connection and the copy in memory
-        # Following the other processes' writes (refresh): a connection of its own, and how far it read.
-        self._follow_lock = threading.Lock()
-        self._read_seq = 0          # the highest sequence number read from the database
-        self._read_change = 0       # the last deletion read
-
-    @classmethod
-    def open(cls, location: str | os.PathLike[str]) -> SceneStore:
-        """The store at ``location``: a ``postgresql://`` URL opens PostgreSQL, anything else is the
-        directory of a SQLite store (created when missing).  Loads every stored scene."""
-        if cls is SceneStore:
-            if is_postgres_url(location):
-                from qsn3d.server.store_postgres import PostgresStore
-
-                cls = PostgresStore
-            else:
-                cls = SQLiteStore
-        store = cls(location)
-        started = time.perf_counter()
-        store._open()
-        store.report.loaded = len(store._scenes)
-        store.report.seconds = time.perf_counter() - started
-        return store
-
-    # -- what a back end provides ----------------------------------------------------------------
-
-    def _open(self) -> None:
-        """Connect, create the tables when missing, and load every row (:meth:`_load_rows`)."""
-        raise NotImplementedError
-
-    def close(self) -> None:
-        raise NotImplementedError
-
-    def refresh(self) -> list[str]:
-        """Read what other processes stored or deleted since the last look; the ids deleted."""
-        raise NotImplementedError
-
-    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
-                 ) -> list[StoredScene]:
-        """Store several scenes in one transaction (imports and benchmarks); returns once it is durable."""
-        raise NotImplementedError
-
-    def delete(self, identifier: str) -> bool:
-        """Remove a scene; False when there is none with that id."""
-        raise NotImplementedError
-
-    # -- shared by the back ends -----------------------------------------------------------------
-
-    def add(self, scene: dict[str, Any], time_stamp: float | None = None) -> StoredScene:
-        """Store ``scene`` (a validated scene dict); returns once it is durable."""
-        return self.add_many([scene], [time_stamp])[0]
-
-    @staticmethod
-    def _row(scene: dict[str, Any], time_stamp: float | None) -> tuple[Any, ...]:
-        """The columns after ``seq`` of a row holding ``scene``: time, name, tags, params, objects, checksum."""
-        stamp = float(time.time() if time_stamp is None else time_stamp)
-        name = scene.get("name")
-        try:
-            tags = _dumps(list(scene.get("tags") or []))
-            params = _dumps(dict(scene.get("params") or {}))
-            objects = _dumps(list(scene["objects"]))
-        except (TypeError, ValueError, KeyError) as error:
-            raise StoreError(f"the scene cannot be stored: {error}") from None
-        return stamp, name, tags, params, objects, _checksum(stamp, name, tags, params, objects)
-
-    @staticmethod
-    def _rows(scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None
-              ) -> list[tuple[Any, ...]]:
-        scenes = list(scenes)
-        stamps = list(time_stamps) if time_stamps is not None else [None] * len(scenes)
-        return [SceneStore._row(scene, stamp) for scene, stamp in zip(scenes, stamps, strict=True)]
-
-    @staticmethod
-    def _written(seq: int, row: tuple[Any, ...]) -> StoredScene:
-        """The stored scene of a row this process has just written as ``seq``."""
-        return StoredScene(scene_id(seq), row[0], row[1], json.loads(row[2]), json.loads(row[3]), json.loads(row[4]))
-
-    def _load_rows(self, rows: Iterable[Row]) -> None:
-        """The start-up load: every row, in seq order, checked against its checksum."""
-        for row in rows:
-            self._load_row(row)
-            self._read_seq = max(self._read_seq, row[0])
-
-    def _load_row(self, row: Row) -> None:
-        seq, time_stamp, name, tags, params, objects, checksum = row
-        identifier = scene_id(seq)
-        try:
-            if checksum != _checksum(time_stamp, name, tags, params, objects):
-                raise ValueError("its checksum does not match its content")
-            stored = StoredScene(identifier, float(time_stamp), name, json.loads(tags), json.loads(params),
-                                 json.loads(objects))
-        except (ValueError, TypeError) as error:
-            self.report.dropped.append(f"{identifier}: {error}; left in the database, not loaded")
-            return
-        self._scenes[identifier] = stored
-
-    def _follow(self, rows: list[Row], deletions: list[tuple[int, int]]) -> list[str]:
-        """Take in the rows (seq order) and deletions ``(change, seq)`` another process wrote, read in
-        one snapshot; the ids deleted.  Called holding ``_lock``."""
-        newest = _seq(next(reversed(self._scenes), "s0")) or 0
-        for row in rows:
-            if scene_id(row[0]) not in self._scenes:
-                self._load_row(row)
-        if rows:
-            self._read_seq = max(self._read_seq, rows[-1][0])
-            if rows[0][0] < newest:     # another process's older rows after ours: keep seq order
-                self._scenes = dict(sorted(self._scenes.items(), key=lambda item: _seq(item[0]) or 0))
-        deleted = []
-        for change, seq in deletions:
-            self._read_change = max(self._read_change, change)
-            if self._scenes.pop(scene_id(seq), None) is not None:
-                deleted.append(scene_id(seq))
-        return deleted
-
-    # -- reading (from memory) ---------------------------------------------------------------
-
-    def get(self, identifier: str) -> StoredScene | None:
-        return self._scenes.get(identifier)
-
-    def __contains__(self, identifier: object) -> bool:
-        return identifier in self._scenes
-
-    def __len__(self) -> int:
-        return len(self._scenes)
-
-    def all(self) -> list[StoredScene]:
-        """Every stored scene, oldest first."""
-        with self._lock:
-            return list(self._scenes.values())
-
-    def latest(self) -> StoredScene | None:
-        with self._lock:
-            return next(reversed(self._scenes.values()), None)
 
 
 class SQLiteStore(SceneStore):
@@ -518,3 +321,16 @@ class SQLiteStore(SceneStore):
         if self._connection is None:
             raise StoreError("the store is closed")
         return self._connection
+
+
+def back_end(location: str | os.PathLike[str]) -> type[SceneStore]:
+    """The class of the store at ``location``: PostgreSQL for a ``postgresql://`` URL (imported
+    only then: psycopg), else SQLite."""
+    if is_postgres_url(location):
+        from qsn3d.server.store_postgres import PostgresStore
+
+        return PostgresStore
+    return SQLiteStore
+
+
+SceneStore.choose_back_end = staticmethod(back_end)

@@ -26,7 +26,7 @@ from collections.abc import Iterable
 from typing import Any
 
 import psycopg
-from qsn3d.server.store import (
+from qsn3d.server.stored_scenes import (
     ROW_COLUMNS,
     SCHEMA_VERSION,
     SceneStore,

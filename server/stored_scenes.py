@@ -1,0 +1,229 @@
+"""The stored scenes as both store back ends share them (server/store.py: SQLite and the choice of
+back end; server/store_postgres.py: PostgreSQL): a stored scene, its row and checksum, the copy in
+memory that every read is answered from, and what following other processes does with the rows
+it read.  This module knows nothing of Prolog or HTTP, nor of any database.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+SCHEMA_VERSION = 1
+
+
+def scene_id(seq: int) -> str:
+    return f"s{seq}"
+
+
+def _seq(identifier: str) -> int | None:
+    if len(identifier) < 2 or identifier[0] != "s" or not identifier[1:].isdigit() or len(identifier) > 20:
+        return None
+    return int(identifier[1:])
+
+
+def _checksum(time_stamp: float, name: str | None, tags: str, params: str, objects: str) -> str:
+    digest = hashlib.sha256()
+    for part in (repr(float(time_stamp)), name if name is not None else "\0", tags, params, objects):
+        digest.update(part.encode("utf-8"))
+        digest.update(b"\x1f")
+    return digest.hexdigest()
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+
+
+@dataclass(frozen=True)
+class StoredScene:
+    """One stored scene; ``scene`` is the dict the knowledge base takes (the scene format)."""
+
+    id: str
+    time: float
+    name: str | None
+    tags: list[str]
+    params: dict[str, Any]
+    objects: list[dict[str, Any]]
+
+    @property
+    def scene(self) -> dict[str, Any]:
+        scene: dict[str, Any] = {"id": self.id, "objects": self.objects}
+        if self.params:
+            scene["params"] = self.params
+        if self.name is not None:
+            scene["name"] = self.name
+        if self.tags:
+            scene["tags"] = self.tags
+        return scene
+
+
+@dataclass
+class OpenReport:
+    """What opening the store found: how many scenes it loaded and what it had to drop."""
+
+    loaded: int = 0
+    seconds: float = 0.0
+    dropped: list[str] = field(default_factory=list)
+
+
+class StoreError(ValueError):
+    """A scene the store cannot hold (e.g. not JSON-serialisable)."""
+
+
+ROW_COLUMNS = "seq, time, name, tags, params, objects, checksum"    # a row as both back ends read it
+Row = tuple[Any, ...]
+
+
+
+class SceneStore:
+    """The stored scenes, in memory and in a database: open with :meth:`open`, then add, get, delete.
+
+    The back ends (:class:`SQLiteStore`, store_postgres.PostgresStore) write and read the database;
+    this class keeps the copy in memory that every read is answered from.
+    """
+
+    location: str           # where the database is, for messages (a path; a URL without its password)
+
+    def __init__(self) -> None:
+        self.report = OpenReport()
+        self._scenes: dict[str, StoredScene] = {}   # insertion order = seq order
+        self._lock = threading.Lock()                # the writing connection and the copy in memory
+        # Following the other processes' writes (refresh): a connection of its own, and how far it read.
+        self._follow_lock = threading.Lock()
+        self._read_seq = 0          # the highest sequence number read from the database
+        self._read_change = 0       # the last deletion read
+
+    # Which class opens a location (server/store.py sets it: this module knows no back end, so
+    # that each can build on it).
+    choose_back_end: ClassVar[Callable[[str | os.PathLike[str]], type[SceneStore]] | None] = None
+
+    @classmethod
+    def open(cls, location: str | os.PathLike[str]) -> SceneStore:
+        """The store at ``location``: a ``postgresql://`` URL opens PostgreSQL, anything else is the
+        directory of a SQLite store (created when missing).  Loads every stored scene."""
+        if cls is SceneStore:
+            if SceneStore.choose_back_end is None:
+                raise StoreError("no store back end: import qsn3d.server.store")
+            cls = SceneStore.choose_back_end(location)
+        store = cls(location)   # type: ignore[call-arg]
+        started = time.perf_counter()
+        store._open()
+        store.report.loaded = len(store._scenes)
+        store.report.seconds = time.perf_counter() - started
+        return store
+
+    # -- what a back end provides ----------------------------------------------------------------
+
+    def _open(self) -> None:
+        """Connect, create the tables when missing, and load every row (:meth:`_load_rows`)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def refresh(self) -> list[str]:
+        """Read what other processes stored or deleted since the last look; the ids deleted."""
+        raise NotImplementedError
+
+    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
+                 ) -> list[StoredScene]:
+        """Store several scenes in one transaction (imports and benchmarks); returns once it is durable."""
+        raise NotImplementedError
+
+    def delete(self, identifier: str) -> bool:
+        """Remove a scene; False when there is none with that id."""
+        raise NotImplementedError
+
+    # -- shared by the back ends -----------------------------------------------------------------
+
+    def add(self, scene: dict[str, Any], time_stamp: float | None = None) -> StoredScene:
+        """Store ``scene`` (a validated scene dict); returns once it is durable."""
+        return self.add_many([scene], [time_stamp])[0]
+
+    @staticmethod
+    def _row(scene: dict[str, Any], time_stamp: float | None) -> tuple[Any, ...]:
+        """The columns after ``seq`` of a row holding ``scene``: time, name, tags, params, objects, checksum."""
+        stamp = float(time.time() if time_stamp is None else time_stamp)
+        name = scene.get("name")
+        try:
+            tags = _dumps(list(scene.get("tags") or []))
+            params = _dumps(dict(scene.get("params") or {}))
+            objects = _dumps(list(scene["objects"]))
+        except (TypeError, ValueError, KeyError) as error:
+            raise StoreError(f"the scene cannot be stored: {error}") from None
+        return stamp, name, tags, params, objects, _checksum(stamp, name, tags, params, objects)
+
+    @staticmethod
+    def _rows(scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None
+              ) -> list[tuple[Any, ...]]:
+        scenes = list(scenes)
+        stamps = list(time_stamps) if time_stamps is not None else [None] * len(scenes)
+        return [SceneStore._row(scene, stamp) for scene, stamp in zip(scenes, stamps, strict=True)]
+
+    @staticmethod
+    def _written(seq: int, row: tuple[Any, ...]) -> StoredScene:
+        """The stored scene of a row this process has just written as ``seq``."""
+        return StoredScene(scene_id(seq), row[0], row[1], json.loads(row[2]), json.loads(row[3]), json.loads(row[4]))
+
+    def _load_rows(self, rows: Iterable[Row]) -> None:
+        """The start-up load: every row, in seq order, checked against its checksum."""
+        for row in rows:
+            self._load_row(row)
+            self._read_seq = max(self._read_seq, row[0])
+
+    def _load_row(self, row: Row) -> None:
+        seq, time_stamp, name, tags, params, objects, checksum = row
+        identifier = scene_id(seq)
+        try:
+            if checksum != _checksum(time_stamp, name, tags, params, objects):
+                raise ValueError("its checksum does not match its content")
+            stored = StoredScene(identifier, float(time_stamp), name, json.loads(tags), json.loads(params),
+                                 json.loads(objects))
+        except (ValueError, TypeError) as error:
+            self.report.dropped.append(f"{identifier}: {error}; left in the database, not loaded")
+            return
+        self._scenes[identifier] = stored
+
+    def _follow(self, rows: list[Row], deletions: list[tuple[int, int]]) -> list[str]:
+        """Take in the rows (seq order) and deletions ``(change, seq)`` another process wrote, read in
+        one snapshot; the ids deleted.  Called holding ``_lock``."""
+        newest = _seq(next(reversed(self._scenes), "s0")) or 0
+        for row in rows:
+            if scene_id(row[0]) not in self._scenes:
+                self._load_row(row)
+        if rows:
+            self._read_seq = max(self._read_seq, rows[-1][0])
+            if rows[0][0] < newest:     # another process's older rows after ours: keep seq order
+                self._scenes = dict(sorted(self._scenes.items(), key=lambda item: _seq(item[0]) or 0))
+        deleted = []
+        for change, seq in deletions:
+            self._read_change = max(self._read_change, change)
+            if self._scenes.pop(scene_id(seq), None) is not None:
+                deleted.append(scene_id(seq))
+        return deleted
+
+    # -- reading (from memory) ---------------------------------------------------------------
+
+    def get(self, identifier: str) -> StoredScene | None:
+        return self._scenes.get(identifier)
+
+    def __contains__(self, identifier: object) -> bool:
+        return identifier in self._scenes
+
+    def __len__(self) -> int:
+        return len(self._scenes)
+
+    def all(self) -> list[StoredScene]:
+        """Every stored scene, oldest first."""
+        with self._lock:
+            return list(self._scenes.values())
+
+    def latest(self) -> StoredScene | None:
+        with self._lock:
+            return next(reversed(self._scenes.values()), None)

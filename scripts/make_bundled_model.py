@@ -21,19 +21,24 @@ two cores):
 
 Every instance has a seed below 2**31, so ``qsn3d evaluate`` (seeds at or above 2**31) never sees them.
 
-    .venv/bin/python scripts/make_bundled_model.py [DIR] [--render-only | --train-only] [-o OUTPUT]
+    .venv/bin/python scripts/make_bundled_model.py [DIR] [--render-only | --train-only | --describe-only]
+        [--with-bundled] [-o OUTPUT]
 
 DIR keeps the rendered views (a temporary directory without it); ``--render-only`` renders into DIR,
-``--train-only`` trains on the views already in DIR.
+``--train-only`` trains on the views already in DIR, ``--describe-only`` computes and caches the
+descriptors of the views there (while another process renders); ``--with-bundled`` takes step 1 from the
+bundled model's stored views (the model before this one was trained on exactly those views).
 """
 
 from __future__ import annotations
 
 import argparse
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from qsn3d.perception.classifier import CategoryClassifier
 from qsn3d.perception.cloud_io import write_pcd
 from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, random_room
 from qsn3d.perception.progress import ProgressBar
@@ -41,7 +46,6 @@ from qsn3d.perception.training import (
     DEFAULT_TRAINING_SEED,
     render_scene_views,
     render_views,
-    train_directory,
     training_report,
 )
 
@@ -49,13 +53,16 @@ ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "models" / "qsn3d-synthetic.npz"
 VIEWS_PER_CATEGORY = 150  # the paper's seven, default sensor, as the earlier bundled models
 ROOMS = 200  # per seed, rooms of the paper's seven, as the earlier bundled models
-VARIETY_VIEWS = 50  # more of the paper's seven: variety and realistic profiles
-ROOM_CATEGORY_VIEWS = (70, 50)  # the furniture of ordinary rooms: default sensor, realistic profiles
+VARIETY_VIEWS = 30  # more of the paper's seven: variety and realistic profiles
+ROOM_CATEGORY_VIEWS = (40, 30)  # the furniture of ordinary rooms: default sensor, realistic profiles
 MIXED_ROOMS = 250
 # The realistic profiles of perception.synth.sensor and how often each is drawn (None: the default frame).
 PROFILES = (None, "kinect-v1", "kinect-v1", "kinect-v2", "realsense-d435")
 OBJECT_SHARE = 0.6  # of a cluster's points, to label it with one object's category
 FRAGMENT_SHARE = 0.4  # of the object's biggest cluster, for a fragment to be labelled too
+# C and gamma searched (each SVC): around the earlier models' choices (C = 100, gamma = 0.001 with colour,
+# C = 10, gamma = 0.003 for geometry alone), six points instead of the default twelve.
+TRAIN_GRID = ((10.0, 100.0, 1000.0), (1e-3, 3e-3))
 
 
 def _write_view(target: Path, name: str, view) -> None:
@@ -63,24 +70,28 @@ def _write_view(target: Path, name: str, view) -> None:
     write_pcd(target / name, view.points @ view.camera.camera_to_floor[:3, :3].T, colours=view.colours)
 
 
-def render_more_views(directory: Path, seed: int) -> dict[str, int]:
-    """Steps 2 and 3: single-object views with variety and through the realistic profiles."""
+def render_more_views(directory: Path, seed: int, only: Sequence[str] | None = None) -> dict[str, int]:
+    """Steps 2 and 3: single-object views with variety and through the realistic profiles (``only``: of
+    these categories; a view whose file is there already is not rendered again, so that a run can be
+    resumed or split between processes)."""
     from qsn3d.perception import synth
 
     plan = [(c, 0, VARIETY_VIEWS) for c in synth.CATEGORIES]
     plan += [(c, *ROOM_CATEGORY_VIEWS) for c in synth.ROOM_CATEGORIES]
-    bar = ProgressBar(sum(a + b for _, a, b in plan), "views")
+    chosen = [(index, entry) for index, entry in enumerate(plan) if only is None or entry[0] in only]
+    bar = ProgressBar(sum(a + b for _, (_, a, b) in chosen), "views")
     written: dict[str, int] = {}
-    for index, (category, plain, realistic) in enumerate(plan):
+    for index, (category, plain, realistic) in chosen:
         rng = np.random.default_rng([seed, 0x5EED, index])
         target = directory / category
         target.mkdir(parents=True, exist_ok=True)
         for number in range(plain + realistic):
             profile = None if number < plain else PROFILES[1 + int(rng.integers(len(PROFILES) - 1))]
-            (view,) = synth.render_training_views(category, 1, int(rng.integers(TRAINING_SEED_LIMIT)),
-                                                  variety=True, sensor=profile)
-            kind = "plain" if profile is None else profile
-            _write_view(target, f"more_{kind}_{number:03d}.pcd", view)
+            view_seed = int(rng.integers(TRAINING_SEED_LIMIT))
+            path = target / f"more_{'plain' if profile is None else profile}_{number:03d}.pcd"
+            if not path.exists():
+                (view,) = synth.render_training_views(category, 1, view_seed, variety=True, sensor=profile)
+                _write_view(target, path.name, view)
             written[category] = written.get(category, 0) + 1
             bar.step()
     return written
@@ -156,16 +167,69 @@ def render_mixed_rooms(directory: Path, rooms: int, seed: int) -> dict[str, int]
     return written
 
 
-def render(directory: Path) -> None:
-    print("paper views", render_views(directory, VIEWS_PER_CATEGORY, DEFAULT_TRAINING_SEED))
-    for seed in (DEFAULT_TRAINING_SEED, DEFAULT_TRAINING_SEED + 1):
-        print("paper rooms", seed, render_scene_views(directory, ROOMS, seed))
+def render(directory: Path, paper: bool = True) -> None:
+    if paper:
+        print("paper views", render_views(directory, VIEWS_PER_CATEGORY, DEFAULT_TRAINING_SEED))
+        for seed in (DEFAULT_TRAINING_SEED, DEFAULT_TRAINING_SEED + 1):
+            print("paper rooms", seed, render_scene_views(directory, ROOMS, seed))
     print("more views", render_more_views(directory, DEFAULT_TRAINING_SEED + 2))
     print("mixed rooms", render_mixed_rooms(directory, MIXED_ROOMS, DEFAULT_TRAINING_SEED + 3))
 
 
-def train(directory: Path, output: Path) -> None:
-    model = train_directory(directory, output)
+def describe_views(directory: Path, model: CategoryClassifier, settle: float = 0.0, from_end: bool = False,
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """``(descriptors, labels)`` of every view in ``directory/<category>/``, computed as
+    :func:`perception.training.load_training_directory` computes them (the file's points, normals and
+    colours) and cached beside each view (``NAME.pcd.npy``), so that descriptors can be computed while
+    views are still being rendered (``--describe-only``; files younger than ``settle`` seconds are left)."""
+    import time
+
+    from qsn3d.perception.cloud_io import read_cloud
+
+    paths = sorted(p for p in directory.glob("*/*.pcd") if not p.parent.name.startswith("."))
+    paths = paths[::-1] if from_end else paths  # a second --describe-only process starts from the end
+    bar = ProgressBar(len(paths), "features")
+    vectors, labels = [], []
+    for path in paths:
+        cache = path.with_name(path.name + ".npy")
+        if cache.exists():
+            vector = np.load(cache)
+        elif settle and time.time() - path.stat().st_mtime < settle:
+            bar.step()
+            continue
+        else:
+            cloud = read_cloud(path)
+            vector = model.cluster_descriptor(cloud.points, cloud.normals, cloud.colours)
+            np.save(cache.with_name(cache.name + ".tmp.npy"), vector)
+            cache.with_name(cache.name + ".tmp.npy").replace(cache)
+        vectors.append(vector)
+        labels.append(path.parent.name)
+        bar.step()
+    return np.vstack(vectors), np.asarray(labels)
+
+
+def train(directory: Path, output: Path, with_bundled: bool = False) -> None:
+    """Step 5, as :func:`perception.training.train_directory` does it for a directory of views (and with
+    ``with_bundled``, the bundled model's stored views), the descriptors from :func:`describe_views`."""
+    import os
+
+    from qsn3d.perception.training import bundled_training_set
+
+    model = CategoryClassifier(C_grid=TRAIN_GRID[0], gamma_grid=TRAIN_GRID[1])
+    features_matrix, labels = describe_views(directory, model)
+    own = dict(zip(*np.unique(labels, return_counts=True), strict=True))
+    if with_bundled:
+        bundled_features, bundled_labels = bundled_training_set(model)
+        features_matrix = np.vstack([features_matrix, bundled_features])
+        labels = np.concatenate([labels, bundled_labels])
+    model.fit(features_matrix, labels)
+    model.training_sources_ = {str(name): int(count) for name, count in own.items()}
+    temporary = output.with_name(f".{output.name}.tmp")
+    try:
+        model.save(temporary)
+        os.replace(temporary, output)
+    finally:
+        temporary.unlink(missing_ok=True)
     print(training_report(model))
     print(f"model written to {output} ({output.stat().st_size // 1024} KiB)")
 
@@ -177,18 +241,27 @@ def main() -> None:
     stage = parser.add_mutually_exclusive_group()
     stage.add_argument("--render-only", action="store_true")
     stage.add_argument("--train-only", action="store_true")
+    stage.add_argument("--describe-only", action="store_true",
+                       help="compute and cache the descriptors of the views in DIR (older than 30 s), nothing else")
+    parser.add_argument("--from-end", action="store_true", help="--describe-only from the last view backwards")
+    parser.add_argument("--with-bundled", action="store_true",
+                        help="step 1 from the bundled model's stored views instead of rendering it again (the "
+                             "model before this one was trained on exactly those views)")
     arguments = parser.parse_args()
     if arguments.directory is None:
-        if arguments.render_only or arguments.train_only:
-            parser.error("--render-only and --train-only need DIR")
+        if arguments.render_only or arguments.train_only or arguments.describe_only:
+            parser.error("--render-only, --train-only and --describe-only need DIR")
         with tempfile.TemporaryDirectory() as scratch:
-            render(Path(scratch))
-            train(Path(scratch), arguments.output)
+            render(Path(scratch), paper=not arguments.with_bundled)
+            train(Path(scratch), arguments.output, arguments.with_bundled)
+        return
+    if arguments.describe_only:
+        describe_views(arguments.directory, CategoryClassifier(), settle=30.0, from_end=arguments.from_end)
         return
     if not arguments.train_only:
-        render(arguments.directory)
+        render(arguments.directory, paper=not arguments.with_bundled)
     if not arguments.render_only:
-        train(arguments.directory, arguments.output)
+        train(arguments.directory, arguments.output, arguments.with_bundled)
 
 
 if __name__ == "__main__":

@@ -20,9 +20,12 @@ this off for clouds that are not single-viewpoint depth images.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from qsn3d.perception.floor import DEPTH_NOISE_PER_M2
+from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -129,3 +132,133 @@ def euclidean_clusters(
     clusters = [groups[label] for label in np.flatnonzero(keep)]
     clusters.sort(key=lambda members: (-len(members), int(members[0])))
     return clusters
+
+
+@dataclass(frozen=True)
+class SplitSettings:
+    """When and how :func:`split_oversized` cuts a cluster no furniture can be (a wall with the furniture
+    standing against it, pieces of furniture joined by a bridge) into pieces."""
+
+    max_height: float = 2.2  # metres above the floor: a cluster reaching higher (98th percentile) is cut ...
+    max_footprint: float = 3.5  # ... and so is one whose footprint is longer than this either way (2nd-98th)
+    wall_height: float = 1.9  # metres above the floor: floor cells holding points this high are a wall's ...
+    top_height: float = 1.3  # metres: so are those holding points this high that rise out of the view ...
+    view_margin_deg: float = 2.0  # ... (within this of the top of what was seen in their direction)
+    wall_points: int = 3  # ... when they hold at least this many such points;
+    wall_margin: float = 0.05  # metres: and the points this close to them (what stands flush against a wall) ...
+    wall_noise_sigmas: float = 2.5  # ... or this many deviations of the depth noise at their range, if more
+    min_points: int = 300  # points, at least, in a piece (a piece of furniture a few metres away has thousands)
+    max_base: float = 0.3  # metres above the floor: a piece whose base (5th percentile) is higher is dropped
+    min_protrusion: float = 0.2  # metres: a piece that stands out less from the wall cells is part of the wall ...
+    protrusion_percentile: float = 50.0  # ... at this percentile of its points' distances from them
+    cell: float = 0.05  # metres: side of the floor-plane cells
+    opening: int = 1  # cells: radius of the opening that cuts the bridges of a still too long footprint
+
+
+def _too_big(points_floor: np.ndarray, camera_height: float, settings: SplitSettings) -> bool:
+    heights = camera_height - points_floor[:, 1]
+    low, high = np.percentile(points_floor[:, [0, 2]], [2, 98], axis=0)
+    return bool(np.percentile(heights, 98) > settings.max_height or (high - low).max() > settings.max_footprint)
+
+
+def _floor_cells(points_floor: np.ndarray, cell: float, margin: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cell (M,2) int grid coordinates of each point in x, z with ``margin`` empty cells around, grid shape)."""
+    coords = np.floor(points_floor[:, [0, 2]] / cell).astype(np.int64)
+    coords -= coords.min(axis=0) - margin
+    return coords, coords.max(axis=0) + 1 + margin
+
+
+def split_oversized(
+    points_floor: np.ndarray,
+    clusters: list[np.ndarray],
+    camera_height: float,
+    settings: SplitSettings | None = None,
+    *,
+    tolerance: float = 0.03,
+    min_size: int = 50,
+    range_knee: float | None = 1.3,
+) -> list[np.ndarray]:
+    """``clusters`` (indices into observer-floor-frame ``points_floor``) with each one that no furniture can
+    be — reaching above ``max_height`` or with a footprint longer than ``max_footprint`` — replaced by its
+    pieces, largest first.  Other clusters are kept as they are.  Such a cluster is cut in two steps:
+
+    1. walls: the floor-plane cells (side ``cell``) holding ``wall_points`` points above ``wall_height`` are
+       a wall's (a wall rises above the furniture), and so are those holding ``wall_points`` points above
+       ``top_height`` that rise out of the view (within ``view_margin_deg`` of the top of what was seen in
+       their direction: a camera looking down sees a far wall only up to its knees).  The points in cells
+       within ``wall_margin`` of them, or within ``wall_noise_sigmas`` deviations of the Kinect's depth
+       noise at their range (k·r², which spreads a far wall's points across the floor plane), are dropped,
+       and the rest is clustered again (:func:`euclidean_clusters`, ``tolerance``, ``min_size``,
+       ``range_knee``).  A piece that stands out less than ``min_protrusion`` from the wall cells (at the
+       ``protrusion_percentile`` of its points: a moulding, a lamp's foot under its shade) is the wall's and
+       is dropped too, and so is one whose base (5th percentile of height) is above ``max_base`` (a shelf,
+       a sill, wall between the cells cut out); what protrudes from a wall and stands on the floor stays;
+    2. bridges: a piece whose footprint is still longer than ``max_footprint`` is cut where its floor-plane
+       occupancy is thin: the occupied cells are opened (eroded, then dilated, by a square of radius
+       ``opening``), each 8-connected component of what remains is a piece, and the points of the cells
+       the opening removed are dropped.
+
+    Pieces of fewer than ``min_size`` or ``min_points`` points are dropped."""
+    settings = settings or SplitSettings()
+    kept: list[np.ndarray] = []
+    if not clusters:
+        return kept
+    # Each point's elevation above the camera's horizontal plane, and how far below the top of what was seen
+    # in its direction (1° bins of azimuth: a rolled camera's top row is higher on one side).
+    horizontal = np.hypot(points_floor[:, 0], points_floor[:, 2])
+    elevation = np.degrees(np.arctan2(-points_floor[:, 1], horizontal))
+    azimuth = np.floor(np.degrees(np.arctan2(points_floor[:, 0], points_floor[:, 2]))).astype(np.int64) + 180
+    top = np.full(361, -90.0)
+    np.maximum.at(top, azimuth, elevation)
+    below_top = top[azimuth] - elevation
+    for members in clusters:
+        if not _too_big(points_floor[members], camera_height, settings):
+            kept.append(members)
+            continue
+        cluster_points = points_floor[members]
+        coords, shape = _floor_cells(cluster_points, settings.cell, 1)
+        heights = camera_height - cluster_points[:, 1]
+        rising = (heights > settings.top_height) & (below_top[members] <= settings.view_margin_deg)
+        high = (heights > settings.wall_height) | rising
+        counts = np.zeros(shape, dtype=np.int64)
+        np.add.at(counts, (coords[high, 0], coords[high, 1]), 1)
+        wall = counts >= settings.wall_points
+        if wall.any():
+            # Distance of each cell's centre to the nearest wall cell's centre, in metres.
+            distance = ndimage.distance_transform_edt(~wall) * settings.cell
+            ranges = np.hypot(cluster_points[:, 0], cluster_points[:, 2])
+            margin = np.maximum(settings.wall_margin, settings.wall_noise_sigmas * DEPTH_NOISE_PER_M2 * ranges**2)
+            from_wall = distance[coords[:, 0], coords[:, 1]]
+            rest = np.flatnonzero(from_wall > margin)
+        else:
+            from_wall = np.full(len(members), np.inf)
+            rest = np.arange(len(members))
+        pieces = euclidean_clusters(cluster_points[rest], tolerance, max(min_size, settings.min_points),
+                                    range_knee=range_knee)
+        for piece in pieces:
+            piece = rest[piece]
+            if np.percentile(from_wall[piece], settings.protrusion_percentile) < settings.min_protrusion:
+                continue  # a moulding, a door frame, a picture: the wall's, not furniture against it
+            if camera_height - np.percentile(cluster_points[piece, 1], 95) > settings.max_base:
+                continue  # a shelf, a window sill, a piece of wall between what was cut out
+            if not _too_big(cluster_points[piece], camera_height, settings) or settings.opening <= 0:
+                kept.append(members[piece])
+                continue
+            kept.extend(members[piece[part]] for part in _opened_parts(cluster_points[piece], settings,
+                                                                          max(min_size, settings.min_points)))
+    kept.sort(key=lambda members: (-len(members), int(members[0])))
+    return kept
+
+
+def _opened_parts(points_floor: np.ndarray, settings: SplitSettings, min_size: int) -> list[np.ndarray]:
+    coords, shape = _floor_cells(points_floor, settings.cell, settings.opening + 1)
+    occupied = np.zeros(shape, dtype=bool)
+    occupied[coords[:, 0], coords[:, 1]] = True
+    square = np.ones((2 * settings.opening + 1,) * 2, dtype=bool)
+    opened = ndimage.binary_opening(occupied, square)
+    labels, _ = ndimage.label(opened, np.ones((3, 3), dtype=bool))
+    point_labels = labels[coords[:, 0], coords[:, 1]]
+    order = np.argsort(point_labels, kind="stable")
+    sizes = np.bincount(point_labels)
+    groups = np.split(order, np.cumsum(sizes)[:-1])
+    return [groups[label] for label in range(1, len(sizes)) if sizes[label] >= min_size]

@@ -26,7 +26,7 @@ from typing import Any, Literal
 
 import numpy as np
 from qsn3d.perception.camera import KINECT_V1
-from qsn3d.perception.clusters import cell_keys, euclidean_clusters
+from qsn3d.perception.clusters import SplitSettings, cell_keys, euclidean_clusters, split_oversized
 from qsn3d.perception.floor import (
     EmptyCloudError,
     Floor,
@@ -354,6 +354,8 @@ class SegmentSettings:
     min_cluster_size: int = 100  # points, at least, in a cluster
     max_cluster_size: int | None = None  # points, at most, in a cluster (None: no limit)
     cluster_method: Literal["grid", "kdtree"] = "grid"  # euclidean_clusters' neighbour search
+    split_oversized: bool = True  # whether clusters no furniture can be are cut into pieces ...
+    split: SplitSettings = SplitSettings()  # ... and how (split_oversized)
     merge_fragments: bool = True  # whether the pieces of one object are re-joined ...
     merge: MergeSettings = MergeSettings()  # ... and when (merge_stacked_fragments)
     geometry: GeometrySettings = GeometrySettings()  # seats and backs (object_geometry)
@@ -412,6 +414,9 @@ def _segment(
             hidden = HiddenBase(points)
             found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height, settings.merge,
                                             base_hidden=lambda members: hidden(above[objects[members]]))
+        if settings.split_oversized:
+            found = split_oversized(points_floor[objects], found, floor.camera_height, settings.split,
+                                    tolerance=settings.cluster_tolerance, min_size=settings.min_cluster_size)
     with _timed(timings, "geometry"):
         clusters = []
         labels = np.full(len(points), -3, dtype=np.int64)

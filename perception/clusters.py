@@ -141,6 +141,7 @@ class SplitSettings:
 
     max_height: float = 2.2  # metres above the floor: a cluster reaching higher (98th percentile) is cut ...
     max_footprint: float = 3.5  # ... and so is one whose footprint is longer than this either way (2nd-98th)
+    wall_length: float | None = 1.2  # metres: ... and so is one whose wall points (below) span this, if not None
     wall_height: float = 1.9  # metres above the floor: floor cells holding points this high are a wall's ...
     top_height: float = 1.3  # metres: so are those holding points this high that rise out of the view ...
     view_margin_deg: float = 2.0  # ... (within this of the top of what was seen in their direction)
@@ -159,6 +160,14 @@ def _too_big(points_floor: np.ndarray, camera_height: float, settings: SplitSett
     heights = camera_height - points_floor[:, 1]
     low, high = np.percentile(points_floor[:, [0, 2]], [2, 98], axis=0)
     return bool(np.percentile(heights, 98) > settings.max_height or (high - low).max() > settings.max_footprint)
+
+
+def _long(points_floor: np.ndarray, settings: SplitSettings) -> bool:
+    """Whether ``points_floor`` (the high points of a cluster) span ``wall_length`` along the floor (2nd-98th)."""
+    if len(points_floor) < settings.wall_points or settings.wall_length is None:
+        return False
+    low, high = np.percentile(points_floor[:, [0, 2]], [2, 98], axis=0)
+    return bool(np.hypot(*(high - low)) >= settings.wall_length)
 
 
 def _floor_cells(points_floor: np.ndarray, cell: float, margin: int) -> tuple[np.ndarray, np.ndarray]:
@@ -212,14 +221,14 @@ def split_oversized(
     np.maximum.at(top, azimuth, elevation)
     below_top = top[azimuth] - elevation
     for members in clusters:
-        if not _too_big(points_floor[members], camera_height, settings):
-            kept.append(members)
-            continue
         cluster_points = points_floor[members]
-        coords, shape = _floor_cells(cluster_points, settings.cell, 1)
         heights = camera_height - cluster_points[:, 1]
         rising = (heights > settings.top_height) & (below_top[members] <= settings.view_margin_deg)
         high = (heights > settings.wall_height) | rising
+        if not _too_big(cluster_points, camera_height, settings) and not _long(cluster_points[high], settings):
+            kept.append(members)
+            continue
+        coords, shape = _floor_cells(cluster_points, settings.cell, 1)
         counts = np.zeros(shape, dtype=np.int64)
         np.add.at(counts, (coords[high, 0], coords[high, 1]), 1)
         wall = counts >= settings.wall_points
@@ -231,7 +240,7 @@ def split_oversized(
             from_wall = distance[coords[:, 0], coords[:, 1]]
             rest = np.flatnonzero(from_wall > margin)
         else:
-            from_wall = np.full(len(members), np.inf)
+            from_wall = np.full(len(members), 1e9)  # no wall: every point stands out
             rest = np.arange(len(members))
         pieces = euclidean_clusters(cluster_points[rest], tolerance, max(min_size, settings.min_points),
                                     range_knee=range_knee)

@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from qsn3d.perception import synth
-from qsn3d.perception.clusters import cell_keys, euclidean_clusters, range_compressed
+from qsn3d.perception.clusters import cell_keys, euclidean_clusters, range_compressed, split_oversized
+from qsn3d.perception.floor import DEPTH_NOISE_PER_M2
 from qsn3d.perception.pipeline import drop_invalid, voxel_downsample
 
 
@@ -139,3 +140,92 @@ def test_a_full_frame_is_fast_and_small() -> None:
     tracemalloc.stop()
     assert clusters and elapsed < 2.0
     assert peak < 200e6  # bytes: bounded by the points, no distance matrix
+
+
+# split_oversized: the cuts of a cluster no furniture can be.  Points are in the observer floor frame (y down,
+# the floor at y = camera height), on 2 cm grids as a 1 cm voxel grid leaves a surface a few metres away.
+CAMERA_HEIGHT = 1.2
+
+
+def _box(x: tuple[float, float], z: tuple[float, float], top: float, step: float = 0.02) -> np.ndarray:
+    """The top and the four sides of a box standing on the floor (heights 0 to ``top``)."""
+    xs, zs, hs = (np.arange(low, high + step / 2, step) for low, high in (x, z, (0.0, top)))
+    faces = [np.stack(np.meshgrid(xs, zs, [top]), -1).reshape(-1, 3)[:, [0, 2, 1]]]  # top: (x, h, z)
+    for fixed_x in x:
+        faces.append(np.stack(np.meshgrid([fixed_x], hs, zs), -1).reshape(-1, 3))
+    for fixed_z in z:
+        faces.append(np.stack(np.meshgrid(xs, hs, [fixed_z]), -1).reshape(-1, 3))
+    points = np.vstack(faces)  # (x, height, z)
+    return np.column_stack([points[:, 0], CAMERA_HEIGHT - points[:, 1], points[:, 2]])
+
+
+def _wall(x: tuple[float, float], z: float, top: float, step: float = 0.02) -> np.ndarray:
+    xs, hs = np.arange(x[0], x[1] + step / 2, step), np.arange(0.0, top + step / 2, step)
+    grid = np.stack(np.meshgrid(xs, hs), -1).reshape(-1, 2)
+    return np.column_stack([grid[:, 0], CAMERA_HEIGHT - grid[:, 1], np.full(len(grid), z)])
+
+
+def _owner(parts: list[np.ndarray], pieces: list[np.ndarray]) -> list[list[float]]:
+    """For each piece, the share of its points from each part (parts stacked in order)."""
+    bounds = np.cumsum([0] + [len(part) for part in parts])
+    return [[float(np.mean((piece >= low) & (piece < high))) for low, high in zip(bounds, bounds[1:], strict=False)]
+            for piece in pieces]
+
+
+def test_two_boxes_joined_by_a_thin_bridge_are_cut_apart() -> None:
+    # Two low cabinets 2 m apart joined by a 4 cm rail on the floor: one 4.4 m cluster, longer than furniture.
+    left, right = _box((-2.2, -1.2), (3.0, 3.6), 0.8), _box((0.8, 1.8), (3.0, 3.6), 0.8)
+    rail = _box((-1.2, 0.8), (3.28, 3.32), 0.04)
+    points = np.vstack([left, right, rail])
+    whole = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
+    assert len(whole) == 1  # what the clustering alone gives
+    pieces = split_oversized(points, whole, CAMERA_HEIGHT, tolerance=0.03, min_size=100, range_knee=None)
+    shares = _owner([left, right, rail], pieces)
+    assert len(pieces) == 2, shares
+    assert sorted(round(max(share[:2]), 2) for share in shares) == [1.0, 1.0]  # each piece is one cabinet
+    for box in (left, right):
+        assert max(len(piece) for piece in pieces) >= 0.9 * len(box)
+
+
+def test_a_box_flush_against_a_wall_is_cut_from_the_wall() -> None:
+    # A 4 m wall 2.5 m high (too tall for furniture) with a chest of drawers standing against it.
+    wall, chest = _wall((-2.0, 2.0), 4.0, 2.5), _box((-0.4, 0.4), (3.55, 3.99), 1.0)
+    points = np.vstack([wall, chest])
+    whole = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
+    assert len(whole) == 1
+    pieces = split_oversized(points, whole, CAMERA_HEIGHT, tolerance=0.03, min_size=100, range_knee=None)
+    assert len(pieces) == 1
+    wall_share, chest_share = _owner([wall, chest], pieces)[0]
+    assert wall_share == 0.0 and chest_share == 1.0
+    protruding = np.flatnonzero(chest[:, 2] <= 3.85) + len(wall)  # what stands out more than 15 cm stays
+    assert set(protruding.tolist()) <= set(pieces[0].tolist())
+
+
+def test_a_far_noisy_wall_is_cut_whole_and_the_furniture_before_it_kept_whole() -> None:
+    # 6 m away the Kinect's depth noise (k·r², about 6 cm) spreads the wall 20 cm deep across the floor plane:
+    # all of it goes, and the noisy sideboard before it stays one piece (its front whole).
+    rng = np.random.default_rng(4)
+    wall, sideboard = _wall((-2.5, 2.5), 6.0, 2.4), _box((-0.7, 0.7), (5.4, 5.95), 0.9)
+
+    def noisy(points: np.ndarray) -> np.ndarray:
+        ranges = np.linalg.norm(points, axis=1, keepdims=True)
+        return points + points / ranges * rng.normal(0, DEPTH_NOISE_PER_M2, (len(points), 1)) * ranges**2
+
+    points = np.vstack([noisy(wall), noisy(sideboard)])
+    whole = euclidean_clusters(points, 0.03, min_size=100)
+    assert len(whole) == 1
+    pieces = split_oversized(points, whole, CAMERA_HEIGHT, tolerance=0.03, min_size=100)
+    shares = _owner([wall, sideboard], pieces)
+    assert len(pieces) == 1, shares
+    assert shares[0][0] < 0.02
+    front = np.flatnonzero(sideboard[:, 2] <= 5.7) + len(wall)  # 30 cm and more in front of the wall
+    assert np.isin(front, pieces[0]).mean() > 0.97
+
+
+def test_clusters_furniture_can_be_are_left_alone() -> None:
+    chair = _box((-0.25, 0.25), (2.0, 2.5), 0.9)
+    table = _box((0.6, 2.1), (2.0, 2.9), 0.75)
+    points = np.vstack([chair, table])
+    clusters = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
+    pieces = split_oversized(points, clusters, CAMERA_HEIGHT, tolerance=0.03, min_size=100, range_knee=None)
+    assert _as_sets(pieces) == _as_sets(clusters)

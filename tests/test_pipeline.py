@@ -278,3 +278,19 @@ def test_settings_reach_every_stage(four_objects: tuple[np.ndarray, list[dict]])
         segment(points, SegmentSettings(floor=FloorSettings(camera_height_range=(2.0, 3.0))))
     with pytest.raises(dataclasses.FrozenInstanceError):
         SegmentSettings().voxel = 0.02  # type: ignore[misc]
+
+
+def test_a_table_against_a_wall_the_wall_finder_missed_is_cut_from_it() -> None:
+    # Real far walls are often too noisy for find_walls (issue 17: NYU's dining room): turned off here, the
+    # wall and the table standing against it are one 4 m cluster, which split_oversized cuts apart.
+    layout = {"camera": {"height": 1.2, "pitch_deg": 15}, "walls": [{"side": "back", "distance": 3.4}],
+              "objects": [{"category": "white-table", "x": 0.0, "z": 3.21},
+                          {"category": "armChair", "x": -1.2, "z": 2.2}]}
+    points = synth.render_scene(layout, 0).points
+    joined = segment(points, SegmentSettings(remove_walls=False, split_oversized=False), seed=0)
+    assert max(cluster.geometry.size[0] for cluster in joined.clusters) > 3.5  # the wall with the table
+    cut = segment(points, SegmentSettings(remove_walls=False), seed=0)
+    assert len(cut.clusters) == 2
+    table = min(cut.clusters, key=lambda cluster: abs(cluster.geometry.centre[0]))
+    assert abs(table.geometry.centre[0]) < 0.1 and 2.95 < table.geometry.centre[2] < 3.25
+    assert max(table.geometry.size) < 0.7  # the table alone

@@ -149,7 +149,7 @@ class SplitSettings:
     wall_margin: float = 0.05  # metres: and the points this close to them (what stands flush against a wall) ...
     wall_noise_sigmas: float = 2.5  # ... or this many deviations of the depth noise at their range, if more
     min_points: int = 300  # points, at least, in a piece (a piece of furniture a few metres away has thousands)
-    max_base: float = 0.3  # metres above the floor: a piece whose base (5th percentile) is higher is dropped
+    max_base: float = 0.3  # metres above the floor: a piece whose base (5th percentile) is higher floats ...
     min_protrusion: float = 0.2  # metres: a piece that stands out less from the wall cells is part of the wall ...
     protrusion_percentile: float = 50.0  # ... at this percentile of its points' distances from them
     cell: float = 0.05  # metres: side of the floor-plane cells
@@ -200,8 +200,9 @@ def split_oversized(
        and the rest is clustered again (:func:`euclidean_clusters`, ``tolerance``, ``min_size``,
        ``range_knee``).  A piece that stands out less than ``min_protrusion`` from the wall cells (at the
        ``protrusion_percentile`` of its points: a moulding, a lamp's foot under its shade) is the wall's and
-       is dropped too, and so is one whose base (5th percentile of height) is above ``max_base`` (a shelf,
-       a sill, wall between the cells cut out); what protrudes from a wall and stands on the floor stays;
+       is dropped too.  A piece whose base (5th percentile of height) is above ``max_base`` floats: it joins
+       the standing piece it is mostly above (a chair's seat over its base, cut from it with the wall) or,
+       above none, is dropped (a shelf, a sill, wall between the cells cut out);
     2. bridges: a piece whose footprint is still longer than ``max_footprint`` is cut where its floor-plane
        occupancy is thin: the occupied cells are opened (eroded, then dilated, by a square of radius
        ``opening``), each 8-connected component of what remains is a piece, and the points of the cells
@@ -244,12 +245,15 @@ def split_oversized(
             rest = np.arange(len(members))
         pieces = euclidean_clusters(cluster_points[rest], tolerance, max(min_size, settings.min_points),
                                     range_knee=range_knee)
+        standing, floating = [], []
         for piece in pieces:
             piece = rest[piece]
             if np.percentile(from_wall[piece], settings.protrusion_percentile) < settings.min_protrusion:
                 continue  # a moulding, a door frame, a picture: the wall's, not furniture against it
-            if camera_height - np.percentile(cluster_points[piece, 1], 95) > settings.max_base:
-                continue  # a shelf, a window sill, a piece of wall between what was cut out
+            base = camera_height - np.percentile(cluster_points[piece, 1], 95)
+            (floating if base > settings.max_base else standing).append(piece)
+        standing = _with_floating(coords, shape, standing, floating)
+        for piece in standing:
             if not _too_big(cluster_points[piece], camera_height, settings) or settings.opening <= 0:
                 kept.append(members[piece])
                 continue
@@ -257,6 +261,27 @@ def split_oversized(
                                                                           max(min_size, settings.min_points)))
     kept.sort(key=lambda members: (-len(members), int(members[0])))
     return kept
+
+
+def _with_floating(coords: np.ndarray, shape: np.ndarray, standing: list[np.ndarray],
+                   floating: list[np.ndarray]) -> list[np.ndarray]:
+    """``standing`` pieces (indices into the rows of ``coords``, their floor cells) each with the ``floating``
+    pieces above its footprint (cells within one of its own; each joins the one it overlaps most: a chair's
+    seat and back over its base); floating pieces over none are dropped."""
+    if not floating or not standing:
+        return standing
+    owner = np.full(tuple(shape), -1, dtype=np.int64)
+    for index, piece in enumerate(standing):
+        cells = np.zeros(tuple(shape), dtype=bool)
+        cells[coords[piece, 0], coords[piece, 1]] = True
+        owner[ndimage.binary_dilation(cells, np.ones((3, 3), dtype=bool))] = index
+    joined = [[piece] for piece in standing]
+    for piece in floating:
+        under = owner[coords[piece, 0], coords[piece, 1]]
+        under = under[under >= 0]
+        if len(under) >= 0.5 * len(piece):  # over a standing piece, mostly
+            joined[int(np.bincount(under).argmax())].append(piece)
+    return [np.concatenate(parts) for parts in joined]
 
 
 def _opened_parts(points_floor: np.ndarray, settings: SplitSettings, min_size: int) -> list[np.ndarray]:

@@ -1,5 +1,5 @@
-"""Re-create models/qsn3d-synthetic.npz, the bundled category model (models/README.md; about 25 minutes on
-two cores):
+"""Re-create models/qsn3d-synthetic.npz, the bundled category model (models/README.md; on a loaded two-core
+machine rendering took about 35 minutes, training 5-16):
 
 1. the paper's seven categories as before: 150 single-object views each (``qsn3d render-views DIR
    --per-category 150``, seed 20180701) and the segmented clusters of 2 x 200 random rooms of them (seeds

@@ -16,6 +16,10 @@ compresses range beyond the knee logarithmically before clustering: the toleranc
 in proportion to range (×3 at 4 m) while across rays it grows only slowly (×1.5 at 4.5 m).  The
 camera must be at the origin (true of the camera and of the observer floor frame); ``None`` turns
 this off for clouds that are not single-viewpoint depth images.
+
+:func:`split_oversized` cuts a cluster no furniture can be (taller than 2.2 m, longer than 3.5 m, or with
+points of a wall along 1.2 m): real far walls are often too noisy for the wall stage's planes, and the
+furniture standing against them joins them.
 """
 
 from __future__ import annotations

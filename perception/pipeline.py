@@ -6,7 +6,8 @@ Stages, each its own function and each timed (milliseconds, in ``Segmentation.ti
 2. ``voxel``    — voxel-grid downsampling (mean of each occupied cube, like PCL's VoxelGrid);
 3. ``floor``    — RANSAC floor plane and the camera → observer floor frame transform;
 4. ``walls``    — large vertical planes removed;
-5. ``clusters`` — Euclidean cluster extraction (and re-joining of fragments stacked above each other);
+5. ``clusters`` — Euclidean cluster extraction (and re-joining of fragments stacked above each other, then
+   the cutting of clusters no furniture can be: walls the wall stage missed, see ``split_oversized``);
 6. ``geometry`` — centre, size and orientation of each cluster;
 7. ``classify`` — only in :func:`perceive`: normals and the category of each cluster.
 

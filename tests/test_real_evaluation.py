@@ -211,12 +211,15 @@ def test_real_captures_do_not_get_worse(measured: dict[str, Any]) -> None:
     #   nyu f5 1/5 0 0 1, pcl_kinect 1/2 1 1 1, pcl_office1 3/3 0 0 0, sunrgbd 0/3 0 0 0, tum 1/4 1 0 0);
     # - at 90bbebd, with them (implausible clusters set aside, some of which stood on real furniture): found 10
     #   of 35 (29 %), named sensibly 4, false reports 0, impossible 0 (doilab 1/3, esanet 0/2, nyu f1 3/7,
-    #   nyu f3 3/6, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 1/4).
-    # The floor is a little below the second: improvements pass, a regression fails. Raise it as they improve.
+    #   nyu f3 3/6, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 1/4);
+    # - at b81a5b7, with clusters no furniture can be cut at walls (clusters.split_oversized): found 13 of 35
+    #   (37 %), named sensibly 5, false reports 1, impossible 0 (doilab 1/3, esanet 0/2, nyu f1 3/7, nyu f3 4/6
+    #   with 1 false, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 3/4).
+    # The floor is a little below the last: improvements pass, a regression fails. Raise it as they improve.
     total = measured["total"]
     assert total["captures"] == len(TARGET) and total["furniture"] == 35
-    assert total["found"] >= 9, total
-    assert total["named"] >= 3, total
+    assert total["found"] >= 12, total
+    assert total["named"] >= 4, total
     assert total["false_reports"] <= 2, total  # the target: at most 2 across the nine frames
     assert total["impossible"] == 0, total  # the target: none
     for capture in measured["captures"]:

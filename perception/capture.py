@@ -163,6 +163,9 @@ class Perceived:
     readings: list[ClusterReading] = field(default_factory=list)  # every cluster, in segmentation order
     # Objects of another category than the classifier's most probable one, and why: "object_2: ...".
     notes: list[str] = field(default_factory=list)
+    # The segmentation's clusters (perception.pipeline.Cluster), in the order of ``readings``: what the
+    # service keeps of an uploaded cloud for the user to label (server/teaching.py).
+    clusters: list[Any] = field(default_factory=list)
 
 
 @contextmanager
@@ -366,7 +369,7 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
                              "reason": str(reason or "unsure")})
     scene = {"id": scene_id, "objects": objects}
     return Perceived(scene, len(points), rejected, segmentation.camera_height, timings, colours is not None,
-                     readings, notes)
+                     readings, notes, list(segmentation.clusters))
 
 
 def perceive_capture(path: str | os.PathLike[str],

@@ -23,7 +23,7 @@ from qsn3d.server.errors import add_error_handlers
 from qsn3d.server.limits import RateLimiter
 from qsn3d.server.middleware import BodyLimit, FollowStore, Gate
 from qsn3d.server.openapi import contract
-from qsn3d.server.routes import page, pictures, reasoning, scenes
+from qsn3d.server.routes import page, pictures, reasoning, scenes, teaching
 from qsn3d.server.service import SceneService
 from qsn3d.server.store import SceneStore
 
@@ -61,7 +61,7 @@ def create_app(data_dir: str | os.PathLike[str], max_body: int = DEFAULT_MAX_BOD
     app.add_middleware(BodyLimit, limit=max_body)
     app.add_middleware(Gate, tokens=tokens, limiter=limiter)     # added last: runs first
     add_error_handlers(app)
-    for group in (page, scenes, pictures, reasoning):
+    for group in (page, scenes, teaching, pictures, reasoning):
         app.include_router(group.router)
     app.mount("/static", StaticFiles(directory=page.STATIC), name="static")
     scene_schema = scene_body_schema(service.categories())

@@ -50,6 +50,8 @@ class SceneCreated(BaseModel):
     narratives: Narratives
     rejected: list[RejectedCluster] = Field(default_factory=list, description="what perception set aside in a "
                                             "point cloud (or the scene's own \"rejected\"), and why")
+    model: str | None = Field(None, description="the model that perceived it ('bundled' or a trained one); "
+                                                "null for a scene posted as JSON")
 
 
 class SceneSummary(BaseModel):
@@ -74,6 +76,8 @@ class StoredSceneOut(BaseModel):
     objects: list[PerceivedObject]
     rejected: list[RejectedCluster] = Field(default_factory=list, description="the clusters set aside when the "
                                             "scene was perceived, as long as the process that stored it runs")
+    model: str | None = Field(None, description="the model that perceived it ('bundled' or a trained one); "
+                                                "null for a scene posted as JSON")
 
 
 class Deleted(BaseModel):
@@ -162,3 +166,72 @@ class Health(BaseModel):
 
 class ErrorBody(BaseModel):
     detail: Any = Field(description="what is wrong")
+
+
+# --- teaching it the user's room (issue 16; server/teaching.py) ---------------------------------------------
+
+# A category or model name (perception/training.py CATEGORY_NAME): letters and digits, words joined by single
+# hyphens or underscores, a letter first, at most 40 characters.
+NAME_PATTERN = r"^[A-Za-z][A-Za-z0-9]*(?:[-_][A-Za-z0-9]+)*$"
+
+
+class ClusterOut(BaseModel):
+    """A cluster kept with a scene perceived in a cloud: what a user labels."""
+
+    n: int = Field(ge=0, description="its number in the scene (segmentation order, largest first)")
+    centre: list[float] = Field(min_length=3, max_length=3, description="x, y, z (metres, observer floor frame)")
+    size: list[float] = Field(min_length=3, max_length=3, description="width (x), height (y), depth (z)")
+    points: int = Field(ge=0, description="points in the cluster")
+    guess: str | None = Field(description="the perceiving model's most probable category (clutter included)")
+    confidence: float = Field(ge=0, le=1)
+    label: str | None = Field(description="the category the user gave it ('clutter': background); null until given")
+
+
+class ClusterList(BaseModel):
+    clusters: list[ClusterOut]
+
+
+class LabelIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    category: str | None = Field(max_length=40, pattern=NAME_PATTERN, examples=["dining-chair", "clutter"],
+                                 description="a category (existing or new), 'clutter' for background; null takes "
+                                             "the label back")
+
+
+class LabelOut(BaseModel):
+    n: int
+    label: str | None
+
+
+class ModelIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(max_length=40, pattern=NAME_PATTERN, examples=["my-room"])
+    with_bundled: bool = Field(False, description="add the bundled model's training views (keep its categories)")
+
+
+class ModelStatus(BaseModel):
+    name: str
+    status: Literal["training", "ready", "failed"]
+    progress: float = Field(ge=0, le=1)
+    accuracy: float | None = Field(None, ge=0, le=1, description="cross-validated accuracy")
+    categories: list[str]
+    error: str | None = None
+
+
+class ModelList(BaseModel):
+    active: str = Field(description="the model every posted cloud is perceived with")
+    models: list[ModelStatus]
+
+
+class ActiveIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(max_length=40, pattern=NAME_PATTERN, examples=["my-room", "bundled"])
+
+
+class ActiveOut(BaseModel):
+    active: str
+
+
+class PerceiveIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    model: str = Field(max_length=40, pattern=NAME_PATTERN, examples=["my-room", "bundled"])

@@ -30,7 +30,8 @@ from qsn3d.server.schemas import (
     SceneSummary,
     StoredSceneOut,
 )
-from qsn3d.server.store import SceneStore, StoredScene, StoreError
+from qsn3d.server.store import SceneClusters, SceneStore, StoredScene, StoreError
+from qsn3d.server.teaching import Models, cluster_records, models_directory
 
 PICTURE_CACHE_SIZE = 256  # pictures are 50-300 kB each: far fewer than the facts and narratives
 
@@ -46,9 +47,14 @@ def iso(time_stamp: float) -> str:
 class SceneService:
     """Stored scenes and what the knowledge base derives from them."""
 
-    def __init__(self, store: SceneStore, cache_size: int = 8192, query_limits: query.QueryLimits | None = None
-                 ) -> None:
+    def __init__(self, store: SceneStore, cache_size: int = 8192, query_limits: query.QueryLimits | None = None,
+                 models_dir: str | Path | None = None) -> None:
         self.store = store
+        # The models trained here and the active one (server/teaching.py), by default beside the store.
+        self.models = Models(models_dir if models_dir is not None else
+                             models_directory(getattr(store, "data_dir", None) or getattr(store, "url", "")))
+        self.models.restore_words()
+        self._perceived_by = LRUCache(cache_size)   # scene id -> the model that perceived it (never changes)
         self.query_limits = query_limits or query.QueryLimits()
         self._facts = LRUCache(cache_size)
         self._narratives = LRUCache(cache_size)
@@ -79,7 +85,7 @@ class SceneService:
             raise NotFound("there are no stored scenes")
         return stored
 
-    def add_json(self, value: Any) -> SceneCreated:
+    def add_json(self, value: Any, clusters: SceneClusters | None = None) -> SceneCreated:
         check_size(value)
         checked = validate_scene(value)
         if "name" not in checked and "id" in value:
@@ -89,7 +95,7 @@ class SceneService:
         facts = api.fact_clauses(checked)
         narratives = self._narratives_of(checked, "both", "paper")
         try:
-            stored = self.store.add(checked, stamp)
+            stored = self.store.add(checked, stamp, clusters)
         except StoreError as error:
             raise SceneError(str(error)) from None
         self._facts.put(stored.id, facts)
@@ -97,26 +103,41 @@ class SceneService:
         rejected = checked.get("rejected", [])
         if rejected:
             self._rejected.put(stored.id, rejected)
+        model = clusters.model if clusters is not None else None
+        self._perceived_by.put(stored.id, (model,))
         return SceneCreated(id=stored.id, objects=stored.objects, facts=facts, narratives=narratives,
-                            rejected=rejected)
+                            rejected=rejected, model=model)
 
     def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None) -> SceneCreated:
-        """Store the scene perceived in a point cloud, named after its file when it came as one."""
+        """Store the scene perceived in a point cloud with the active model, named after its file when it
+        came as one, with its clusters (server/teaching.py) and the model's name."""
         # Imported on the first upload: perception pulls in Open3D and scikit-learn (about 1.5 s of
         # start-up), which a service that is only sent scene JSON never needs.
         from qsn3d.server.capture import perceive_file
 
+        model, model_path = self.models.active_path()
         with tempfile.TemporaryDirectory(prefix="qsn3d-upload-") as directory:
             path = Path(directory) / f"upload{suffix}"
             path.write_bytes(data)
             try:
-                scene = perceive_file(str(path))  # with the clusters set aside ("rejected")
+                perceived = perceive_file(str(path), model_path, details=True)  # with the clusters set aside
+                scene = perceived.scene
+                kept = SceneClusters(model, cluster_records(perceived))
             except (ValueError, OSError) as error:
                 raise SceneError(f"the point cloud could not be perceived: {error}") from None
         name = Path(file_name).stem[:200] if file_name else ""
         if name and isinstance(scene, dict) and "name" not in scene:
             scene["name"] = name
-        return self.add_json(scene)
+        return self.add_json(scene, kept)
+
+    def perceived_by(self, identifier: str) -> str | None:
+        """The model that perceived a stored scene (None: posted as JSON)."""
+        cached = self._perceived_by.get(identifier)
+        if cached is None:
+            kept = self.store.clusters(identifier)
+            cached = (kept.model if kept is not None else None,)
+            self._perceived_by.put(identifier, cached)
+        return cached[0]
 
     def delete(self, identifier: str) -> None:
         found = self.store.delete(identifier)
@@ -130,7 +151,7 @@ class SceneService:
             self._forget(identifier)
 
     def _forget(self, identifier: str) -> None:
-        for cache in (self._facts, self._narratives, self._pictures, self._rejected):
+        for cache in (self._facts, self._narratives, self._pictures, self._rejected, self._perceived_by):
             cache.drop(lambda key: key == identifier or (isinstance(key, tuple) and key[0] == identifier))
         self._diffs.drop(lambda key: identifier in key)
 
@@ -143,7 +164,7 @@ class SceneService:
     def stored(self, identifier: str) -> StoredSceneOut:
         s = self.scene(identifier)
         return StoredSceneOut(id=s.id, name=s.name, tags=s.tags, time=iso(s.time), params=s.params,
-                              objects=s.objects, rejected=self._rejected.get(s.id) or [])
+                              objects=s.objects, rejected=self._rejected.get(s.id) or [], model=self.perceived_by(s.id))
 
     # -- derived, cached ---------------------------------------------------------------------
 

@@ -29,6 +29,7 @@ This module knows nothing of Prolog or HTTP.
 
 from __future__ import annotations
 
+import json
 import os
 import sqlite3
 import struct
@@ -43,15 +44,19 @@ from qsn3d.server.stored_scenes import (
     SCHEMA_VERSION,
     OpenReport,
     Row,
+    SceneClusters,
     SceneStore,
     StoredScene,
     StoreError,
     _seq,
+    clusters_from_row,
+    clusters_row,
+    labelled_of,
     scene_id,
 )
 
-__all__ = ["DATABASE_NAME", "OpenReport", "SQLiteStore", "SceneStore", "StoreError", "StoredScene", "WalReport",
-           "add_store_option", "default_data_dir", "inspect_wal", "is_postgres_url", "scene_id"]
+__all__ = ["DATABASE_NAME", "OpenReport", "SQLiteStore", "SceneClusters", "SceneStore", "StoreError", "StoredScene",
+           "WalReport", "add_store_option", "default_data_dir", "inspect_wal", "is_postgres_url", "scene_id"]
 
 DATABASE_NAME = "scenes.db"
 
@@ -69,6 +74,18 @@ CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS deletions (                -- every delete, for the other processes to follow
     change   INTEGER PRIMARY KEY AUTOINCREMENT,
     seq      INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS clusters (                 -- what a scene perceived in a cloud kept of it
+    seq      INTEGER PRIMARY KEY,                     -- the scene's; written in the scene's transaction
+    model    TEXT,                                    -- the model that perceived it (NULL: the bundled one)
+    clusters TEXT NOT NULL,                           -- JSON list of cluster records (server/teaching.py)
+    checksum TEXT NOT NULL                            -- SHA-256 of clusters
+);
+CREATE TABLE IF NOT EXISTS cluster_labels (           -- the user's labels of those clusters
+    seq      INTEGER NOT NULL,
+    n        INTEGER NOT NULL,
+    label    TEXT NOT NULL,
+    PRIMARY KEY (seq, n)
 );
 """
 
@@ -276,18 +293,22 @@ class SQLiteStore(SceneStore):
 
     # -- writing -----------------------------------------------------------------------------
 
-    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
-                 ) -> list[StoredScene]:
+    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None,
+                 clusters: Iterable[SceneClusters | None] | None = None) -> list[StoredScene]:
+        scenes = list(scenes)
         rows = self._rows(scenes, time_stamps)
+        extras = [None if extra is None else clusters_row(extra) for extra in self._extras(scenes, clusters)]
         stored: list[StoredScene] = []
         with self._lock:
             connection = self._require()
             connection.execute("BEGIN IMMEDIATE")
             try:
-                for row in rows:
+                for row, extra in zip(rows, extras, strict=True):
                     cursor = connection.execute(
                         "INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
                         row)
+                    if extra is not None:
+                        connection.execute("INSERT INTO clusters VALUES (?, ?, ?, ?)", (cursor.lastrowid, *extra))
                     stored.append(self._written(cursor.lastrowid, row))
                 connection.execute("COMMIT")
             except BaseException:
@@ -310,12 +331,64 @@ class SQLiteStore(SceneStore):
                 found = connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,)).rowcount > 0
                 if found:
                     connection.execute("INSERT INTO deletions (seq) VALUES (?)", (seq,))
+                connection.execute("DELETE FROM clusters WHERE seq = ?", (seq,))
+                connection.execute("DELETE FROM cluster_labels WHERE seq = ?", (seq,))
                 connection.execute("COMMIT")
             except BaseException:
                 connection.execute("ROLLBACK")
                 raise
             self._scenes.pop(identifier, None)
         return found
+
+    # -- the clusters kept with scenes (read from the database: another process may have labelled them) --
+
+    def clusters(self, identifier: str) -> SceneClusters | None:
+        seq = _seq(identifier)
+        if seq is None:
+            return None
+        with self._lock:
+            connection = self._require()
+            connection.execute("BEGIN")
+            try:
+                row = connection.execute("SELECT model, clusters, checksum FROM clusters WHERE seq = ?",
+                                         (seq,)).fetchone()
+                labels = connection.execute("SELECT n, label FROM cluster_labels WHERE seq = ?", (seq,)).fetchall()
+            finally:
+                connection.execute("COMMIT")
+        return None if row is None else clusters_from_row(*row, labels)
+
+    def set_label(self, identifier: str, n: int, label: str | None) -> bool:
+        seq = _seq(identifier)
+        if seq is None:
+            return False
+        with self._lock:
+            connection = self._require()
+            connection.execute("BEGIN IMMEDIATE")
+            try:
+                row = connection.execute("SELECT clusters FROM clusters WHERE seq = ?", (seq,)).fetchone()
+                found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
+                if found and label is None:
+                    connection.execute("DELETE FROM cluster_labels WHERE seq = ? AND n = ?", (seq, n))
+                elif found:
+                    connection.execute("INSERT OR REPLACE INTO cluster_labels VALUES (?, ?, ?)", (seq, n, label))
+                connection.execute("COMMIT")
+            except BaseException:
+                connection.execute("ROLLBACK")
+                raise
+        return found
+
+    def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
+        with self._lock:
+            connection = self._require()
+            connection.execute("BEGIN")
+            try:
+                rows = connection.execute(
+                    "SELECT c.seq, c.model, c.clusters, c.checksum FROM clusters c WHERE c.seq IN "
+                    "(SELECT seq FROM cluster_labels) ORDER BY c.seq").fetchall()
+                labels = connection.execute("SELECT seq, n, label FROM cluster_labels ORDER BY seq, n").fetchall()
+            finally:
+                connection.execute("COMMIT")
+        return labelled_of(rows, labels)
 
     def _require(self) -> sqlite3.Connection:
         if self._connection is None:

@@ -21,6 +21,7 @@ This module knows nothing of Prolog or HTTP.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Iterable
 from typing import Any
@@ -29,10 +30,14 @@ import psycopg
 from qsn3d.server.stored_scenes import (
     ROW_COLUMNS,
     SCHEMA_VERSION,
+    SceneClusters,
     SceneStore,
     StoredScene,
     StoreError,
     _seq,
+    clusters_from_row,
+    clusters_row,
+    labelled_of,
 )
 
 # Tables prefixed with qsn3d_: the database may hold other applications' tables too.
@@ -56,6 +61,18 @@ _SCHEMA = [
         version  bigint NOT NULL
     )""",
     "INSERT INTO qsn3d_version VALUES (true, 0) ON CONFLICT DO NOTHING",
+    """CREATE TABLE IF NOT EXISTS qsn3d_clusters (    -- what a scene perceived in a cloud kept of it
+        seq      bigint PRIMARY KEY,                 -- the scene's; written in the scene's transaction
+        model    text,                               -- the model that perceived it (NULL: the bundled one)
+        clusters text NOT NULL,                      -- JSON list of cluster records (server/teaching.py)
+        checksum text NOT NULL                       -- SHA-256 of clusters
+    )""",
+    """CREATE TABLE IF NOT EXISTS qsn3d_cluster_labels (   -- the user's labels of those clusters
+        seq      bigint NOT NULL,
+        n        integer NOT NULL,
+        label    text NOT NULL,
+        PRIMARY KEY (seq, n)
+    )""",
 ]
 # pg_advisory_xact_lock key for creating the tables: workers that start together take turns.
 _SCHEMA_LOCK = 0x7173_6E33_6400   # "qsn3d"
@@ -166,17 +183,24 @@ class PostgresStore(SceneStore):
 
     # -- writing -----------------------------------------------------------------------------
 
-    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
-                 ) -> list[StoredScene]:
+    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None,
+                 clusters: Iterable[SceneClusters | None] | None = None) -> list[StoredScene]:
+        scenes = list(scenes)
         rows = self._rows(scenes, time_stamps)
+        extras = [None if extra is None else clusters_row(extra) for extra in self._extras(scenes, clusters)]
         with self._lock:
             connection = self._require()
             try:
                 with connection.transaction():
                     version = self._bump(connection)
-                    stored = [self._written(connection.execute(
-                        "INSERT INTO qsn3d_scenes (time, name, tags, params, objects, checksum) "
-                        "VALUES (%s, %s, %s, %s, %s, %s) RETURNING seq", row).fetchone()[0], row) for row in rows]
+                    stored = []
+                    for row, extra in zip(rows, extras, strict=True):
+                        seq = connection.execute(
+                            "INSERT INTO qsn3d_scenes (time, name, tags, params, objects, checksum) "
+                            "VALUES (%s, %s, %s, %s, %s, %s) RETURNING seq", row).fetchone()[0]
+                        if extra is not None:
+                            connection.execute("INSERT INTO qsn3d_clusters VALUES (%s, %s, %s, %s)", (seq, *extra))
+                        stored.append(self._written(seq, row))
             except psycopg.OperationalError as error:
                 self._lost(error)
             if self._version == version - 1:
@@ -200,6 +224,8 @@ class PostgresStore(SceneStore):
                     if found:
                         version = self._bump(connection)
                         connection.execute("INSERT INTO qsn3d_deletions VALUES (%s, %s)", (version, seq))
+                    connection.execute("DELETE FROM qsn3d_clusters WHERE seq = %s", (seq,))
+                    connection.execute("DELETE FROM qsn3d_cluster_labels WHERE seq = %s", (seq,))
             except psycopg.OperationalError as error:
                 self._lost(error)
             if found:
@@ -208,6 +234,59 @@ class PostgresStore(SceneStore):
                 self._caught_up(version)
             self._scenes.pop(identifier, None)
         return found
+
+    # -- the clusters kept with scenes (read from the database: another process may have labelled them) --
+
+    def clusters(self, identifier: str) -> SceneClusters | None:
+        seq = _seq(identifier)
+        if seq is None:
+            return None
+        with self._lock:
+            connection = self._require()
+            try:
+                with connection.transaction():
+                    row = connection.execute("SELECT model, clusters, checksum FROM qsn3d_clusters WHERE seq = %s",
+                                             (seq,)).fetchone()
+                    labels = connection.execute("SELECT n, label FROM qsn3d_cluster_labels WHERE seq = %s",
+                                                (seq,)).fetchall()
+            except psycopg.OperationalError as error:
+                self._lost(error)
+        return None if row is None else clusters_from_row(*row, labels)
+
+    def set_label(self, identifier: str, n: int, label: str | None) -> bool:
+        seq = _seq(identifier)
+        if seq is None:
+            return False
+        with self._lock:
+            connection = self._require()
+            try:
+                with connection.transaction():
+                    row = connection.execute("SELECT clusters FROM qsn3d_clusters WHERE seq = %s FOR UPDATE",
+                                             (seq,)).fetchone()
+                    found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
+                    if found and label is None:
+                        connection.execute("DELETE FROM qsn3d_cluster_labels WHERE seq = %s AND n = %s", (seq, n))
+                    elif found:
+                        connection.execute("INSERT INTO qsn3d_cluster_labels VALUES (%s, %s, %s) ON CONFLICT (seq, n) "
+                                           "DO UPDATE SET label = excluded.label", (seq, n, label))
+            except psycopg.OperationalError as error:
+                self._lost(error)
+        return found
+
+    def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
+        with self._lock:
+            connection = self._require()
+            try:
+                with connection.transaction():
+                    connection.execute("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ")
+                    rows = connection.execute(
+                        "SELECT seq, model, clusters, checksum FROM qsn3d_clusters WHERE seq IN "
+                        "(SELECT seq FROM qsn3d_cluster_labels) ORDER BY seq").fetchall()
+                    labels = connection.execute("SELECT seq, n, label FROM qsn3d_cluster_labels ORDER BY seq, n"
+                                                ).fetchall()
+            except psycopg.OperationalError as error:
+                self._lost(error)
+        return labelled_of(rows, labels)
 
     def _require(self) -> psycopg.Connection[Any]:
         if self._connection is None:

@@ -80,6 +80,54 @@ ROW_COLUMNS = "seq, time, name, tags, params, objects, checksum"    # a row as b
 Row = tuple[Any, ...]
 
 
+@dataclass(frozen=True)
+class SceneClusters:
+    """What perception kept of the cloud a scene was perceived in (issue 16, part 4): the name of the model
+    that perceived it (None: the bundled one) and its clusters (server/teaching.py's records: each a JSON
+    object with ``n``, its points downsampled and bounded in size).  Stored beside the scene's row, in a
+    side table written in the same transaction; read from the database when asked for (not kept in memory),
+    with the labels the user gave (``{n: category}``, ``clutter`` the background class)."""
+
+    model: str | None
+    clusters: list[dict[str, Any]]
+    labels: dict[int, str] = field(default_factory=dict)
+
+
+def clusters_row(extra: SceneClusters) -> tuple[str | None, str, str]:
+    """``(model, clusters JSON, checksum)``: the side table's columns after ``seq``."""
+    try:
+        text = _dumps(list(extra.clusters))
+    except (TypeError, ValueError) as error:
+        raise StoreError(f"the clusters cannot be stored: {error}") from None
+    return extra.model, text, hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def clusters_from_row(model: str | None, text: str, checksum: str, labels: Iterable[tuple[int, str]]
+                      ) -> SceneClusters | None:
+    """The clusters of a side-table row; None when the row does not match its checksum (damaged)."""
+    if hashlib.sha256(text.encode("utf-8")).hexdigest() != checksum:
+        return None
+    return SceneClusters(model, json.loads(text), {int(n): str(label) for n, label in labels})
+
+
+def labelled_of(rows: Iterable[Row], labels: Iterable[tuple[int, int, str]]) -> list[tuple[str, dict[str, Any], str]]:
+    """``(scene id, cluster record, label)`` of the side table's rows ``(seq, model, clusters, checksum)``
+    and the labels ``(seq, n, label)`` read in the same snapshot (damaged rows left out)."""
+    by_scene: dict[int, dict[int, str]] = {}
+    for seq, n, label in labels:
+        by_scene.setdefault(int(seq), {})[int(n)] = str(label)
+    found = []
+    for seq, model, text, checksum in rows:
+        kept = clusters_from_row(model, text, checksum, by_scene.get(int(seq), {}).items())
+        if kept is None:
+            continue
+        for record in kept.clusters:
+            label = kept.labels.get(record.get("n"))
+            if label is not None:
+                found.append((scene_id(int(seq)), record, label))
+    return found
+
+
 
 class SceneStore:
     """The stored scenes, in memory and in a database: open with :meth:`open`, then add, get, delete.
@@ -131,20 +179,41 @@ class SceneStore:
         """Read what other processes stored or deleted since the last look; the ids deleted."""
         raise NotImplementedError
 
-    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None
-                 ) -> list[StoredScene]:
-        """Store several scenes in one transaction (imports and benchmarks); returns once it is durable."""
+    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None,
+                 clusters: Iterable[SceneClusters | None] | None = None) -> list[StoredScene]:
+        """Store several scenes (each with its clusters, when given) in one transaction (imports and
+        benchmarks); returns once it is durable."""
         raise NotImplementedError
 
     def delete(self, identifier: str) -> bool:
-        """Remove a scene; False when there is none with that id."""
+        """Remove a scene (with its clusters and their labels); False when there is none with that id."""
         raise NotImplementedError
+
+    def clusters(self, identifier: str) -> SceneClusters | None:
+        """The clusters kept with a scene and their labels (None: no such scene, or none kept)."""
+        raise NotImplementedError
+
+    def set_label(self, identifier: str, n: int, label: str | None) -> bool:
+        """Give cluster ``n`` of a scene a label (None: take it back), in one transaction; False when the
+        scene has no cluster ``n``."""
+        raise NotImplementedError
+
+    def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
+        """Every labelled cluster of every stored scene: ``(scene id, cluster record, label)``, in scene and
+        cluster order."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _extras(scenes: list[Any], clusters: Iterable[SceneClusters | None] | None) -> list[SceneClusters | None]:
+        return list(clusters) if clusters is not None else [None] * len(scenes)
 
     # -- shared by the back ends -----------------------------------------------------------------
 
-    def add(self, scene: dict[str, Any], time_stamp: float | None = None) -> StoredScene:
-        """Store ``scene`` (a validated scene dict); returns once it is durable."""
-        return self.add_many([scene], [time_stamp])[0]
+    def add(self, scene: dict[str, Any], time_stamp: float | None = None, clusters: SceneClusters | None = None
+            ) -> StoredScene:
+        """Store ``scene`` (a validated scene dict) and, when given, the clusters it was perceived from, in
+        one transaction; returns once it is durable."""
+        return self.add_many([scene], [time_stamp], None if clusters is None else [clusters])[0]
 
     @staticmethod
     def _row(scene: dict[str, Any], time_stamp: float | None) -> tuple[Any, ...]:

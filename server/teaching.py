@@ -1,0 +1,453 @@
+"""Teaching the service the user's room over HTTP (issue 16, parts 4 and 5): the clusters a scene perceived in
+an uploaded cloud keeps, their labels, models trained from the labelled clusters of all stored scenes, the
+active model every posted cloud is perceived with, and a stored scene perceived again with another model.
+
+The clusters (:func:`cluster_records`) are kept in the store beside their scene, in the same transaction
+(server/store.py, server/store_postgres.py: a side table): each is its points in the observer floor frame
+thinned on the bundled model's 2 cm grid (the mean point of each occupied cube, with the cube's mean colour
+and how many points it had: the classifier thins a cluster on the same grid, so the shape part of its
+descriptor is the same from the kept points as from the cloud's), at most :data:`MAX_CLUSTER_POINTS` cubes
+(a seeded random subset beyond), and what perception made of it (centre, size, facing, the model's guess).
+
+Models (:class:`Models`) live in a directory of their own, ``<data dir>/models`` for a SQLite store; for a
+PostgreSQL store ``$QSN3D_MODELS``, else the default data directory's ``models`` (server/store.py
+``default_data_dir``); never the bundled model's ``models/``. ``NAME.npz`` is a model, ``NAME.json`` its
+status, ``active.json`` names the active one (read at every upload, so every worker process follows it).
+Training (:meth:`Models.start`) runs in a background thread at lower priority, one at a time (a lock file),
+with :func:`perception.training.train_directory` on a training directory written from the labelled clusters
+(as ``qsn3d train DIR --with-bundled`` trains: the bundled model's C/gamma grid, views brought to 40 by
+perturbed copies).
+"""
+
+from __future__ import annotations
+
+import base64
+import fcntl
+import json
+import os
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from qsn3d.server.stored_scenes import SceneClusters
+
+BUNDLED = "bundled"                 # the name of the bundled model (models/qsn3d-synthetic.npz)
+RESERVED = (BUNDLED, "active")      # names a trained model cannot have
+VOXEL = 0.02                        # metres: the bundled model's grid (CategoryClassifier.voxel)
+MAX_CLUSTER_POINTS = 6000           # cubes kept per cluster (about 100 kB of JSON at most)
+MAX_CLUSTERS = 64                   # clusters kept per scene (the largest first)
+AUGMENT_TO = 40                     # as `qsn3d train --augment`'s default
+MODELS_VARIABLE = "QSN3D_MODELS"    # the models directory of a PostgreSQL store
+ACTIVE_FILE = "active.json"
+LOCK_FILE = ".training.lock"
+
+
+class Conflict(RuntimeError):
+    """A request the present state refuses (409): a model of that name exists, another is training."""
+
+
+# --- the clusters kept with a scene ----------------------------------------------------------------------
+
+
+def _encode(array: np.ndarray) -> str:
+    return base64.b64encode(np.ascontiguousarray(array).tobytes()).decode("ascii")
+
+
+def _decode(text: str, dtype: Any, columns: int) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(text), dtype=dtype).reshape(-1, columns) if columns > 1 \
+        else np.frombuffer(base64.b64decode(text), dtype=dtype)
+
+
+def thin(points: np.ndarray, colours: np.ndarray | None, voxel: float = VOXEL, limit: int = MAX_CLUSTER_POINTS,
+         seed: int = 0) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """``(mean points, mean colours or None, counts)`` of the occupied ``voxel`` cubes of a floor-frame
+    cluster, at most ``limit`` of them (a random subset, seeded, beyond)."""
+    points = np.asarray(points, dtype=np.float64)
+    finite = np.isfinite(points).all(axis=1)
+    points = points[finite]
+    colours = None if colours is None else np.asarray(colours, dtype=np.float64)[finite]
+    cells = np.floor(points / voxel).astype(np.int64)
+    _, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    means = np.stack([np.bincount(inverse, points[:, k]) for k in range(3)], axis=1) / counts[:, None]
+    mean_colours = None if colours is None else \
+        np.stack([np.bincount(inverse, colours[:, k]) for k in range(3)], axis=1) / counts[:, None]
+    if len(means) > limit:
+        keep = np.sort(np.random.default_rng(seed).choice(len(means), limit, replace=False))
+        means, counts = means[keep], counts[keep]
+        mean_colours = None if mean_colours is None else mean_colours[keep]
+    return means, None if mean_colours is None else np.rint(mean_colours).astype(np.uint8), counts
+
+
+def cluster_cloud(record: dict[str, Any]) -> tuple[np.ndarray, np.ndarray | None]:
+    """A kept cluster's floor-frame points and colours, each cube's mean point as many times as it had
+    points (so that its colours weigh as in the cloud)."""
+    cloud = record["cloud"]
+    counts = _decode(cloud["count"], np.uint16, 1).astype(np.int64)
+    points = np.repeat(_decode(cloud["xyz"], np.float32, 3).astype(np.float64), counts, axis=0)
+    colours = None if cloud.get("rgb") is None else np.repeat(_decode(cloud["rgb"], np.uint8, 3), counts, axis=0)
+    return points, colours
+
+
+def cluster_records(perceived: Any) -> list[dict[str, Any]]:
+    """What to keep of the clusters of a :class:`perception.capture.Perceived` (its ``clusters``, ``readings``,
+    scene objects and ``rejected``, in segmentation order): one record per cluster, the largest
+    :data:`MAX_CLUSTERS`."""
+    objects = list(perceived.scene["objects"])
+    rejected = list(perceived.rejected)
+    records = []
+    for n, (cluster, reading) in enumerate(zip(perceived.clusters, perceived.readings, strict=True)):
+        centre = [round(float(v), 4) + 0.0 for v in cluster.geometry.centre]
+        made: dict[str, Any] = {"object": None, "reason": None}
+        if objects and objects[0]["centre"] == centre:        # each cluster is the next object or set aside
+            made["object"] = objects.pop(0)["id"]
+        elif rejected:
+            made["reason"] = rejected.pop(0)["reason"]
+        if n >= MAX_CLUSTERS:
+            continue
+        points, colours, counts = thin(cluster.points, cluster.colours)
+        guess, confidence = reading.candidates[0] if reading.candidates else (None, 0.0)
+        geometry = cluster.geometry
+        records.append({
+            "n": n, "centre": centre, "size": [round(float(v), 4) + 0.0 for v in geometry.size],
+            "facing": None if geometry.facing is None else [round(float(v), 6) + 0.0 for v in geometry.facing],
+            "points": int(reading.points), "guess": guess, "confidence": round(float(confidence), 4),
+            "seat": geometry.seat is not None, "back": geometry.back is not None,
+            "camera_height": float(perceived.camera_height or 0.0), **made,
+            "cloud": {"xyz": _encode(points.astype(np.float32)),
+                      "rgb": None if colours is None else _encode(colours),
+                      "count": _encode(np.minimum(counts, 65535).astype(np.uint16))}})
+    return records
+
+
+def public_clusters(kept: SceneClusters) -> list[dict[str, Any]]:
+    """``GET /scenes/{id}/clusters``: each cluster without its points (their number only) and its label."""
+    return [{"n": r["n"], "centre": r["centre"], "size": r["size"], "points": r["points"], "guess": r["guess"],
+             "confidence": r["confidence"], "label": kept.labels.get(r["n"])} for r in kept.clusters]
+
+
+def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, scene_id: str
+                  ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """A stored scene's kept clusters perceived again with ``model`` (a model file; None: the bundled one), as
+    a cloud's clusters are (server/capture.py): the model's candidates, the knowledge base's choice
+    (``choose``), no facing for categories without a front, the taught categories' words made known.
+    Returns the scene (with ``rejected``) and the cluster records with the new model's guesses."""
+    from qsn3d.perception.capture import ClusterReading, load_model
+    from qsn3d.perception.classifier import FEATURE_LENGTH, GEOMETRY_LENGTH
+    from qsn3d.perception.numeric import one_blas_thread
+    from qsn3d.server.capture import choose, non_oriented_categories, use_model_categories
+
+    classifier = load_model(model)
+    taught = use_model_categories(model)
+    without_front = non_oriented_categories() | {name for name, words in taught.items() if not words["oriented"]}
+    readings, records = [], []
+    with one_blas_thread():
+        for record in kept.clusters:
+            points, colours = cluster_cloud(record)
+            try:
+                vector = classifier.cluster_descriptor(points, colours=colours)
+            except ValueError:
+                vector = None
+            if vector is not None and not np.isfinite(vector[:GEOMETRY_LENGTH]).all():
+                vector = None
+            candidates: tuple[tuple[str, float], ...] = ()
+            if vector is not None:
+                row = classifier.predict_proba(vector[None, :])[0]
+                order = np.argsort(-row, kind="stable")
+                candidates = tuple((str(classifier.classes_[i]), float(row[i])) for i in order)
+                shape = vector[FEATURE_LENGTH:FEATURE_LENGTH + 3]
+            else:
+                from qsn3d.perception.classifier import shape_descriptor
+
+                shape = shape_descriptor(points)[:3]
+            size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]),
+                    "top": float(record["size"][1])}
+            readings.append(ClusterReading(candidates, size, list(record["centre"]), list(record["size"]),
+                                           int(record["points"])))
+    choices = choose(readings, classifier.threshold, classifier)
+    objects: list[dict[str, Any]] = []
+    rejected: list[dict[str, Any]] = []
+    for record, reading, (category, confidence, reason) in zip(kept.clusters, readings, choices, strict=True):
+        guess, best = reading.candidates[0] if reading.candidates else (None, 0.0)
+        made: dict[str, Any] = {"object": None, "reason": None}
+        if category is not None:
+            made["object"] = f"object_{len(objects)}"
+            objects.append({"id": made["object"], "category": category, "confidence": round(float(confidence), 4),
+                            "centre": record["centre"], "size": record["size"],
+                            "facing": None if category in without_front else record["facing"]})
+        else:
+            made["reason"] = str(reason or "unsure")
+            rejected.append({"centre": record["centre"], "size": record["size"], "points": record["points"],
+                             "reason": made["reason"]})
+        records.append({**record, "guess": guess, "confidence": round(float(best), 4), **made})
+    scene: dict[str, Any] = {"id": scene_id, "objects": objects}
+    if rejected:
+        scene["rejected"] = rejected
+    return scene, records
+
+
+# --- models ---------------------------------------------------------------------------------------------
+
+
+def models_directory(location: str | os.PathLike[str]) -> Path:
+    """Where the service keeps its trained models: ``<data dir>/models`` for a SQLite store; for a PostgreSQL
+    store ``$QSN3D_MODELS``, else the default data directory's ``models``."""
+    from qsn3d.server.store import default_data_dir, is_postgres_url
+
+    if is_postgres_url(location):
+        explicit = os.environ.get(MODELS_VARIABLE)
+        return Path(explicit) if explicit else default_data_dir() / "models"
+    return Path(location) / "models"
+
+
+def _write_json(path: Path, value: Any) -> None:
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(json.dumps(value), encoding="utf-8")
+    os.replace(temporary, path)
+
+
+class Models:
+    """The models trained here, their status and the active one, in ``directory``."""
+
+    def __init__(self, directory: str | os.PathLike[str]) -> None:
+        self.directory = Path(directory)
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def _status_path(self, name: str) -> Path:
+        return self.directory / f"{name}.json"
+
+    def path(self, name: str) -> Path | None:
+        """The model file of ``name`` (None: the bundled model): KeyError when there is none, ValueError when
+        it is not ready."""
+        if name == BUNDLED:
+            return None
+        status = self.status(name)
+        if status["status"] != "ready":
+            raise ValueError(f"model {name!r} is not ready ({status['status']})")
+        return self.directory / f"{name}.npz"
+
+    def status(self, name: str) -> dict[str, Any]:
+        if name == BUNDLED:
+            from qsn3d.perception.capture import load_model
+
+            model = load_model(None)
+            return {"name": BUNDLED, "status": "ready", "progress": 1.0,
+                    "accuracy": getattr(model, "cv_accuracy_", None),
+                    "categories": [str(c) for c in model.classes_], "error": None}
+        try:
+            return json.loads(self._status_path(name).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            raise KeyError(name) from None
+
+    def all(self) -> list[dict[str, Any]]:
+        names = sorted(p.stem for p in self.directory.glob("*.json") if p.name != ACTIVE_FILE) \
+            if self.directory.is_dir() else []
+        found = []
+        for name in names:
+            try:
+                found.append(self.status(name))
+            except KeyError:
+                continue
+        return [self.status(BUNDLED), *found]
+
+    def active(self) -> str:
+        try:
+            name = json.loads((self.directory / ACTIVE_FILE).read_text(encoding="utf-8"))["name"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return BUNDLED
+        return str(name)
+
+    def active_path(self) -> tuple[str, Path | None]:
+        """The active model's name and file (None: the bundled one)."""
+        name = self.active()
+        if name == BUNDLED:
+            return name, None
+        path = self.directory / f"{name}.npz"
+        return (name, path) if path.exists() else (BUNDLED, None)
+
+    def restore_words(self) -> None:
+        """At start-up: the knowledge base learns the words of the active model's taught categories (so that
+        the scenes it perceived can be narrated after a restart); nothing to do for the bundled model."""
+        name, path = self.active_path()
+        if path is not None:
+            from qsn3d.server.capture import use_model_categories
+
+            use_model_categories(path)
+
+    def activate(self, name: str) -> None:
+        self.path(name)         # ready, or refused
+        self.directory.mkdir(parents=True, exist_ok=True)
+        _write_json(self.directory / ACTIVE_FILE, {"name": name})
+
+    def start(self, name: str, with_bundled: bool, labelled: list[tuple[str, dict[str, Any], str]]
+              ) -> dict[str, Any]:
+        """Start training ``name`` from ``labelled`` (``(scene id, cluster record, label)``) in a background
+        thread; the status it starts with.  Conflict (409) when the name
+        is taken or another model is training, and (the request is well-formed, the labels are not enough)
+        for no labelled cluster or fewer than two categories."""
+        if name in RESERVED:
+            raise Conflict(f"{name!r} is a reserved name")
+        categories = {label for _, _, label in labelled}
+        if not labelled:
+            raise Conflict("no cluster of a stored scene is labelled yet: label some first "
+                           "(POST /scenes/{id}/clusters/{n}/label)")
+        if with_bundled:
+            categories |= set(self.status(BUNDLED)["categories"])
+        if len(categories) < 2:
+            raise Conflict(f"views of at least 2 categories are needed to train (labelled: "
+                           f"{', '.join(sorted(categories))}; with_bundled adds the bundled model's)")
+        self.directory.mkdir(parents=True, exist_ok=True)
+        with self._lock:
+            if self._status_path(name).exists():
+                raise Conflict(f"there is a model {name!r} already")
+            lock = open(self.directory / LOCK_FILE, "w")    # noqa: SIM115 (held by the thread until it ends)
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                lock.close()
+                raise Conflict("another model is training; try again when it is ready") from None
+            status = {"name": name, "status": "training", "progress": 0.0, "accuracy": None,
+                      "categories": sorted(categories), "error": None}
+            _write_json(self._status_path(name), status)
+            self._thread = threading.Thread(target=self._train, args=(name, with_bundled, labelled, lock),
+                                            name=f"qsn3d-train-{name}", daemon=True)
+            self._thread.start()
+        return status
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Wait for the training thread (tests, shutdown)."""
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout)
+
+    def _progress(self, name: str, **values: Any) -> None:
+        status = json.loads(self._status_path(name).read_text(encoding="utf-8"))
+        _write_json(self._status_path(name), {**status, **values})
+
+    def _train(self, name: str, with_bundled: bool, labelled: list[tuple[str, dict[str, Any], str]],
+               lock: Any) -> None:
+        try:
+            try:
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)   # this thread only (Linux)
+            except (OSError, AttributeError):
+                pass
+            started = time.perf_counter()
+            model = train_labelled(labelled, self.directory / f"{name}.npz", with_bundled,
+                                   lambda fraction: self._progress(name, progress=round(fraction, 3)))
+            self._progress(name, status="ready", progress=1.0, accuracy=float(model.cv_accuracy_),
+                           categories=[str(c) for c in model.classes_],
+                           seconds=round(time.perf_counter() - started, 1))
+        except Exception as error:  # noqa: BLE001 -- whatever it was, the model failed and says why
+            (self.directory / f"{name}.npz").unlink(missing_ok=True)
+            self._progress(name, status="failed", error=str(error) or type(error).__name__)
+        finally:
+            lock.close()
+
+
+def train_labelled(labelled: list[tuple[str, dict[str, Any], str]], output: Path, with_bundled: bool,
+                   progress: Any = None) -> Any:
+    """Train a model from labelled kept clusters as ``qsn3d train DIR -o OUTPUT [--with-bundled]`` would from
+    a directory of them: each written as ``DIR/<label>/<scene>-<n>.pcd`` (floor frame) and listed in
+    ``DIR/clusters.json`` with the seat and back its geometry found and its camera's height."""
+    from qsn3d.kb.api import category_table
+    from qsn3d.perception.classifier import CategoryClassifier
+    from qsn3d.perception.cloud_io import write_pcd
+    from qsn3d.perception.training import CLUSTERS_FILE, bundled_grid, train_directory
+
+    step = progress or (lambda _: None)
+    with tempfile.TemporaryDirectory(prefix="qsn3d-teach-") as temporary:
+        directory = Path(temporary)
+        entries = []
+        for number, (scene, record, label) in enumerate(labelled):
+            (directory / label).mkdir(exist_ok=True)
+            points, colours = cluster_cloud(record)
+            file = f"{label}/{scene}-{record['n']}.pcd"
+            write_pcd(directory / file, points.astype(np.float32), colours=colours)
+            entries.append({"file": file, "camera_to_floor": np.eye(4).tolist(),
+                            "camera_height": record["camera_height"], "seat": record["seat"],
+                            "back": record["back"]})
+            step(0.2 * (number + 1) / len(labelled))
+        (directory / CLUSTERS_FILE).write_text(json.dumps(entries), encoding="utf-8")
+        grids = dict(zip(("C_grid", "gamma_grid"), bundled_grid(), strict=True)) if with_bundled else {}
+        model = CategoryClassifier(threshold=0.5, cv=5, **grids)
+        step(0.25)
+        return train_directory(directory, output, model, progress=False, with_bundled=with_bundled,
+                               known_categories=set(category_table()), augment_to=AUGMENT_TO)
+
+
+# --- what the routes (server/routes/teaching.py) ask for ---------------------------------------------------
+
+
+class Teacher:
+    """The teaching routes' work over a :class:`~qsn3d.server.service.SceneService`; ``not_found`` is the
+    service's NotFound (404), given by the routes (the service imports this module)."""
+
+    def __init__(self, service: Any, not_found: type[Exception] = LookupError) -> None:
+        self.service = service
+        self.not_found = not_found
+
+    def _kept(self, identifier: str) -> SceneClusters:
+        self.service.scene(identifier)      # NotFound for an unknown scene
+        kept = self.service.store.clusters(identifier)
+        if kept is None:
+            raise self.not_found(f"scene {identifier[:40]!r} has no clusters (not perceived in a point cloud here)")
+        return kept
+
+    def clusters(self, identifier: str) -> list[dict[str, Any]]:
+        return public_clusters(self._kept(identifier))
+
+    def label(self, identifier: str, n: int, category: str | None) -> dict[str, Any]:
+        from qsn3d.perception.training import valid_category_name
+        if category is not None and not valid_category_name(category):
+            raise ValueError(f"{category[:60]!r} is not a valid category name (letters and digits, words joined by "
+                             f"- or _, a letter first, at most 40 characters)")
+        kept = self._kept(identifier)
+        if not any(record["n"] == n for record in kept.clusters) or not self.service.store.set_label(
+                identifier, n, category):
+            raise self.not_found(f"scene {identifier[:40]!r} has no cluster {n}")
+        return {"n": n, "label": category}
+
+    def train(self, name: str, with_bundled: bool) -> dict[str, Any]:
+        self.service.follow_store()
+        return self.service.models.start(name, with_bundled, self.service.store.labelled_clusters())
+
+    def model(self, name: str) -> dict[str, Any]:
+        try:
+            return self.service.models.status(name)
+        except KeyError:
+            raise self.not_found(f"no model {name[:40]!r}") from None
+
+    def models(self) -> dict[str, Any]:
+        return {"active": self.service.models.active_path()[0], "models": self.service.models.all()}
+
+    def activate(self, name: str) -> dict[str, Any]:
+        try:
+            self.service.models.activate(name)
+        except KeyError:
+            raise self.not_found(f"no model {name[:40]!r}") from None
+        _, path = self.service.models.active_path()
+        from qsn3d.server.capture import use_model_categories
+
+        use_model_categories(path)      # the knowledge base knows its categories' words from now on
+        return {"active": name}
+
+    def perceive(self, identifier: str, model: str) -> Any:
+        """Perceive a stored scene's kept clusters again with ``model`` and store the result as a new scene."""
+        kept = self._kept(identifier)
+        try:
+            path = self.service.models.path(model)
+        except KeyError:
+            raise self.not_found(f"no model {model[:40]!r}") from None
+        stored = self.service.scene(identifier)
+        scene, records = perceive_kept(kept, path, identifier)
+        base = stored.name or identifier
+        scene["name"] = f"{base} ({model})"[:200]
+        if stored.tags:
+            scene["tags"] = stored.tags
+        if stored.params:
+            scene["params"] = stored.params
+        return self.service.add_json(scene, SceneClusters(model, records))

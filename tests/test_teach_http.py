@@ -1,0 +1,203 @@
+"""Teaching it your room over HTTP (issue 16, parts 4 and 5), through `qsn3d serve` (uvicorn) on loopback: post
+two frames of the NYU dining room (../shared/reference/real/), label their clusters (tests/fixtures/teach/
+nyu_labels.json: the labels of `qsn3d segment`'s clusters of the same frames, matched here by their floor-frame
+centres), train with the bundled views in the background, make the model active, post a third frame and read
+what it says; perceive a stored scene again with another model; and the requests that must be refused with
+nothing stored."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.support import SHARED_REFERENCE, Server, needs_reference
+
+REAL = SHARED_REFERENCE / "real"
+FIXTURES = Path(__file__).resolve().parent / "fixtures" / "teach"
+FRAMES = {frame: REAL / f"nyu_diningroom_{frame}_from_depth.pcd" for frame in ("f1", "f3", "f5")}
+MATCH = 0.4          # metres on the floor: a cluster takes the label of the annotated cluster nearest to it
+TRAINING_DEADLINE = 1500.0   # seconds: the whole training (two cores shared with others)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    running = Server(tmp_path_factory.mktemp("teach") / "data")
+    yield running
+    running.stop()
+
+
+def post_cloud(server: Server, path: Path) -> dict:
+    with open(path, "rb") as cloud:
+        response = httpx.post(server.url + "/scenes", files={"file": (path.name, cloud)}, timeout=300)
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+def labels_of(frame: str, clusters: list[dict]) -> dict[int, str]:
+    """The annotated labels of a frame's clusters: each annotated cluster's label goes to the cluster nearest to
+    its centre on the floor (x, z), within :data:`MATCH`, one to one, nearest pairs first."""
+    annotated = [(entry["centre"], entry["category"]) for name, entry in
+                 json.loads((FIXTURES / "nyu_labels.json").read_text())["labels"].items()
+                 if name.startswith(f"nyu_diningroom_{frame}_")]
+    pairs = sorted((math.dist((c["centre"][0], c["centre"][2]), (centre[0], centre[2])), c["n"], index)
+                   for c in clusters for index, (centre, _) in enumerate(annotated))
+    taken_clusters, taken_labels, labels = set(), set(), {}
+    for distance, n, index in pairs:
+        if distance > MATCH or n in taken_clusters or index in taken_labels:
+            continue
+        taken_clusters.add(n)
+        taken_labels.add(index)
+        if annotated[index][1] is not None:
+            labels[n] = annotated[index][1]
+    return labels
+
+
+def wait_for(server: Server, name: str) -> dict:
+    deadline = time.monotonic() + TRAINING_DEADLINE
+    while True:
+        status = httpx.get(f"{server.url}/models/{name}", timeout=30).json()
+        assert 0.0 <= status["progress"] <= 1.0
+        if status["status"] != "training" or time.monotonic() > deadline:
+            return status
+        time.sleep(2.0)
+
+
+def narrated_with_words(created: dict, words: dict[str, tuple[str, str]]) -> set[str]:
+    """The taught categories of a created scene's objects, each checked to be narrated with its words (in
+    narrative A, "a dining chair" or "dining chairs") and to be in its facts."""
+    found = {o["category"] for o in created["objects"]} & words.keys()
+    for category in found:
+        one, many = words[category]
+        assert one in created["narratives"]["A"] or many in created["narratives"]["A"], (category, created)
+        assert any("is_categorized(object_" in fact and category in fact for fact in created["facts"])
+    return found
+
+
+def test_a_scene_posted_as_json_has_no_clusters_and_no_model(server: Server) -> None:
+    scene = {"objects": [{"id": "a", "category": "stool", "centre": [0, 0.2, 2], "size": [0.4, 0.4, 0.4]}]}
+    created = httpx.post(server.url + "/scenes", json=scene, timeout=30).json()
+    assert created["model"] is None
+    assert httpx.get(f"{server.url}/scenes/{created['id']}", timeout=30).json()["model"] is None
+    response = httpx.get(f"{server.url}/scenes/{created['id']}/clusters", timeout=30)
+    assert response.status_code == 404 and "no clusters" in response.json()["detail"]
+    response = httpx.post(f"{server.url}/scenes/{created['id']}/clusters/0/label", json={"category": "stool"},
+                          timeout=30)
+    assert response.status_code == 404
+
+
+def test_unknown_models_and_scenes_are_404(server: Server) -> None:
+    for method, path, body in (("GET", "/models/nothing-here", None),
+                               ("PUT", "/models/active", {"name": "nothing-here"}),
+                               ("GET", "/scenes/s999/clusters", None),
+                               ("POST", "/scenes/s999/clusters/0/label", {"category": "stool"}),
+                               ("POST", "/scenes/s999/perceive", {"model": "bundled"})):
+        response = httpx.request(method, server.url + path, json=body, timeout=30)
+        assert response.status_code == 404, (path, response.text)
+        assert response.json()["detail"]
+    listing = httpx.get(server.url + "/models", timeout=30).json()
+    assert listing["active"] == "bundled" and [m["name"] for m in listing["models"]][:1] == ["bundled"]
+
+
+@needs_reference(FRAMES["f5"])
+def test_teach_the_dining_room_over_http(server: Server) -> None:
+    url = server.url
+    # Two frames, perceived with the bundled model; each keeps its clusters.
+    scenes = {frame: post_cloud(server, FRAMES[frame]) for frame in ("f1", "f3")}
+    labelled: dict[str, int] = {}
+    for frame, created in scenes.items():
+        assert created["model"] == "bundled"
+        assert httpx.get(f"{url}/scenes/{created['id']}", timeout=30).json()["model"] == "bundled"
+        clusters = httpx.get(f"{url}/scenes/{created['id']}/clusters", timeout=30).json()["clusters"]
+        assert [c["n"] for c in clusters] == list(range(len(clusters))) and len(clusters) >= 5
+        assert all(c["label"] is None and c["points"] > 0 and len(c["centre"]) == 3 for c in clusters)
+        assert {c["centre"][2] for c in clusters} >= {o["centre"][2] for o in created["objects"]}
+
+        # Bad labels are refused and store nothing.
+        for bad in ("dining chair", "1chair", "chair!", "x" * 41, ""):
+            response = httpx.post(f"{url}/scenes/{created['id']}/clusters/0/label", json={"category": bad}, timeout=30)
+            assert response.status_code == 422, (bad, response.text)
+            assert response.json()["detail"]
+        response = httpx.post(f"{url}/scenes/{created['id']}/clusters/{len(clusters)}/label",
+                              json={"category": "stool"}, timeout=30)
+        assert response.status_code == 404 and "no cluster" in response.json()["detail"]
+        assert all(c["label"] is None for c in
+                   httpx.get(f"{url}/scenes/{created['id']}/clusters", timeout=30).json()["clusters"])
+
+        # Too few categories to train on, before anything is labelled: refused up front.
+        if frame == "f1":
+            response = httpx.post(url + "/models", json={"name": "too-few", "with_bundled": False}, timeout=30)
+            assert response.status_code == 409 and "no cluster" in response.json()["detail"]
+            assert httpx.get(url + "/models/too-few", timeout=30).status_code == 404
+
+        if frame == "f1":   # one category labelled is not enough either; a label can be taken back (null)
+            n, category = next(iter(labels_of(frame, clusters).items()))
+            for given in ("stool", None, category):
+                response = httpx.post(f"{url}/scenes/{created['id']}/clusters/{n}/label", json={"category": given},
+                                      timeout=30)
+                assert response.status_code == 200 and response.json() == {"n": n, "label": given}
+            response = httpx.post(url + "/models", json={"name": "too-few", "with_bundled": False}, timeout=30)
+            assert response.status_code == 409 and "at least 2 categories" in response.json()["detail"]
+        for n, category in labels_of(frame, clusters).items():
+            response = httpx.post(f"{url}/scenes/{created['id']}/clusters/{n}/label", json={"category": category},
+                                  timeout=30)
+            assert response.status_code == 200 and response.json() == {"n": n, "label": category}
+            labelled[category] = labelled.get(category, 0) + 1
+        shown = httpx.get(f"{url}/scenes/{created['id']}/clusters", timeout=30).json()["clusters"]
+        assert {c["n"]: c["label"] for c in shown if c["label"]} == labels_of(frame, clusters)
+    print(f"labelled: {labelled}")
+    assert {"dining-chair", "wing-chair", "sideboard", "clutter"} <= labelled.keys()
+
+    # Train in the background, with the bundled views.
+    started = time.perf_counter()
+    response = httpx.post(url + "/models", json={"name": "dining-room", "with_bundled": True}, timeout=60)
+    assert response.status_code == 202, response.text
+    assert response.json()["status"] == "training" and response.json()["name"] == "dining-room"
+    again = httpx.post(url + "/models", json={"name": "dining-room", "with_bundled": True}, timeout=60)
+    assert again.status_code == 409 and again.json()["detail"]
+    status = wait_for(server, "dining-room")
+    print(f"trained in {time.perf_counter() - started:.0f} s: {status}")
+    assert status["status"] == "ready", status
+    assert status["progress"] == 1.0 and 0.0 < status["accuracy"] <= 1.0 and status["error"] is None
+    assert {"dining-chair", "wing-chair", "sideboard", "clutter", "armChair", "stool"} <= set(status["categories"])
+    model_file = server.data / "models" / "dining-room.npz"
+    assert model_file.exists()
+    assert "dining-room" in {m["name"] for m in httpx.get(url + "/models", timeout=30).json()["models"]}
+
+    # Active: the next cloud is perceived with it.
+    response = httpx.put(url + "/models/active", json={"name": "dining-room"}, timeout=60)
+    assert response.status_code == 200 and response.json() == {"active": "dining-room"}
+    assert httpx.get(url + "/models", timeout=30).json()["active"] == "dining-room"
+    f5 = post_cloud(server, FRAMES["f5"])
+    assert f5["model"] == "dining-room"
+    assert httpx.get(f"{url}/scenes/{f5['id']}", timeout=30).json()["model"] == "dining-room"
+    print(f"f5 objects: {[(o['category'], o['centre']) for o in f5['objects']]}; narratives: {f5['narratives']}")
+    words = {"dining-chair": ("a dining chair", "dining chairs"), "wing-chair": ("a wing chair", "wing chairs"),
+             "sideboard": ("a sideboard", "sideboards")}
+    # What f5 finds of the taught categories is narrated with their words. (Which of f5's clusters it finds
+    # moves with the segmentation and a label or two, with 2-3 views a category: see the README; the frame
+    # trained on, perceived again below, must find them.)
+    narrated_with_words(f5, words)
+
+    # Part 5: f1 again with the taught model, f5 again with the bundled one: new scenes, the old ones kept.
+    again_f1 = httpx.post(f"{url}/scenes/{scenes['f1']['id']}/perceive", json={"model": "dining-room"}, timeout=300)
+    assert again_f1.status_code == 201, again_f1.text
+    again_f1 = again_f1.json()
+    assert again_f1["id"] not in (scenes["f1"]["id"], f5["id"]) and again_f1["model"] == "dining-room"
+    assert narrated_with_words(again_f1, words), again_f1["objects"]
+    stored = httpx.get(f"{url}/scenes/{again_f1['id']}", timeout=30).json()
+    assert stored["model"] == "dining-room" and stored["name"].endswith("(dining-room)")
+    kept = httpx.get(f"{url}/scenes/{again_f1['id']}/clusters", timeout=30).json()["clusters"]
+    assert len(kept) == len(httpx.get(f"{url}/scenes/{scenes['f1']['id']}/clusters", timeout=30).json()["clusters"])
+    assert all(c["label"] is None for c in kept)   # the labels stay with the scene they were given in
+    bundled_f5 = httpx.post(f"{url}/scenes/{f5['id']}/perceive", json={"model": "bundled"}, timeout=300).json()
+    assert bundled_f5["model"] == "bundled"
+    assert not {o["category"] for o in bundled_f5["objects"]} & words.keys()
+    assert httpx.get(f"{url}/scenes/{f5['id']}", timeout=30).json()["model"] == "dining-room"
+    response = httpx.post(f"{url}/scenes/{f5['id']}/perceive", json={"model": "not-trained"}, timeout=30)
+    assert response.status_code == 404

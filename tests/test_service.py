@@ -47,7 +47,8 @@ def test_post_scene_answers_id_objects_facts_narratives(client: httpx.Client) ->
     response = client.post("/scenes", json=SCENE | {"tags": ["home"], "time": "2024-05-01T10:00:00Z"})
     assert response.status_code == 201
     body = response.json()
-    assert set(body) == {"id", "objects", "facts", "narratives", "rejected"}
+    assert set(body) == {"id", "objects", "facts", "narratives", "rejected", "model"}
+    assert body["model"] is None  # posted as JSON: no model perceived it
     assert body["rejected"] == []  # nothing set aside in a scene JSON without "rejected"
     assert body["id"].startswith("s")
     assert [o["id"] for o in body["objects"]] == ["armchair", "office_chair", "bin", "stool"]

@@ -4,10 +4,10 @@ active model every posted cloud is perceived with, and a stored scene perceived 
 
 The clusters (:func:`cluster_records`) are kept in the store beside their scene, in the same transaction
 (server/store.py, server/store_postgres.py: a side table): each is its points in the observer floor frame
-thinned on the bundled model's 2 cm grid (the mean point of each occupied cube, with the cube's mean colour
-and how many points it had: the classifier thins a cluster on the same grid, so the shape part of its
-descriptor is the same from the kept points as from the cloud's), at most :data:`MAX_CLUSTER_POINTS` cubes
-(a seeded random subset beyond), and what perception made of it (centre, size, facing, the model's guess).
+thinned on the bundled model's 2 cm grid (the mean point of each occupied cube, how many points it had and
+their colours: the classifier thins a cluster on the same grid and takes every point's colour, so the
+descriptor is the same, to 1e-6, from the kept points as from the cloud's), at most :data:`MAX_CLUSTER_POINTS`
+cubes (a seeded random subset beyond), and what perception made of it (centre, size, facing, the model's guess).
 
 Models (:class:`Models`) live in a directory of their own, ``<data dir>/models`` for a SQLite store; for a
 PostgreSQL store ``$QSN3D_MODELS``, else the default data directory's ``models`` (server/store.py
@@ -37,7 +37,8 @@ from qsn3d.server.stored_scenes import SceneClusters
 BUNDLED = "bundled"                 # the name of the bundled model (models/qsn3d-synthetic.npz)
 RESERVED = (BUNDLED, "active")      # names a trained model cannot have
 VOXEL = 0.02                        # metres: the bundled model's grid (CategoryClassifier.voxel)
-MAX_CLUSTER_POINTS = 6000           # cubes kept per cluster (about 100 kB of JSON at most)
+MAX_CLUSTER_POINTS = 10000          # cubes kept per cluster: at most 10000 x 16 B + their points' colours
+                                    # (3 B each, at most 8 points a cube on the segmentation's 1 cm grid), ~0.5 MB
 MAX_CLUSTERS = 64                   # clusters kept per scene (the largest first)
 AUGMENT_TO = 40                     # as `qsn3d train --augment`'s default
 MODELS_VARIABLE = "QSN3D_MODELS"    # the models directory of a PostgreSQL store
@@ -63,32 +64,36 @@ def _decode(text: str, dtype: Any, columns: int) -> np.ndarray:
 
 def thin(points: np.ndarray, colours: np.ndarray | None, voxel: float = VOXEL, limit: int = MAX_CLUSTER_POINTS,
          seed: int = 0) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-    """``(mean points, mean colours or None, counts)`` of the occupied ``voxel`` cubes of a floor-frame
-    cluster, at most ``limit`` of them (a random subset, seeded, beyond)."""
+    """``(mean points, colours or None, counts)`` of the occupied ``voxel`` cubes of a floor-frame cluster, at
+    most ``limit`` cubes (a random subset, seeded, beyond): each cube's mean point and how many points it had,
+    and the colours of those points, cube after cube (the classifier's colour columns take every point's)."""
     points = np.asarray(points, dtype=np.float64)
     finite = np.isfinite(points).all(axis=1)
     points = points[finite]
-    colours = None if colours is None else np.asarray(colours, dtype=np.float64)[finite]
+    colours = None if colours is None else np.asarray(colours, dtype=np.uint8)[finite]
     cells = np.floor(points / voxel).astype(np.int64)
     _, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
     means = np.stack([np.bincount(inverse, points[:, k]) for k in range(3)], axis=1) / counts[:, None]
-    mean_colours = None if colours is None else \
-        np.stack([np.bincount(inverse, colours[:, k]) for k in range(3)], axis=1) / counts[:, None]
+    keep = np.arange(len(means))
     if len(means) > limit:
         keep = np.sort(np.random.default_rng(seed).choice(len(means), limit, replace=False))
-        means, counts = means[keep], counts[keep]
-        mean_colours = None if mean_colours is None else mean_colours[keep]
-    return means, None if mean_colours is None else np.rint(mean_colours).astype(np.uint8), counts
+    kept_colours = None
+    if colours is not None:
+        order = np.argsort(inverse, kind="stable")          # the points cube after cube
+        chosen = np.zeros(len(means), dtype=bool)
+        chosen[keep] = True
+        kept_colours = colours[order][chosen[inverse[order]]]
+    return means[keep], kept_colours, counts[keep]
 
 
 def cluster_cloud(record: dict[str, Any]) -> tuple[np.ndarray, np.ndarray | None]:
-    """A kept cluster's floor-frame points and colours, each cube's mean point as many times as it had
-    points (so that its colours weigh as in the cloud)."""
+    """A kept cluster's floor-frame points and colours: each cube's mean point as many times as it had points,
+    beside the colours of those points."""
     cloud = record["cloud"]
-    counts = _decode(cloud["count"], np.uint16, 1).astype(np.int64)
+    counts = _decode(cloud["count"], np.uint32, 1).astype(np.int64)
     points = np.repeat(_decode(cloud["xyz"], np.float32, 3).astype(np.float64), counts, axis=0)
-    colours = None if cloud.get("rgb") is None else np.repeat(_decode(cloud["rgb"], np.uint8, 3), counts, axis=0)
+    colours = None if cloud.get("rgb") is None else _decode(cloud["rgb"], np.uint8, 3)
     return points, colours
 
 
@@ -119,7 +124,7 @@ def cluster_records(perceived: Any) -> list[dict[str, Any]]:
             "camera_height": float(perceived.camera_height or 0.0), **made,
             "cloud": {"xyz": _encode(points.astype(np.float32)),
                       "rgb": None if colours is None else _encode(colours),
-                      "count": _encode(np.minimum(counts, 65535).astype(np.uint16))}})
+                      "count": _encode(counts.astype(np.uint32))}})
     return records
 
 

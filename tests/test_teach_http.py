@@ -7,6 +7,7 @@ nothing stored."""
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 import time
@@ -201,3 +202,50 @@ def test_teach_the_dining_room_over_http(server: Server) -> None:
     assert httpx.get(f"{url}/scenes/{f5['id']}", timeout=30).json()["model"] == "dining-room"
     response = httpx.post(f"{url}/scenes/{f5['id']}/perceive", json={"model": "not-trained"}, timeout=30)
     assert response.status_code == 404
+
+
+def test_teaching_needs_the_write_role(tmp_path: Path) -> None:
+    """With tokens on, a read token may list clusters and models but not label, train, activate or perceive."""
+    from tests.test_auth import READ, WRITE, bearer, token_file
+
+    running = Server(tmp_path / "data", "--token-file", str(token_file(tmp_path)))
+    try:
+        for method, path, body in (("POST", "/scenes/s1/clusters/0/label", {"category": "stool"}),
+                                   ("POST", "/models", {"name": "mine", "with_bundled": True}),
+                                   ("PUT", "/models/active", {"name": "bundled"}),
+                                   ("POST", "/scenes/s1/perceive", {"model": "bundled"})):
+            response = httpx.request(method, running.url + path, json=body, headers=bearer(READ), timeout=30)
+            assert response.status_code == 403, (path, response.text)
+            response = httpx.request(method, running.url + path, json=body, headers=bearer(WRITE), timeout=30)
+            assert response.status_code in (200, 404, 409), (path, response.text)   # let in: no scene s1, no label
+        assert httpx.get(running.url + "/models", headers=bearer(READ), timeout=30).status_code == 200
+        assert httpx.get(running.url + "/scenes/s1/clusters", headers=bearer(READ), timeout=30).status_code == 404
+    finally:
+        running.stop()
+
+
+def test_a_kept_cluster_is_described_as_the_cloud_s_cluster() -> None:
+    """The points kept of a cluster (2 cm cubes, their counts and their points' colours) give the classifier
+    the descriptor of the cluster itself; beyond the bound, a seeded subset of cubes."""
+    import numpy as np
+    from qsn3d.perception.capture import load_model
+    from qsn3d.server.teaching import MAX_CLUSTER_POINTS, cluster_cloud, thin
+
+    rng = np.random.default_rng(3)
+    seat = np.stack([rng.uniform(-0.25, 0.25, 4000), np.full(4000, 0.9), rng.uniform(2.0, 2.5, 4000)], axis=1)
+    back = np.stack([rng.uniform(-0.25, 0.25, 4000), rng.uniform(0.4, 0.9, 4000), np.full(4000, 2.5)], axis=1)
+    points = np.round(np.vstack([seat, back]) / 0.01) * 0.01 + rng.normal(0, 0.002, (8000, 3))
+    colours = rng.integers(0, 256, (8000, 3), dtype=np.uint8)
+    means, kept_colours, counts = thin(points, colours)
+    assert counts.sum() == len(points) and len(means) < len(points)
+    record = {"cloud": {"xyz": base64.b64encode(means.astype(np.float32).tobytes()).decode(),
+                        "rgb": base64.b64encode(kept_colours.tobytes()).decode(),
+                        "count": base64.b64encode(counts.astype(np.uint32).tobytes()).decode()}}
+    kept_points, kept_rgb = cluster_cloud(record)
+    model = load_model(None)
+    before, after = model.cluster_descriptor(points, colours=colours), model.cluster_descriptor(kept_points,
+                                                                                                colours=kept_rgb)
+    assert np.allclose(before, after, atol=1e-5, equal_nan=True)
+    few, few_colours, few_counts = thin(points, colours, limit=50)
+    assert len(few) == 50 and len(few_colours) == few_counts.sum() < len(points)
+    assert MAX_CLUSTER_POINTS >= 5000

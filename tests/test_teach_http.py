@@ -249,3 +249,41 @@ def test_a_kept_cluster_is_described_as_the_cloud_s_cluster() -> None:
     few, few_colours, few_counts = thin(points, colours, limit=50)
     assert len(few) == 50 and len(few_colours) == few_counts.sum() < len(points)
     assert MAX_CLUSTER_POINTS >= 5000
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def location(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """A fresh store: a directory, or a new database on the session's PostgreSQL server (tests/conftest.py)."""
+    if request.param == "sqlite":
+        return str(tmp_path / "data")
+    return request.getfixturevalue("postgres").database()
+
+
+def test_both_stores_keep_clusters_and_labels_with_their_scene(location: str) -> None:
+    """Clusters are written with their scene, labels one transaction each, both kept across a reopen and
+    deleted with the scene; a scene without clusters has none."""
+    from qsn3d.server.store import SceneClusters, SceneStore
+
+    scene = {"objects": [{"id": "o", "category": "stool", "centre": [0, 0.7, 2], "size": [0.4, 0.5, 0.4],
+                          "facing": None}]}
+    records = [{"n": 0, "centre": [0, 0.7, 2], "cloud": {}}, {"n": 1, "centre": [1, 0.7, 3], "cloud": {}}]
+    store = SceneStore.open(location)
+    try:
+        plain = store.add(scene)
+        kept = store.add(scene, None, SceneClusters("bundled", records))
+        assert store.clusters(plain.id) is None and store.clusters("s999") is None
+        assert store.clusters(kept.id) == SceneClusters("bundled", records, {})
+        assert store.set_label(kept.id, 1, "dining-chair") and store.set_label(kept.id, 0, "stool")
+        assert store.set_label(kept.id, 0, None)                    # taken back
+        assert not store.set_label(kept.id, 2, "stool") and not store.set_label(plain.id, 0, "stool")
+        assert store.labelled_clusters() == [(kept.id, records[1], "dining-chair")]
+    finally:
+        store.close()
+    store = SceneStore.open(location)
+    try:
+        assert store.clusters(kept.id) == SceneClusters("bundled", records, {1: "dining-chair"})
+        assert store.delete(kept.id)
+        assert store.clusters(kept.id) is None and store.labelled_clusters() == []
+        assert len(store) == 1
+    finally:
+        store.close()

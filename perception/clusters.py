@@ -212,7 +212,9 @@ def split_oversized(
        ``opening``), each 8-connected component of what remains is a piece, and the points of the cells
        the opening removed are dropped.
 
-    Pieces of fewer than ``min_size`` or ``min_points`` points are dropped."""
+    Pieces of fewer than ``min_size`` or ``min_points`` points are dropped.  A cluster no furniture can be
+    of which no piece is left (a lone column, a wall piece) is kept whole, for the plausibility rules to set
+    aside with their reason."""
     settings = settings or SplitSettings()
     kept: list[np.ndarray] = []
     if not clusters:
@@ -257,6 +259,11 @@ def split_oversized(
             base = camera_height - np.percentile(cluster_points[piece, 1], 95)
             (floating if base > settings.max_base else standing).append(piece)
         standing = _with_floating(coords, shape, standing, floating)
+        if not standing and _too_big(cluster_points, camera_height, settings):
+            # Nothing of it stands out: kept whole, so that what no furniture can be is set aside with its
+            # reason (the knowledge base's plausibility rules) instead of vanishing.
+            kept.append(members)
+            continue
         for piece in standing:
             if not _too_big(cluster_points[piece], camera_height, settings) or settings.opening <= 0:
                 kept.append(members[piece])

@@ -244,9 +244,25 @@ class Models:
                     "accuracy": getattr(model, "cv_accuracy_", None),
                     "categories": [str(c) for c in model.classes_], "error": None}
         try:
-            return json.loads(self._status_path(name).read_text(encoding="utf-8"))
+            status = json.loads(self._status_path(name).read_text(encoding="utf-8"))
         except (OSError, ValueError):
             raise KeyError(name) from None
+        if status.get("status") == "training" and not self._training_somewhere():
+            status = {**status, "status": "failed", "error": "the process that trained it stopped before it ended"}
+        return status
+
+    def _training_somewhere(self) -> bool:
+        """Whether some process (this one or another worker) holds the training lock."""
+        try:
+            with open(self.directory / LOCK_FILE, "a") as lock:
+                try:
+                    fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    return True
+                fcntl.flock(lock, fcntl.LOCK_UN)
+                return False
+        except OSError:
+            return False
 
     def all(self) -> list[dict[str, Any]]:
         names = sorted(p.stem for p in self.directory.glob("*.json") if p.name != ACTIVE_FILE) \

@@ -106,9 +106,12 @@ def test_category_table_is_the_knowledge_base_s_category_model() -> None:
     table = category_table()
     assert table["armChair"] == {"parent": "chair", "oriented": True, "noun": "armchair",
                                  "plural": "armchairs", "article": "an", "size_rank": 1}
-    # The paper's hierarchy: only armchairs and office chairs have a parent.
-    assert {name for name, row in table.items() if row["parent"]} == {"armChair", "officeChair"}
-    # The categories that are never oriented (is_oriented(no, O, none) in Tables 2-9).
+    # The paper's hierarchy: of its seven categories only armchairs and office chairs have a parent; of the
+    # furniture of ordinary rooms (issue 17), dining chairs are chairs and the three kinds of table tables.
     paper = {"armChair", "officeChair", "white-chair", "wooden-chair", "white-table", "stool", "rubbishBin"}
+    assert {name for name in paper if table[name]["parent"]} == {"armChair", "officeChair"}
+    assert {name: row["parent"] for name, row in table.items() if row["parent"] and name not in paper} == {
+        "diningChair": "chair", "diningTable": "table", "coffeeTable": "table", "desk": "table"}
+    # The categories that are never oriented (is_oriented(no, O, none) in Tables 2-9).
     assert {name for name in paper if not table[name]["oriented"]} == {"stool", "rubbishBin", "white-table"}
     assert table["officeChair"]["noun"] == "office chair" and table["officeChair"]["plural"] == "office chairs"

@@ -34,7 +34,8 @@ import os
 import sqlite3
 import struct
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -184,6 +185,19 @@ def is_postgres_url(location: str | os.PathLike[str]) -> bool:
     return isinstance(location, str) and location.startswith(("postgresql://", "postgres://"))
 
 
+@contextmanager
+def _transaction(connection: sqlite3.Connection, *, immediate: bool = False) -> Iterator[sqlite3.Connection]:
+    """One transaction on an autocommit ``connection``: ``BEGIN`` (``BEGIN IMMEDIATE`` to take the write lock at
+    once), ``COMMIT`` when the block ends, ``ROLLBACK`` when it raises."""
+    connection.execute("BEGIN IMMEDIATE" if immediate else "BEGIN")
+    try:
+        yield connection
+    except BaseException:
+        connection.execute("ROLLBACK")
+        raise
+    connection.execute("COMMIT")
+
+
 class SQLiteStore(SceneStore):
     """Scenes kept in ``DIR/scenes.db`` (SQLite, WAL, ``synchronous=FULL``)."""
 
@@ -256,9 +270,8 @@ class SQLiteStore(SceneStore):
             self.report.dropped.append(f"nothing could be salvaged: {second}")
         self._connection = self._connect()
         with self._lock:
-            self._connection.execute("BEGIN IMMEDIATE")
-            self._connection.executemany("INSERT INTO scenes VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
-            self._connection.execute("COMMIT")
+            with _transaction(self._connection, immediate=True) as connection:
+                connection.executemany("INSERT INTO scenes VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
         return rows
 
     def close(self) -> None:
@@ -279,14 +292,11 @@ class SQLiteStore(SceneStore):
             if version == self._data_version:
                 return []
             with self._lock:        # no write of this process in between: one consistent snapshot
-                reader.execute("BEGIN")
-                try:
+                with _transaction(reader):
                     rows = reader.execute(f"SELECT {ROW_COLUMNS} FROM scenes WHERE seq > ? ORDER BY seq",
                                           (self._read_seq,)).fetchall()
                     deletions = reader.execute("SELECT change, seq FROM deletions WHERE change > ? ORDER BY change",
                                                (self._read_change,)).fetchall()
-                finally:
-                    reader.execute("COMMIT")
                 # The version seen before the snapshot: a commit after it shows as a change next time.
                 self._data_version = version
                 return self._follow(rows, deletions)
@@ -301,8 +311,7 @@ class SQLiteStore(SceneStore):
         stored: list[StoredScene] = []
         with self._lock:
             connection = self._require()
-            connection.execute("BEGIN IMMEDIATE")
-            try:
+            with _transaction(connection, immediate=True):
                 for row, extra in zip(rows, extras, strict=True):
                     cursor = connection.execute(
                         "INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
@@ -310,10 +319,6 @@ class SQLiteStore(SceneStore):
                     if extra is not None:
                         connection.execute("INSERT INTO clusters VALUES (?, ?, ?, ?)", (cursor.lastrowid, *extra))
                     stored.append(self._written(cursor.lastrowid, row))
-                connection.execute("COMMIT")
-            except BaseException:
-                connection.execute("ROLLBACK")
-                raise
             for item in stored:
                 self._scenes[item.id] = item
         return stored
@@ -324,8 +329,7 @@ class SQLiteStore(SceneStore):
             return False
         with self._lock:
             connection = self._require()
-            connection.execute("BEGIN IMMEDIATE")
-            try:
+            with _transaction(connection, immediate=True):
                 # The database decides, not the copy in memory: another process may have stored or
                 # deleted it a moment ago.
                 found = connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,)).rowcount > 0
@@ -333,10 +337,6 @@ class SQLiteStore(SceneStore):
                     connection.execute("INSERT INTO deletions (seq) VALUES (?)", (seq,))
                 connection.execute("DELETE FROM clusters WHERE seq = ?", (seq,))
                 connection.execute("DELETE FROM cluster_labels WHERE seq = ?", (seq,))
-                connection.execute("COMMIT")
-            except BaseException:
-                connection.execute("ROLLBACK")
-                raise
             self._scenes.pop(identifier, None)
         return found
 
@@ -348,13 +348,10 @@ class SQLiteStore(SceneStore):
             return None
         with self._lock:
             connection = self._require()
-            connection.execute("BEGIN")
-            try:
+            with _transaction(connection):
                 row = connection.execute("SELECT model, clusters, checksum FROM clusters WHERE seq = ?",
                                          (seq,)).fetchone()
                 labels = connection.execute("SELECT n, label FROM cluster_labels WHERE seq = ?", (seq,)).fetchall()
-            finally:
-                connection.execute("COMMIT")
         return None if row is None else clusters_from_row(*row, labels)
 
     def set_label(self, identifier: str, n: int, label: str | None) -> bool:
@@ -363,31 +360,23 @@ class SQLiteStore(SceneStore):
             return False
         with self._lock:
             connection = self._require()
-            connection.execute("BEGIN IMMEDIATE")
-            try:
+            with _transaction(connection, immediate=True):
                 row = connection.execute("SELECT clusters FROM clusters WHERE seq = ?", (seq,)).fetchone()
                 found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
                 if found and label is None:
                     connection.execute("DELETE FROM cluster_labels WHERE seq = ? AND n = ?", (seq, n))
                 elif found:
                     connection.execute("INSERT OR REPLACE INTO cluster_labels VALUES (?, ?, ?)", (seq, n, label))
-                connection.execute("COMMIT")
-            except BaseException:
-                connection.execute("ROLLBACK")
-                raise
         return found
 
     def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
         with self._lock:
             connection = self._require()
-            connection.execute("BEGIN")
-            try:
+            with _transaction(connection):
                 rows = connection.execute(
                     "SELECT c.seq, c.model, c.clusters, c.checksum FROM clusters c WHERE c.seq IN "
                     "(SELECT seq FROM cluster_labels) ORDER BY c.seq").fetchall()
                 labels = connection.execute("SELECT seq, n, label FROM cluster_labels ORDER BY seq, n").fetchall()
-            finally:
-                connection.execute("COMMIT")
         return labelled_of(rows, labels)
 
     def _require(self) -> sqlite3.Connection:

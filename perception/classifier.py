@@ -98,6 +98,7 @@ from typing import Any
 
 import numpy as np
 from qsn3d.perception.features import FEATURE_LENGTH, FeatureSettings, features
+from qsn3d.perception.numeric import finite_rows, percentile, percentile_columns
 
 __all__ = ["CLUTTER", "COLOUR_LENGTH", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VERSION", "GEOMETRY_LENGTH",
            "SHAPE_LENGTH", "SIZE_MEASURES", "CategoryClassifier", "FittedSVC", "ModelFormatError",
@@ -132,28 +133,39 @@ def shape_descriptor(points: np.ndarray) -> np.ndarray:
     """(SHAPE_LENGTH,) of a cluster (M, 3) in the observer floor frame (y down): height, the footprint's
     extents along its principal axes (2nd-98th percentile), then for each 10 cm band from the top the
     share of the points in it and its width along the footprint's main axis (5th-95th percentile)."""
-    points = np.asarray(points, dtype=np.float64)
-    points = points[np.isfinite(points).all(axis=1)]
+    points = _finite_only(np.asarray(points, dtype=np.float64))
     out = np.zeros(SHAPE_LENGTH)
     if len(points) < 3:
         return out
     heights = -points[:, 1]
-    top, bottom = np.percentile(heights, [99.5, 0.5])
+    # numeric's percentiles are np.percentile's, bit for bit, without its per-call overhead.
+    top, bottom = percentile(heights, [99.5, 0.5])
     footprint = points[:, [0, 2]] - points[:, [0, 2]].mean(axis=0)
     _, axes = np.linalg.eigh(footprint.T @ footprint)
     along = footprint @ axes[:, ::-1]  # (M, 2), main axis first
-    low, high = np.percentile(along, [2, 98], axis=0)
+    low, high = percentile_columns(along, [2, 98])
     out[0] = top - bottom
     out[1:3] = high - low
     band = np.clip(((top - heights) / _BAND).astype(np.int64), 0, _BANDS)  # _BANDS: below the last band
     counts = np.bincount(band, minlength=_BANDS + 1)[:_BANDS]
     out[3:3 + _BANDS] = counts / len(points)
-    order = np.lexsort((along[:, 0], band))  # by band, then along the main axis
+    # Each band's 5th and 95th order statistics along the main axis: a partition per band gives the values a
+    # sort gives (ties are equal values), without sorting all the points by band and position.
+    order = np.argsort(band, kind="stable")
     starts = np.searchsorted(band[order], np.arange(_BANDS))
+    main = np.ascontiguousarray(along[:, 0])
     for index in np.flatnonzero(counts >= 5):  # 10 bands: a short loop, not one over points
-        values = along[order[starts[index]: starts[index] + counts[index]], 0]
-        out[3 + _BANDS + index] = values[int(0.95 * (len(values) - 1))] - values[int(0.05 * (len(values) - 1))]
+        values = main[order[starts[index]: starts[index] + counts[index]]]
+        low_rank, high_rank = int(0.05 * (len(values) - 1)), int(0.95 * (len(values) - 1))
+        values = np.partition(values, [low_rank, high_rank])
+        out[3 + _BANDS + index] = values[high_rank] - values[low_rank]
     return out
+
+
+def _finite_only(points: np.ndarray) -> np.ndarray:
+    """The rows of a float (M, 3) array whose coordinates are all finite (the array itself when all are)."""
+    keep = finite_rows(points)
+    return points if keep.all() else points[keep]
 
 
 # The measures of a category's size (module docstring, "Sizes"), in the order the knowledge base reads them.
@@ -242,10 +254,11 @@ def colour_descriptor(colours: np.ndarray | None) -> np.ndarray:
     if colours is None or len(colours) == 0:
         return np.full(COLOUR_LENGTH, np.nan)
     rgb = np.asarray(colours, dtype=np.float64) / 255.0
-    value = rgb.max(axis=1)
-    chroma = value - rgb.min(axis=1)
+    # Column by column: the same maxima and minima as rgb.max(axis=1), several times quicker.
+    red, green, blue = (np.ascontiguousarray(rgb[:, channel]) for channel in range(3))
+    value = np.maximum(np.maximum(red, green), blue)
+    chroma = value - np.minimum(np.minimum(red, green), blue)
     saturation = np.divide(chroma, value, out=np.zeros_like(value), where=value > 0)
-    red, green, blue = rgb.T
     safe = np.where(chroma > 0, chroma, 1.0)
     hue = np.where(value == red, (green - blue) / safe % 6.0,
                    np.where(value == green, (blue - red) / safe + 2.0, (red - green) / safe + 4.0))  # sixths
@@ -270,17 +283,19 @@ def thinned(points: np.ndarray, normals: np.ndarray | None, voxel: float | None,
     """The cluster on a ``voxel`` grid: the mean point of each occupied cube (and, when given, the normal of
     the cube's first point). Features on a 2 cm grid cost a quarter of those on the pipeline's 1 cm grid."""
     points = np.asarray(points, dtype=np.float64)
-    keep = np.isfinite(points).all(axis=1)
+    keep = finite_rows(points)
     if normals is not None:
         normals = np.asarray(normals, dtype=np.float64)
-        keep &= np.isfinite(normals).all(axis=1)
-        normals = normals[keep]
-    points = points[keep]
+        keep &= finite_rows(normals)
+    if not keep.all():
+        points = points[keep]
+        normals = None if normals is None else normals[keep]
     if not voxel or len(points) == 0:
         return points, normals
     cells = np.floor(points / voxel).astype(np.int64)
-    lowest = cells.min(axis=0)
-    spans = cells.max(axis=0) - lowest + 1
+    # Column by column: numpy's axis-0 reductions of an (N, 3) array are several times slower.
+    lowest = np.array([cells[:, axis].min() for axis in range(3)])
+    spans = np.array([cells[:, axis].max() for axis in range(3)]) - lowest + 1
     if float(np.prod(spans.astype(np.float64))) < 2.0 ** 62:
         # One linear key per cube, x most significant: the same order, first occurrences and counts as
         # np.unique(cells, axis=0), at a fraction of its cost.
@@ -305,7 +320,8 @@ def cluster_descriptor(points: np.ndarray, normals: np.ndarray | None, settings:
     if normals is None:
         normals, _ = estimate_normals(thin_points, settings.normal_radius, settings.viewpoint)
     if colours is not None:
-        colours = np.asarray(colours)[np.isfinite(np.asarray(points, dtype=np.float64)).all(axis=1)]
+        keep = finite_rows(np.asarray(points, dtype=np.float64))
+        colours = np.asarray(colours) if keep.all() else np.asarray(colours)[keep]
     return descriptor(thin_points, normals, settings, colours)
 
 

@@ -252,11 +252,15 @@ def _voxel_grid(points: np.ndarray, leaf: float) -> tuple[np.ndarray, np.ndarray
     and upper cell bounds (3,) and the multipliers that turn a cell (i, j, k) into a linear index (3,).
     """
     inverse = _F32(1.0) / _F32(leaf)
-    cells = np.floor(points * inverse).astype(np.int64)  # (N, 3) absolute cell coordinates
-    lower, upper = cells.min(axis=0), cells.max(axis=0)
+    # Absolute cell coordinates, column by column (numpy's axis-0 reductions and integer products of an
+    # (N, 3) array are several times slower; integer arithmetic is exact in any order).
+    columns = [np.floor(points[:, axis] * inverse).astype(np.int64) for axis in range(3)]
+    lower = np.array([column.min() for column in columns])
+    upper = np.array([column.max() for column in columns])
     divisions = upper - lower + 1
     multipliers = np.array([1, divisions[0], divisions[0] * divisions[1]], dtype=np.int64)
-    linear = (cells - lower) @ multipliers
+    linear = ((columns[0] - lower[0]) + (columns[1] - lower[1]) * multipliers[1]
+              + (columns[2] - lower[2]) * multipliers[2])
     occupied, voxel_of_point = np.unique(linear, return_inverse=True)
     # PCL sums each voxel's points in float32, one after the other. Its order within a voxel comes from an
     # unstable sort; the cloud's own order is the closest reproducible choice.

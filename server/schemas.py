@@ -185,6 +185,9 @@ class ClusterOut(BaseModel):
     guess: str | None = Field(description="the perceiving model's most probable category (clutter included)")
     confidence: float = Field(ge=0, le=1)
     label: str | None = Field(description="the category the user gave it ('clutter': background); null until given")
+    cells: list[list[int]] | None = Field(None, description="with ?cells=true only: the 8-pixel squares [column, "
+                                          "row] of the camera view (GET /scenes/{id}/render?view=camera: Kinect "
+                                          "v1, 640x480, 80 x 60 squares) its points fall in")
 
 
 class ClusterList(BaseModel):

@@ -108,23 +108,31 @@ class SceneService:
         return SceneCreated(id=stored.id, objects=stored.objects, facts=facts, narratives=narratives,
                             rejected=rejected, model=model)
 
-    def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None) -> SceneCreated:
-        """Store the scene perceived in a point cloud with the active model, named after its file when it
-        came as one, with its clusters (server/teaching.py) and the model's name."""
+    def add_cloud(self, data: bytes, suffix: str, file_name: str | None = None, *,
+                  options: dict[str, Any] | None = None, colour: bytes | None = None) -> SceneCreated:
+        """Store the scene perceived in a point cloud (or a depth image: ``options`` its intrinsics and depth
+        scale, ``colour`` the colour image registered to it) with the active model, named after its file when
+        it came as one, with its clusters (server/teaching.py) and the model's name."""
         # Imported on the first upload: perception pulls in Open3D and scikit-learn (about 1.5 s of
         # start-up), which a service that is only sent scene JSON never needs.
         from qsn3d.server.capture import perceive_file
 
         model, model_path = self.models.active_path()
+        what = "the point cloud" if options is None else "the depth image"
         with tempfile.TemporaryDirectory(prefix="qsn3d-upload-") as directory:
-            path = Path(directory) / f"upload{suffix}"
+            # X_depth.png beside X_colour.png: the colour image read_capture takes for a depth image.
+            path = Path(directory) / (f"upload{suffix}" if options is None else f"upload_depth{suffix}")
             path.write_bytes(data)
+            if colour is not None:
+                (Path(directory) / "upload_colour.png").write_bytes(colour)
             try:
-                perceived = perceive_file(str(path), model_path, details=True)  # with the clusters set aside
+                perceived = perceive_file(str(path), model_path, details=True,  # with the clusters set aside
+                                          options=options)
                 scene = perceived.scene
                 kept = SceneClusters(model, cluster_records(perceived))
             except (ValueError, OSError) as error:
-                raise SceneError(f"the point cloud could not be perceived: {error}") from None
+                reason = str(error).replace(f"{Path(directory) / 'upload_colour.png'}: ", "the colour image: ")
+                raise SceneError(f"{what} could not be perceived: {reason.replace(f'{path}: ', '')}") from None
         name = Path(file_name).stem[:200] if file_name else ""
         if name and isinstance(scene, dict) and "name" not in scene:
             scene["name"] = name

@@ -7,7 +7,9 @@ The clusters (:func:`cluster_records`) are kept in the store beside their scene,
 thinned on the bundled model's 2 cm grid (the mean point of each occupied cube, how many points it had and
 their colours: the classifier thins a cluster on the same grid and takes every point's colour, so the
 descriptor is the same, to 1e-6, from the kept points as from the cloud's), at most :data:`MAX_CLUSTER_POINTS`
-cubes (a seeded random subset beyond), and what perception made of it (centre, size, facing, the model's guess).
+cubes (a seeded random subset beyond), what perception made of it (centre, size, facing, the model's guess),
+and the squares of the camera view its points fall in (what the page draws, ``GET /scenes/{id}/clusters?cells=
+true``).
 
 Models (:class:`Models`) live in a directory of their own, ``<data dir>/models`` for a SQLite store; for a
 PostgreSQL store ``$QSN3D_MODELS``, else the default data directory's ``models`` (server/store.py
@@ -44,6 +46,8 @@ AUGMENT_TO = 40                     # as `qsn3d train --augment`'s default
 MODELS_VARIABLE = "QSN3D_MODELS"    # the models directory of a PostgreSQL store
 ACTIVE_FILE = "active.json"
 LOCK_FILE = ".training.lock"
+CELL = 8                            # pixels: the squares of the camera view a cluster covers (GET ...?cells=true)
+NEAR = 0.1                          # metres: points nearer the camera plane are not drawn (server/render.py's)
 
 
 class Conflict(RuntimeError):
@@ -122,16 +126,44 @@ def cluster_records(perceived: Any) -> list[dict[str, Any]]:
             "points": int(reading.points), "guess": guess, "confidence": round(float(confidence), 4),
             "seat": geometry.seat is not None, "back": geometry.back is not None,
             "camera_height": float(perceived.camera_height or 0.0), **made,
+            "cells": camera_cells(cluster.points_camera),
             "cloud": {"xyz": _encode(points.astype(np.float32)),
                       "rgb": None if colours is None else _encode(colours),
                       "count": _encode(counts.astype(np.uint32))}})
     return records
 
 
-def public_clusters(kept: SceneClusters) -> list[dict[str, Any]]:
-    """``GET /scenes/{id}/clusters``: each cluster without its points (their number only) and its label."""
+def camera_cells(points: np.ndarray, cell: int = CELL) -> list[list[int]]:
+    """The ``cell``-pixel squares ``[column, row]``, row after row, of the camera view (Kinect v1, 640x480)
+    that camera-frame points (x right, y down, z forward) fall in: what the page draws and a click picks."""
+    from qsn3d.perception.camera import KINECT_V1 as K
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    points = points[np.isfinite(points).all(axis=1) & (points[:, 2] > NEAR)]
+    u = K.fx * points[:, 0] / points[:, 2] + K.cx
+    v = K.fy * points[:, 1] / points[:, 2] + K.cy
+    inside = (u >= -0.5) & (u < K.width - 0.5) & (v >= -0.5) & (v < K.height - 0.5)
+    columns = np.floor((u[inside] + 0.5) / cell).astype(np.int64)
+    rows = np.floor((v[inside] + 0.5) / cell).astype(np.int64)
+    cells = np.unique(rows * 10_000 + columns)
+    return [[int(c % 10_000), int(c // 10_000)] for c in cells]
+
+
+def record_cells(record: dict[str, Any]) -> list[list[int]]:
+    """A kept cluster's squares of the camera view: as the camera saw it (``cells``, kept since the page
+    labels clusters), else its floor-frame points projected from the observer frame's origin along +z, as
+    server/render.py draws the camera view of a scene."""
+    if isinstance(record.get("cells"), list):
+        return record["cells"]
+    return camera_cells(_decode(record["cloud"]["xyz"], np.float32, 3))
+
+
+def public_clusters(kept: SceneClusters, cells: bool = False) -> list[dict[str, Any]]:
+    """``GET /scenes/{id}/clusters``: each cluster without its points (their number only) and its label;
+    with ``cells``, the squares of the camera view it covers (:func:`camera_cells`)."""
     return [{"n": r["n"], "centre": r["centre"], "size": r["size"], "points": r["points"], "guess": r["guess"],
-             "confidence": r["confidence"], "label": kept.labels.get(r["n"])} for r in kept.clusters]
+             "confidence": r["confidence"], "label": kept.labels.get(r["n"]),
+             **({"cells": record_cells(r)} if cells else {})} for r in kept.clusters]
 
 
 def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, scene_id: str
@@ -418,8 +450,8 @@ class Teacher:
             raise self.not_found(f"scene {identifier[:40]!r} has no clusters (not perceived in a point cloud here)")
         return kept
 
-    def clusters(self, identifier: str) -> list[dict[str, Any]]:
-        return public_clusters(self._kept(identifier))
+    def clusters(self, identifier: str, cells: bool = False) -> list[dict[str, Any]]:
+        return public_clusters(self._kept(identifier), cells)
 
     def label(self, identifier: str, n: int, category: str | None) -> dict[str, Any]:
         from qsn3d.perception.training import valid_category_name

@@ -287,3 +287,111 @@ def test_both_stores_keep_clusters_and_labels_with_their_scene(location: str) ->
         assert len(store) == 1
     finally:
         store.close()
+
+
+# --- a depth image over HTTP: multipart depth + intrinsics (+ colour, depth_scale) ---------------------------
+
+DEPTH = REAL / "nyu_diningroom_f1_depth.pgm"
+COLOUR = REAL / "nyu_diningroom_f1_color.png"
+INTRINSICS = REAL / "nyu_diningroom_intrinsics.json"
+
+
+def _objects(scene: dict) -> list[tuple[str, list[float]]]:
+    return [(o["category"], o["centre"]) for o in scene["objects"]]
+
+
+@needs_reference(DEPTH)
+def test_a_depth_image_is_perceived_as_the_command_line_perceives_it(server: Server, tmp_path: Path) -> None:
+    """A PGM with its intrinsics and colour frame, and the same depths as a 16-bit PNG with plain fx/fy/cx/cy
+    intrinsics and depth_scale: the scenes `qsn3d describe IMAGE --intrinsics JSON` perceives, kept with their
+    clusters and their squares of the camera view."""
+    import numpy as np
+    from PIL import Image
+    from qsn3d.server.capture import perceive_file
+
+    parts = {"depth": (DEPTH.name, DEPTH.read_bytes()), "intrinsics": (INTRINSICS.name, INTRINSICS.read_bytes()),
+             "colour": (COLOUR.name, COLOUR.read_bytes())}
+    response = httpx.post(server.url + "/scenes", files=parts, timeout=300)
+    assert response.status_code == 201, response.text
+    created = response.json()
+    # The command line's reading: the colour frame beside the image, the intrinsics given.
+    expected = perceive_file(DEPTH, None, options={"intrinsics": str(INTRINSICS)})
+    assert _objects(created) == _objects(expected) and len(created["objects"]) >= 1
+    assert created["model"] == "bundled"
+    stored = httpx.get(f"{server.url}/scenes/{created['id']}", timeout=30).json()
+    assert stored["name"] == "nyu_diningroom_f1_depth" and stored["model"] == "bundled"
+    clusters = httpx.get(f"{server.url}/scenes/{created['id']}/clusters", params={"cells": "true"},
+                         timeout=30).json()["clusters"]
+    assert len(clusters) >= 5 and all(c["cells"] for c in clusters)
+    assert all(0 <= u < 80 and 0 <= v < 60 for c in clusters for u, v in c["cells"])
+    plain = httpx.get(f"{server.url}/scenes/{created['id']}/clusters", timeout=30).json()["clusters"]
+    assert all("cells" not in c for c in plain)
+
+    # The same depths as a 16-bit PNG in half millimetres, without colour, with depth_scale 2000 and
+    # plain intrinsics: the scene of the PGM perceived without its colour frame.
+    depth = np.frombuffer(DEPTH.read_bytes()[-640 * 480 * 2:], dtype=">u2").reshape(480, 640)
+    png = tmp_path / "f1_depth.png"
+    assert depth.max() < 32768
+    Image.fromarray((depth * 2).astype(np.uint16)).save(png)
+    assert Image.open(png).mode.startswith("I;16")
+    plain_intrinsics = json.dumps({"width": 640, "height": 480, "fx": 518.0, "fy": 519.0, "cx": 325.5, "cy": 253.5})
+    response = httpx.post(server.url + "/scenes", files={"depth": (png.name, png.read_bytes()),
+                                                         "intrinsics": ("i.json", plain_intrinsics)},
+                          data={"depth_scale": "2000"}, timeout=300)
+    assert response.status_code == 201, response.text
+    alone = tmp_path / "alone" / DEPTH.name               # no colour frame beside it
+    alone.parent.mkdir()
+    alone.write_bytes(DEPTH.read_bytes())
+    assert _objects(response.json()) == _objects(perceive_file(alone, None, options={"intrinsics": str(INTRINSICS)}))
+
+
+@needs_reference(DEPTH)
+def test_a_depth_image_without_intrinsics_or_with_bad_parts_is_refused(server: Server) -> None:
+    """Each bad upload of a depth image: 422 with a reason that says what is wrong; nothing stored."""
+    depth, intrinsics, colour = DEPTH.read_bytes(), INTRINSICS.read_bytes(), COLOUR.read_bytes()
+    before = httpx.get(server.url + "/scenes", timeout=30).json()["count"]
+
+    def plain(**values: object) -> tuple[str, str]:
+        return "i.json", json.dumps({"width": 640, "height": 480, "fx": 518.0, "fy": 519.0, "cx": 325.5,
+                                     "cy": 253.5, **values})
+
+    cases = {
+        "a depth image needs its camera's intrinsics": [
+            {"content": depth, "headers": {"content-type": "application/octet-stream"}},     # raw: no room for them
+            {"files": {"depth": ("f1.pgm", depth)}},
+            {"files": {"file": ("f1.pgm", depth)}},                                          # found by its bytes
+            {"files": {"depth": ("f1.pgm", depth), "colour": ("c.png", colour)}}],
+        "the depth part is not a depth image": [
+            {"files": {"depth": ("f1.png", b"not an image at all"), "intrinsics": ("i.json", intrinsics)}}],
+        "image mode RGB is not a depth image": [                                              # a colour PNG
+            {"files": {"depth": ("f1.png", colour), "intrinsics": ("i.json", intrinsics)}}],
+        "truncated PGM": [{"files": {"depth": ("f1.pgm", depth[:5000]), "intrinsics": ("i.json", intrinsics)}}],
+        "the intrinsics part is not JSON": [{"files": {"depth": ("f1.pgm", depth), "intrinsics": ("i.json", b"{fx")}}],
+        "the intrinsics part must be a JSON object": [
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": ("i.json", b"[525, 525]")}}],
+        "the intrinsics part lacks height, cy": [
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": ("i.json", b'{"width": 640, "fx": 1, "fy": 1, '
+                                                                             b'"cx": 1}')}}],
+        "the intrinsics part is not an intrinsics JSON": [
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": plain(fx="wide")}}],
+        "fx and fy positive": [{"files": {"depth": ("f1.pgm", depth), "intrinsics": plain(fx=0)}}],
+        "image is 640x480 but the intrinsics are for 320x240": [
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": plain(width=320, height=240)}}],
+        "depth_scale must be a positive number": [
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": ("i.json", intrinsics)},
+             "data": {"depth_scale": "0"}}],
+        "is not a number": [
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": ("i.json", intrinsics)},
+             "data": {"depth_scale": "a lot"}}],
+        "the colour image: image mode": [                                                      # the depth image twice
+            {"files": {"depth": ("f1.pgm", depth), "intrinsics": ("i.json", intrinsics), "colour": ("c.png", depth)}}],
+        "intrinsics: only with a depth image": [
+            {"files": {"file": ("room.pcd", b"# .PCD v0.7\nVERSION 0.7\n"), "intrinsics": ("i.json", intrinsics)}}],
+    }
+    for reason, requests in cases.items():
+        for request in requests:
+            response = httpx.post(server.url + "/scenes", timeout=120, **request)
+            assert response.status_code == 422, (reason, response.text)
+            assert reason in response.json()["detail"], (reason, response.json())
+            assert "/tmp" not in response.json()["detail"]          # no path of the service's own
+    assert httpx.get(server.url + "/scenes", timeout=30).json()["count"] == before

@@ -1,4 +1,4 @@
-"""``/scenes``: store a scene (JSON or a point cloud), list, get and delete stored scenes, and
+"""``/scenes``: store a scene (JSON, a point cloud or a depth image), list, get and delete stored scenes, and
 their narratives and facts."""
 
 from __future__ import annotations
@@ -29,12 +29,29 @@ router = APIRouter(prefix="/scenes", tags=["scenes"])
 SCENE_BODY: dict[str, Any] = {
     "requestBody": {
         "required": True,
-        "description": "a scene JSON, or a point cloud (PCD or PLY) as the raw body or as a multipart file",
+        "description": "a scene JSON, or a point cloud (PCD or PLY) as the raw body or as a multipart file, or "
+                       "(multipart only) a depth image with its camera's intrinsics, perceived as `qsn3d describe "
+                       "IMAGE --intrinsics JSON [--depth-scale S]` perceives it (a colour image registered to "
+                       "it, pixel for pixel, gives the points their colours)",
         "content": {
             "application/json": {"schema": {"$ref": "#/components/schemas/SceneIn"}},
             "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
             "multipart/form-data": {"schema": {"type": "object", "properties": {
-                "file": {"type": "string", "format": "binary"}}}},
+                "file": {"type": "string", "format": "binary",
+                         "description": "a scene JSON, a PCD/PLY point cloud, or a depth image (with intrinsics)"},
+                "depth": {"type": "string", "format": "binary",
+                          "description": "a depth image: a 16-bit PNG or a PGM (P5/P2), one value a pixel, 0 for "
+                                         "no reading"},
+                "intrinsics": {"type": "string", "format": "binary",
+                               "description": "with a depth image, required: JSON {width, height, fx, fy, cx, "
+                                              "cy} or Open3D's {width, height, intrinsic_matrix} (column-major), "
+                                              "optionally depth_scale_units_per_metre"},
+                "colour": {"type": "string", "format": "binary",
+                           "description": "with a depth image, optional: an 8-bit RGB image (PNG, JPEG) of the "
+                                          "same size registered to it"},
+                "depth_scale": {"type": "number", "exclusiveMinimum": 0,
+                                "description": "with a depth image, optional: depth units per metre (default the "
+                                               "intrinsics' own, else 1000 for integer images)"}}}},
         },
     }
 }
@@ -47,13 +64,19 @@ JSON_ERRORS = {status: {"description": response["description"],
 @router.post("", status_code=201, response_model=SceneCreated, openapi_extra=SCENE_BODY,
              responses=ERRORS | {413: {"model": ErrorBody, "description": "body too large"}})
 async def post_scene(request: Request, service: Service) -> SceneCreated:
-    """Store a scene (JSON) or the scene perceived in a point cloud; answer its facts and narratives."""
+    """Store a scene (JSON) or the scene perceived in a point cloud or a depth image; answer its facts and
+    narratives."""
     body = await read_scene_body(request)
+    if body.depth is not None:
+        depth = body.depth
+        options = {"intrinsics": depth.intrinsics, "depth_scale": depth.depth_scale}
+        return await run_in_threadpool(service.add_cloud, depth.data, depth.suffix, body.file_name,
+                                       options=options, colour=depth.colour)
     if body.is_json:
         return await run_in_threadpool(service.add_json, parse_json(body.data))
     suffix = cloud_suffix(body.data)
     if suffix is None:
-        raise SceneError("the body is neither a scene JSON nor a PCD/PLY point cloud")
+        raise SceneError("the body is neither a scene JSON, a PCD/PLY point cloud nor a depth image (PNG, PGM)")
     return await run_in_threadpool(service.add_cloud, body.data, suffix, body.file_name)
 
 

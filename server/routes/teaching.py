@@ -4,7 +4,7 @@ perceived again with another model.  The work is server/teaching.py's."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Path
+from fastapi import APIRouter, HTTPException, Path, Query
 from fastapi.concurrency import run_in_threadpool
 from qsn3d.server.errors import ERRORS
 from qsn3d.server.routes import Service
@@ -32,10 +32,14 @@ CONFLICT = {409: {"model": ErrorBody, "description": "a model of that name exist
                                                      "labelled clusters are not enough (none, or one category)"}}
 
 
-@router.get("/scenes/{scene_id}/clusters", response_model=ClusterList, responses=ERRORS)
-def clusters(scene_id: str, service: Service) -> ClusterList:
+@router.get("/scenes/{scene_id}/clusters", response_model=ClusterList, response_model_exclude_unset=True,
+            responses=ERRORS)
+def clusters(scene_id: str, service: Service,
+             cells: bool = Query(False, description="add each cluster's squares of the camera view (the page "
+                                                    "draws them and a click on one picks the cluster)")
+             ) -> ClusterList:
     """The clusters perception kept of the cloud the scene was perceived in, with their labels."""
-    return ClusterList(clusters=[ClusterOut(**c) for c in Teacher(service, NotFound).clusters(scene_id)])
+    return ClusterList(clusters=[ClusterOut(**c) for c in Teacher(service, NotFound).clusters(scene_id, cells)])
 
 
 @router.post("/scenes/{scene_id}/clusters/{n}/label", response_model=LabelOut, responses=BODY_ERRORS)

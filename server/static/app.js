@@ -7,6 +7,12 @@ const $ = (id) => document.getElementById(id);
 const state = {
   scenes: [],          // summaries from GET /scenes, oldest first
   current: null,       // the id of the scene on show
+  clusters: [],        // GET /scenes/{current}/clusters?cells=true, when the scene kept its clusters
+  chosen: null,        // the number of the cluster chosen to label
+  models: [],          // GET /models: their status
+  active: null,        // the active model's name
+  categories: new Set(),  // the categories given or known this session (the label list)
+  polling: null,       // the name of the model whose training the page follows
 };
 
 // --- talking to the API ------------------------------------------------------------------------
@@ -201,16 +207,29 @@ async function upload(event) {
     return;
   }
   const form = new FormData();
-  form.append("file", file, file.name);
-  const isCloud = /\.(pcd|ply)$/i.test(file.name);
+  const isDepth = isDepthImage(file);
+  if (isDepth) {
+    // A depth image goes with its camera's intrinsics (the service says so when they are missing).
+    form.append("depth", file, file.name);
+    const intrinsics = $("upload-intrinsics").files[0];
+    const colour = $("upload-colour").files[0];
+    if (intrinsics) form.append("intrinsics", intrinsics, intrinsics.name);
+    if (colour) form.append("colour", colour, colour.name);
+    if ($("upload-depth-scale").value.trim()) form.append("depth_scale", $("upload-depth-scale").value.trim());
+  } else {
+    form.append("file", file, file.name);
+  }
+  const isCloud = isDepth || /\.(pcd|ply)$/i.test(file.name);
   $("upload-status").textContent = isCloud
-    ? `perceiving ${file.name}… (the first point cloud may take a while)` : `storing ${file.name}…`;
+    ? `perceiving ${file.name}… (the first capture may take a while)` : `storing ${file.name}…`;
   $("upload-button").disabled = true;
   try {
     const created = await api("/scenes", { method: "POST", body: form });
     const aside = created.rejected && created.rejected.length ? `, ${created.rejected.length} set aside` : "";
-    $("upload-status").textContent = `stored ${file.name} as ${created.id} (${created.objects.length} objects${aside})`;
+    const by = created.model ? `, perceived with ${created.model}` : "";
+    $("upload-status").textContent = `stored ${file.name} as ${created.id} (${created.objects.length} objects${aside}${by})`;
     $("upload-form").reset();
+    showDepthFields();
     await loadScenes();
     location.hash = `#/scene/${encodeURIComponent(created.id)}`;
   } catch (error) {
@@ -219,6 +238,15 @@ async function upload(event) {
   } finally {
     $("upload-button").disabled = false;
   }
+}
+
+function isDepthImage(file) {
+  return Boolean(file) && /\.(png|pgm)$/i.test(file.name);
+}
+
+// The intrinsics, colour image and depth scale of a depth image: shown when one is chosen.
+function showDepthFields() {
+  $("depth-fields").hidden = !isDepthImage($("upload-file").files[0]);
 }
 
 // --- one scene ---------------------------------------------------------------------------------
@@ -235,6 +263,7 @@ async function showScene(id) {
   $("narrative-b").textContent = "…";
   $("facts").textContent = "…";
   $("ask-answer").replaceChildren();
+  hideClusters();
   for (const view of ["top", "camera"]) {
     showPicture($(`picture-${view}`), id, view);
     $(`picture-${view}-png`).href = pictureUrl(id, view, "png");
@@ -249,11 +278,363 @@ async function showScene(id) {
   $("scene-title").textContent = stored.name ? `${id} — ${stored.name}` : id;
   const categories = stored.objects.map((o) => o.category).join(", ");
   const tags = stored.tags.length ? ` · tags: ${stored.tags.join(", ")}` : "";
-  $("scene-meta").textContent = `${stored.objects.length} objects (${categories}) · ${stored.time}${tags}`;
+  const model = stored.model ? ` · perceived with ${stored.model}` : "";
+  $("scene-meta").textContent = `${stored.objects.length} objects (${categories}) · ${stored.time}${tags}${model}`;
   showRejected(stored.rejected || []);
   $("narrative-a").textContent = described.narratives.A || "(no narrative)";
   $("narrative-b").textContent = described.narratives.B || "(no narrative)";
   $("facts").textContent = facts;
+  // A scene perceived in a capture here kept its clusters: they can be labelled.
+  if (stored.model) await loadClusters(id);
+}
+
+// --- teaching: the clusters of a scene, their labels ------------------------------------------
+
+const SVG = "http://www.w3.org/2000/svg";
+const CELL = 8;   // pixels: the squares of GET /scenes/{id}/clusters?cells=true
+const PALETTE = ["#d1495b", "#edae49", "#00798c", "#30638e", "#8f2d56", "#6a994e", "#bc6c25", "#7b2cbf",
+  "#f28482", "#2a9d8f"];
+// Clusters not labelled yet: pale, one colour each so that neighbours stand apart.
+const PALE = ["#9ec5e8", "#b9e0a5", "#f6d7a7", "#d5b8e8", "#a8dadc", "#f4b6c2", "#c9d6a3", "#f1c9a0"];
+
+function clusterColour(cluster) {
+  if (!cluster.label) return PALE[cluster.n % PALE.length];
+  return cluster.label === "clutter" ? "#9aa1a9" : categoryColour(cluster.label);
+}
+
+// A colour of its own for each category, the same on every scene of this visit: given in the order the
+// categories are first drawn, so that the first ten labelled ones never share one.
+const colours = new Map();
+function categoryColour(category) {
+  if (!colours.has(category)) colours.set(category, PALETTE[colours.size % PALETTE.length]);
+  return colours.get(category);
+}
+
+function hideClusters() {
+  state.clusters = [];
+  state.chosen = null;
+  $("teach-card").hidden = true;
+  $("cluster-view").replaceChildren();
+  $("cluster-list").replaceChildren();
+  $("label-status").textContent = "";
+  chooseCluster(null);
+}
+
+async function loadClusters(id) {
+  const listing = await api(`/scenes/${encodeURIComponent(id)}/clusters?cells=true`);
+  if (state.current !== id) return;
+  state.clusters = listing.clusters;
+  for (const cluster of state.clusters) if (cluster.label && cluster.label !== "clutter") state.categories.add(cluster.label);
+  $("teach-card").hidden = false;
+  fillCategories();
+  fillPerceiveModels();
+  drawClusters();
+  chooseCluster(null);
+}
+
+// One SVG path of a cluster's squares, a rectangle per run of squares along a row.
+function cellsPath(cells) {
+  const parts = [];
+  let i = 0;
+  while (i < cells.length) {
+    const [column, row] = cells[i];
+    let run = 1;
+    while (i + run < cells.length && cells[i + run][1] === row && cells[i + run][0] === column + run) run += 1;
+    parts.push(`M${column * CELL} ${row * CELL}h${run * CELL}v${CELL}h${-run * CELL}z`);
+    i += run;
+  }
+  return parts.join("");
+}
+
+function clusterName(cluster) {
+  return cluster.label || (cluster.guess ? `${cluster.guess}?` : "?");
+}
+
+// The clusters in the camera view: the farthest first, so that a nearer one is on top, as the camera sees it.
+function drawClusters() {
+  const view = $("cluster-view");
+  view.replaceChildren();
+  const order = [...state.clusters].sort((a, b) => b.centre[2] - a.centre[2]);
+  const labels = [];
+  for (const cluster of order) {
+    if (!cluster.cells || !cluster.cells.length) continue;
+    const path = document.createElementNS(SVG, "path");
+    path.setAttribute("d", cellsPath(cluster.cells));
+    path.dataset.n = String(cluster.n);
+    path.classList.add("cluster");
+    if (!cluster.label) path.classList.add("unlabelled");
+    else if (cluster.label === "clutter") path.classList.add("clutter");
+    else path.classList.add("labelled");
+    path.setAttribute("fill", clusterColour(cluster));
+    if (cluster.n === state.chosen) path.classList.add("selected");
+    const title = document.createElementNS(SVG, "title");
+    title.textContent = `cluster ${cluster.n}: ${clusterName(cluster)}`;
+    path.append(title);
+    path.addEventListener("click", () => chooseCluster(cluster.n));
+    view.append(path);
+    // Its name above its topmost squares.
+    const top = Math.min(...cluster.cells.map(([, row]) => row));
+    const columns = cluster.cells.filter(([, row]) => row === top).map(([column]) => column);
+    const text = document.createElementNS(SVG, "text");
+    text.classList.add("cluster-label");
+    if (!cluster.label) text.classList.add("guess");
+    text.dataset.n = String(cluster.n);
+    text.setAttribute("x", String(Math.min(600, Math.max(4, Math.min(...columns) * CELL))));
+    text.setAttribute("y", String(Math.max(14, top * CELL - 3)));
+    text.textContent = `${cluster.n}: ${clusterName(cluster)}`;
+    labels.push(text);
+  }
+  view.append(...labels);
+  view.dataset.scene = state.current;
+  listClusters();
+}
+
+function listClusters() {
+  const list = $("cluster-list");
+  list.replaceChildren();
+  for (const cluster of state.clusters) {
+    const item = document.createElement("li");
+    const button = document.createElement("button");
+    button.type = "button";
+    button.dataset.n = String(cluster.n);
+    if (cluster.n === state.chosen) button.classList.add("selected");
+    const swatch = document.createElement("span");
+    swatch.className = "swatch";
+    swatch.style.background = clusterColour(cluster);
+    const [w, h, d] = cluster.size;
+    const text = document.createElement("span");
+    text.className = cluster.label ? "cluster-text labelled" : "cluster-text";
+    text.textContent = `${cluster.label || "not labelled"} · guess ${cluster.guess || "none"} `
+      + `${cluster.confidence.toFixed(2)} · ${w.toFixed(2)} × ${h.toFixed(2)} × ${d.toFixed(2)} m`;
+    button.append(swatch, text);
+    button.addEventListener("click", () => chooseCluster(cluster.n));
+    item.append(button);
+    list.append(item);
+  }
+  const labelled = state.clusters.filter((c) => c.label).length;
+  $("cluster-view").dataset.labelled = String(labelled);
+}
+
+function chooseCluster(n) {
+  state.chosen = n;
+  const cluster = state.clusters.find((c) => c.n === n);
+  for (const id of ["label-button", "clutter-button", "unlabel-button"]) $(id).disabled = !cluster;
+  for (const element of document.querySelectorAll("#cluster-view .cluster, #cluster-list button")) {
+    element.classList.toggle("selected", Number(element.dataset.n) === n);
+  }
+  if (!cluster) {
+    $("cluster-info").textContent = "No cluster chosen: click one in the camera view or the list.";
+    $("unlabel-button").disabled = true;
+    return;
+  }
+  const [x, y, z] = cluster.centre;
+  const [w, h, d] = cluster.size;
+  $("cluster-info").textContent = `Cluster ${cluster.n}: ${cluster.label ? `labelled ${cluster.label}` : "not labelled"}`
+    + ` · the model's guess ${cluster.guess || "none"} (${cluster.confidence.toFixed(2)}) · at x ${x.toFixed(2)},`
+    + ` z ${z.toFixed(2)} m, ${w.toFixed(2)} × ${h.toFixed(2)} × ${d.toFixed(2)} m, ${cluster.points} points`;
+  $("unlabel-button").disabled = !cluster.label;
+  const preset = cluster.label && cluster.label !== "clutter" ? cluster.label
+    : cluster.guess && state.categories.has(cluster.guess) ? cluster.guess : null;
+  if (preset) $("label-select").value = preset;
+  $("label-new").value = "";
+}
+
+// The categories to choose from: those of the models here and those given as labels (clutter has its button).
+function fillCategories() {
+  for (const model of state.models) for (const category of model.categories) state.categories.add(category);
+  state.categories.delete("clutter");
+  const select = $("label-select");
+  const chosen = select.value;
+  select.replaceChildren();
+  for (const category of [...state.categories].sort((a, b) => a.localeCompare(b))) {
+    const option = document.createElement("option");
+    option.value = category;
+    option.textContent = category;
+    select.append(option);
+  }
+  if (state.categories.has(chosen)) select.value = chosen;
+}
+
+async function giveLabel(category) {
+  const n = state.chosen;
+  const id = state.current;
+  if (n === null || !id) return;
+  clearError();
+  $("label-status").textContent = category === null ? `taking back the label of cluster ${n}…`
+    : `labelling cluster ${n} ${category}…`;
+  try {
+    const given = await api(`/scenes/${encodeURIComponent(id)}/clusters/${n}/label`, {
+      method: "POST",
+      headers: { "content-type": "application/json" },
+      body: JSON.stringify({ category }),
+    });
+    if (state.current !== id) return;
+    const cluster = state.clusters.find((c) => c.n === given.n);
+    cluster.label = given.label;
+    if (given.label && given.label !== "clutter") state.categories.add(given.label);
+    fillCategories();
+    drawClusters();
+    chooseCluster(given.n);
+    $("label-status").textContent = given.label === null ? `cluster ${given.n}: label taken back`
+      : `cluster ${given.n} labelled ${given.label}`;
+  } catch (error) {
+    $("label-status").textContent = `cluster ${n} was not labelled`;
+    showError(error);
+  }
+}
+
+function labelSubmit(event) {
+  event.preventDefault();
+  const typed = $("label-new").value.trim();
+  giveLabel(typed || $("label-select").value);
+}
+
+// --- teaching: models, training, the active one ---------------------------------------------------
+
+async function loadModels() {
+  const listing = await api("/models");
+  state.models = listing.models;
+  state.active = listing.active;
+  $("active-model").textContent = listing.active;
+  const list = $("model-list");
+  list.replaceChildren();
+  for (const model of listing.models) {
+    const item = document.createElement("li");
+    item.dataset.name = model.name;
+    item.classList.toggle("active", model.name === listing.active);
+    const accuracy = model.accuracy === null || model.accuracy === undefined ? ""
+      : `, accuracy ${(model.accuracy * 100).toFixed(1)} %`;
+    const status = model.status === "training" ? `training ${Math.round(model.progress * 100)} %` : model.status;
+    item.textContent = `${model.name}: ${status}${accuracy}, ${model.categories.length} categories`;
+    if (model.status === "failed" && model.error) item.title = model.error;
+    list.append(item);
+  }
+  fillCategories();
+  fillPerceiveModels();
+  const training = listing.models.find((m) => m.status === "training");
+  if (training && !state.polling) followTraining(training.name);   // a training started earlier goes on
+}
+
+function fillPerceiveModels() {
+  const select = $("perceive-model");
+  const chosen = select.value;
+  select.replaceChildren();
+  for (const model of state.models.filter((m) => m.status === "ready")) {
+    const option = document.createElement("option");
+    option.value = model.name;
+    option.textContent = model.name === state.active ? `${model.name} (active)` : model.name;
+    select.append(option);
+  }
+  const names = state.models.filter((m) => m.status === "ready").map((m) => m.name);
+  select.value = names.includes(chosen) ? chosen : names.includes(state.active) ? state.active : names[0] || "";
+}
+
+function showProgress(status) {
+  const percent = Math.round(status.progress * 100);
+  $("train-status").hidden = false;
+  $("train-progress").value = percent;
+  $("train-progress-text").textContent = `${status.name}: ${percent} %`;
+  const result = $("train-result");
+  result.classList.toggle("failed", status.status === "failed");
+  if (status.status === "training") {
+    result.textContent = "training in the background…";
+  } else if (status.status === "ready") {
+    const accuracy = status.accuracy === null ? "" : `, cross-validated accuracy ${(status.accuracy * 100).toFixed(1)} %`;
+    result.textContent = `${status.name} is ready${accuracy}; categories: ${status.categories.join(", ")}`;
+  } else {
+    result.textContent = `${status.name} failed: ${status.error || "no reason given"}`;
+  }
+  $("activate-button").hidden = status.status !== "ready" || status.name === state.active;
+  $("activate-button").dataset.name = status.name;
+}
+
+const sleep = (ms) => new Promise((resolve) => { setTimeout(resolve, ms); });
+
+// Polls GET /models/{name} until the training is over; its progress in the bar.
+async function followTraining(name) {
+  state.polling = name;
+  $("train-button").disabled = true;
+  try {
+    for (;;) {
+      const status = await api(`/models/${encodeURIComponent(name)}`);
+      showProgress(status);
+      if (status.status !== "training") {
+        if (status.status === "failed") showError(new ApiError(`training ${name} failed: ${status.error}`));
+        break;
+      }
+      await sleep(1000);
+    }
+    await loadModels();
+  } catch (error) {
+    $("train-result").textContent = `could not follow the training of ${name}`;
+    showError(error);
+  } finally {
+    state.polling = null;
+    $("train-button").disabled = false;
+  }
+}
+
+async function train(event) {
+  event.preventDefault();
+  clearError();
+  const name = $("train-name").value.trim();
+  $("train-button").disabled = true;
+  try {
+    const status = await api("/models", {
+      method: "POST",
+      headers: { "content-type": "application/json" },
+      body: JSON.stringify({ name, with_bundled: $("train-with-bundled").checked }),
+    });
+    showProgress(status);
+    await followTraining(status.name);
+  } catch (error) {
+    $("train-button").disabled = false;
+    showError(error);
+  }
+}
+
+async function activate() {
+  const name = $("activate-button").dataset.name;
+  clearError();
+  try {
+    const answer = await api("/models/active", {
+      method: "PUT",
+      headers: { "content-type": "application/json" },
+      body: JSON.stringify({ name }),
+    });
+    await loadModels();
+    $("activate-button").hidden = true;
+    $("train-result").textContent = `${answer.active} is the active model: every capture posted from now on is `
+      + "perceived with it";
+    $("perceive-model").value = answer.active;
+  } catch (error) {
+    showError(error);
+  }
+}
+
+// The scene on show perceived again with another model: a new scene, so that the history has both.
+async function perceiveAgain(event) {
+  event.preventDefault();
+  clearError();
+  const id = state.current;
+  const model = $("perceive-model").value;
+  if (!id || !model) return;
+  $("perceive-button").disabled = true;
+  $("label-status").textContent = `describing ${id} again with ${model}…`;
+  try {
+    const created = await api(`/scenes/${encodeURIComponent(id)}/perceive`, {
+      method: "POST",
+      headers: { "content-type": "application/json" },
+      body: JSON.stringify({ model }),
+    });
+    await loadScenes();
+    location.hash = `#/scene/${encodeURIComponent(created.id)}`;
+  } catch (error) {
+    $("label-status").textContent = `${id} was not described again`;
+    showError(error);
+  } finally {
+    $("perceive-button").disabled = false;
+  }
 }
 
 // The clusters perception set aside (no objects, no facts), greyed as in the camera view, with the reason.
@@ -505,6 +886,13 @@ async function route() {
 async function start() {
   $("error-close").addEventListener("click", clearError);
   $("upload-form").addEventListener("submit", upload);
+  $("upload-file").addEventListener("change", showDepthFields);
+  $("label-form").addEventListener("submit", labelSubmit);
+  $("clutter-button").addEventListener("click", () => giveLabel("clutter"));
+  $("unlabel-button").addEventListener("click", () => giveLabel(null));
+  $("train-form").addEventListener("submit", train);
+  $("activate-button").addEventListener("click", activate);
+  $("perceive-form").addEventListener("submit", perceiveAgain);
   $("ask-form").addEventListener("submit", ask);
   for (const radio of document.querySelectorAll('input[name="ask-kind"]')) {
     radio.addEventListener("change", setAskPlaceholder);
@@ -517,6 +905,7 @@ async function start() {
   window.addEventListener("hashchange", route);
   try {
     await loadScenes();
+    await loadModels();
   } catch (error) {
     showError(error);
   }

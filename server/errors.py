@@ -1,5 +1,6 @@
 """How the service answers what it refuses: JSON ``{"detail": ...}`` with the status of the README's
-table (404 unknown scene, 422 invalid, 503 busy sandbox), and a 405 that lists the path's methods."""
+table (404 unknown scene, 422 invalid, 503 busy sandbox or unreachable store), and a 405 that lists the
+path's methods."""
 
 from __future__ import annotations
 
@@ -11,8 +12,10 @@ from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from qsn3d.kb import query
+from qsn3d.server.middleware import STORE_RETRY_AFTER
 from qsn3d.server.schemas import ErrorBody
 from qsn3d.server.service import NotFound
+from qsn3d.server.stored_scenes import StoreUnavailable
 from starlette.exceptions import HTTPException
 from starlette.routing import Match
 
@@ -64,6 +67,12 @@ async def _refused(_: Request, error: query.QueryError) -> JSONResponse:
     return JSONResponse({"detail": str(error), "kind": error.kind}, status_code=status)
 
 
+async def _store_unavailable(_: Request, error: StoreUnavailable) -> JSONResponse:
+    # The database went away during the route (FollowStore answers those that find it gone before).
+    return JSONResponse({"detail": f"the scene store is unavailable: {error}", "kind": "store_unavailable"},
+                        status_code=503, headers={"Retry-After": str(STORE_RETRY_AFTER)})
+
+
 async def _http(request: Request, error: HTTPException) -> Response:
     if error.status_code == 405:  # RFC 9110: a 405 lists the methods the resource has
         error.headers = {**(error.headers or {}), "Allow": ", ".join(allowed_methods(request))}
@@ -75,4 +84,5 @@ def add_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(NotFound, _not_found)
     app.add_exception_handler(ValueError, _invalid)
     app.add_exception_handler(query.QueryError, _refused)
+    app.add_exception_handler(StoreUnavailable, _store_unavailable)
     app.add_exception_handler(HTTPException, _http)

@@ -1,5 +1,7 @@
-"""ASGI middleware of the service: who may call and how often (:class:`Gate`), and a request body over
-a limit answered 413 before any route runs (:class:`BodyLimit`)."""
+"""ASGI middleware of the service: who may call and how often (:class:`Gate`), a request body over
+a limit answered 413 before any route runs (:class:`BodyLimit`), and the process's copy of the stored
+scenes brought up to date before a route answers, or 503 when the store cannot be reached
+(:class:`FollowStore`)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,10 @@ from qsn3d.kb import query
 from qsn3d.server import auth
 from qsn3d.server.auth import TokenTable
 from qsn3d.server.limits import FairAdmission, RateLimiter, retry_after
+from qsn3d.server.stored_scenes import StoreUnavailable
+
+# Seconds a client is told to wait (Retry-After) when the store cannot be reached.
+STORE_RETRY_AFTER = 2
 
 
 class BodyLimit:
@@ -123,8 +129,9 @@ class Gate:
             query.client.reset(reset)
 
 
-async def _answer(send: Callable[..., Any], status: int, detail: str, headers: list[tuple[bytes, bytes]]) -> None:
-    payload = json.dumps({"detail": detail}).encode()
+async def _answer(send: Callable[..., Any], status: int, detail: str, headers: list[tuple[bytes, bytes]],
+                  kind: str | None = None) -> None:
+    payload = json.dumps({"detail": detail} if kind is None else {"detail": detail, "kind": kind}).encode()
     await send({"type": "http.response.start", "status": status,
                 "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(payload)).encode()),
                             *headers]})
@@ -134,13 +141,26 @@ async def _answer(send: Callable[..., Any], status: int, detail: str, headers: l
 class FollowStore:
     """ASGI middleware: before a request is answered, the process's copy of the stored scenes catches
     up with what other processes (``qsn3d serve --workers N``) stored or deleted (``follow``: a cheap
-    check when nothing changed)."""
+    check when nothing changed).  When the store cannot be reached (:class:`StoreUnavailable`: PostgreSQL
+    down, the SQLite file gone), the request is answered 503 with the reason and ``Retry-After``; the
+    next request tries again.  ``GET /health`` and the web page need no store and are not held up."""
 
     def __init__(self, app: Any, follow: Callable[[], None]) -> None:
         self.app = app
         self.follow = follow
 
     async def __call__(self, scope: dict[str, Any], receive: Callable[..., Any], send: Callable[..., Any]) -> None:
-        if scope["type"] == "http":
-            self.follow()
+        if scope["type"] == "http" and not auth.is_public(scope["method"], scope["path"]):
+            try:
+                self.follow()
+            except StoreUnavailable as error:
+                await store_unavailable(send, error)
+                return
         await self.app(scope, receive, send)
+
+
+async def store_unavailable(send: Callable[..., Any], error: StoreUnavailable) -> None:
+    """503: the store cannot be reached just now, with the reason (never a password: the back ends say
+    where the store is without it) and ``Retry-After``."""
+    await _answer(send, 503, f"the scene store is unavailable: {error}",
+                  [(b"retry-after", str(STORE_RETRY_AFTER).encode())], kind="store_unavailable")

@@ -15,7 +15,15 @@ Several processes may share one store (``qsn3d serve --workers N``; with Postgre
 machines): each keeps its own copy in memory and :meth:`SceneStore.refresh` brings it up to date
 before a request is answered — a cheap version check when nothing changed, else the rows with a
 sequence number above the last one read and the deletions logged since (table ``deletions``), in
-one read transaction.  SQLite's version check is ``PRAGMA data_version``.
+one read transaction.  SQLite's version check is a change counter that every write bumps after it
+commits (``DIR/scenes.db-changes``, 8 bytes every process maps into memory: reading it is a memory
+load, no system call and no query), then ``PRAGMA data_version`` when the counter moved, and at
+least once a second whatever it says (a writer that died between its commit and its bump, whose write
+was never acknowledged, is followed within a second).
+
+A database that cannot be used (the file gone, replaced, unreadable, a disk error) raises
+:class:`StoreUnavailable` and drops the connections; the next :meth:`refresh` opens the file again
+(never creating it) and reloads every row, so the copy in memory is the file's again when it comes back.
 
 Durability (SQLite): the database runs in WAL mode with ``synchronous=FULL``, so ``add`` returns
 only after the transaction's WAL frames are on disk; a scene the caller has been told about
@@ -29,7 +37,9 @@ This module knows nothing of Prolog or HTTP.
 
 from __future__ import annotations
 
+import fcntl
 import json
+import mmap
 import os
 import sqlite3
 import struct
@@ -49,6 +59,7 @@ from qsn3d.server.stored_scenes import (
     SceneStore,
     StoredScene,
     StoreError,
+    StoreUnavailable,
     _seq,
     clusters_from_row,
     clusters_row,
@@ -56,10 +67,13 @@ from qsn3d.server.stored_scenes import (
     scene_id,
 )
 
-__all__ = ["DATABASE_NAME", "OpenReport", "SQLiteStore", "SceneClusters", "SceneStore", "StoreError", "StoredScene",
-           "WalReport", "add_store_option", "default_data_dir", "inspect_wal", "is_postgres_url", "scene_id"]
+__all__ = ["DATABASE_NAME", "OpenReport", "SQLiteStore", "SceneClusters", "SceneStore", "StoreError",
+           "StoreUnavailable", "StoredScene", "WalReport", "add_store_option", "default_data_dir", "inspect_wal",
+           "is_postgres_url", "scene_id"]
 
 DATABASE_NAME = "scenes.db"
+CHANGES_NAME = "scenes.db-changes"      # the change counter every write bumps after its commit
+FULL_CHECK_EVERY = 1.0                  # seconds: the file and data_version looked at, whatever the counter says
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS scenes (
@@ -209,6 +223,13 @@ class SQLiteStore(SceneStore):
         self._connection: sqlite3.Connection | None = None
         self._reader: sqlite3.Connection | None = None
         self._data_version: int | None = None
+        self._identity: tuple[int, int] | None = None   # (device, inode) of the file the connections opened
+        self._closed = False
+        self._lost = False              # a connection failed: refresh opens the file again and reloads
+        self._changes: mmap.mmap | None = None
+        self._changes_fd: int | None = None
+        self._seen_change: int | None = None    # the counter when the copy in memory was last brought up to date
+        self._checked_at = -FULL_CHECK_EVERY    # time.monotonic() of the last look at the file and data_version
 
     # -- opening -----------------------------------------------------------------------------
 
@@ -232,13 +253,44 @@ class SQLiteStore(SceneStore):
         except sqlite3.DatabaseError as error:
             rows = self._salvage(error)
         self._load_rows(rows)
+        self._identity = _identity(self.path)
+        self._open_changes()
         try:
             self._reader = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=30)
             self._read_change = self._reader.execute("SELECT coalesce(max(change), 0) FROM deletions").fetchone()[0]
             self._data_version = self._reader.execute("PRAGMA data_version").fetchone()[0]
-        except sqlite3.DatabaseError as error:   # the store still serves what it loaded, without following
-            self.report.dropped.append(f"the store cannot follow other processes' writes: {error}")
+        except sqlite3.DatabaseError as error:   # the next refresh tries again
+            self.report.dropped.append(f"the store cannot follow other processes' writes yet: {error}")
             self._reader = None
+            self._lost = True
+
+    def _open_changes(self) -> None:
+        """Map the change counter (created when missing); without it (a read-only directory) every refresh
+        asks SQLite."""
+        try:
+            fd = os.open(self.data_dir / CHANGES_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError:
+            return
+        try:
+            if os.fstat(fd).st_size < 8:
+                os.ftruncate(fd, 8)         # to the same size is no change: a second process's is harmless
+            self._changes = mmap.mmap(fd, 8)
+            self._changes_fd = fd
+        except OSError:
+            os.close(fd)
+
+    def _change_count(self) -> int | None:
+        return None if self._changes is None else struct.unpack_from("<Q", self._changes)[0]
+
+    def _bump(self) -> None:
+        """Tell the other processes that a write committed (after the commit, before it is acknowledged)."""
+        if self._changes_fd is None or self._changes is None:
+            return
+        fcntl.lockf(self._changes_fd, fcntl.LOCK_EX)
+        try:
+            struct.pack_into("<Q", self._changes, 0, (struct.unpack_from("<Q", self._changes)[0] + 1) % 2**64)
+        finally:
+            fcntl.lockf(self._changes_fd, fcntl.LOCK_UN)
 
     def _salvage(self, error: sqlite3.DatabaseError) -> list[Row]:
         """The database file itself is damaged: keep it aside, read what rows can still be read
@@ -275,31 +327,116 @@ class SQLiteStore(SceneStore):
         return rows
 
     def close(self) -> None:
-        with self._lock, self._follow_lock:
-            for connection in (self._connection, self._reader):
-                if connection is not None:
+        with self._follow_lock, self._lock:
+            self._closed = True
+            self._drop_connections()
+            if self._changes is not None:
+                self._changes.close()
+            if self._changes_fd is not None:
+                os.close(self._changes_fd)
+            self._changes = self._changes_fd = None
+
+    def _drop_connections(self) -> None:
+        for connection in (self._connection, self._reader):
+            if connection is not None:
+                try:
                     connection.close()
-            self._connection = self._reader = None
+                except sqlite3.Error:
+                    pass
+        self._connection = self._reader = None
+
+    def _unavailable(self, error: BaseException) -> StoreUnavailable:
+        """What a failed use of the database raises; the next refresh opens the file again."""
+        self._lost = True
+        if isinstance(error, StoreUnavailable):
+            return error
+        return StoreUnavailable(f"the store {self.location} cannot be used: {error}")
+
+    def _check_file(self) -> None:
+        """The file the connections opened is still the one at the path (not moved away, deleted or replaced)."""
+        try:
+            identity = _identity(self.path)
+        except FileNotFoundError:
+            raise self._unavailable(StoreUnavailable(f"the database file {self.path} is gone")) from None
+        except OSError as error:
+            raise self._unavailable(StoreUnavailable(f"the database file {self.path} cannot be read: "
+                                                     f"{error.strerror}")) from None
+        if identity != self._identity:
+            raise self._unavailable(StoreUnavailable(f"the database file {self.path} was replaced; opening it again"))
+
+    def _reopen(self) -> list[str]:
+        """Open the file at the path again (never creating it) and reload every row: the copy in memory becomes
+        the file's; the ids whose scene went or changed.  Called holding both locks."""
+        self._drop_connections()
+        if not self.path.exists():
+            raise StoreUnavailable(f"the database file {self.path} is gone")
+        try:
+            identity = _identity(self.path)
+            uri = f"file:{self.path}?mode=rw"
+            writer = sqlite3.connect(uri, uri=True, isolation_level=None, check_same_thread=False, timeout=30)
+            self._connection = writer
+            writer.execute("PRAGMA journal_mode=WAL")
+            writer.execute("PRAGMA synchronous=FULL")
+            writer.execute("PRAGMA journal_size_limit=0")
+            writer.executescript(_SCHEMA)
+            reader = sqlite3.connect(uri, uri=True, isolation_level=None, check_same_thread=False, timeout=30)
+            self._reader = reader
+            version = reader.execute("PRAGMA data_version").fetchone()[0]
+            with _transaction(reader):
+                rows = reader.execute(f"SELECT {ROW_COLUMNS} FROM scenes ORDER BY seq").fetchall()
+                change = reader.execute("SELECT coalesce(max(change), 0) FROM deletions").fetchone()[0]
+        except sqlite3.DatabaseError as error:
+            self._drop_connections()
+            raise StoreUnavailable(f"the store {self.location} cannot be opened: {error}") from None
+        self._identity = identity
+        self._data_version = version
+        self._read_change = change
+        self._lost = False
+        return self._replace_all(rows)
 
     # -- following other processes -----------------------------------------------------------
 
     def refresh(self) -> list[str]:
         with self._follow_lock:
-            reader = self._reader
-            if reader is None:
+            if self._closed:
                 return []
-            version = reader.execute("PRAGMA data_version").fetchone()[0]
-            if version == self._data_version:
+            # The counter first: a write that bumped it before this load has committed, so the look at
+            # data_version below sees it.
+            change = self._change_count()
+            now = time.monotonic()
+            due = now - self._checked_at >= FULL_CHECK_EVERY
+            if change is not None and change == self._seen_change and not due and not self._lost:
                 return []
-            with self._lock:        # no write of this process in between: one consistent snapshot
-                with _transaction(reader):
-                    rows = reader.execute(f"SELECT {ROW_COLUMNS} FROM scenes WHERE seq > ? ORDER BY seq",
-                                          (self._read_seq,)).fetchall()
-                    deletions = reader.execute("SELECT change, seq FROM deletions WHERE change > ? ORDER BY change",
-                                               (self._read_change,)).fetchall()
-                # The version seen before the snapshot: a commit after it shows as a change next time.
-                self._data_version = version
-                return self._follow(rows, deletions)
+            try:
+                if self._lost or self._reader is None:
+                    with self._lock:
+                        deleted = self._reopen()
+                else:
+                    if due:
+                        self._check_file()
+                    deleted = self._follow_rows(self._reader)
+            except sqlite3.DatabaseError as error:
+                if isinstance(error, sqlite3.IntegrityError | sqlite3.ProgrammingError):
+                    raise
+                raise self._unavailable(error) from None
+            self._seen_change = change
+            if due:
+                self._checked_at = now
+            return deleted
+
+    def _follow_rows(self, reader: sqlite3.Connection) -> list[str]:
+        version = reader.execute("PRAGMA data_version").fetchone()[0]
+        if version == self._data_version:
+            return []
+        with self._lock:        # no write of this process in between: one consistent snapshot
+            with _transaction(reader):
+                rows = reader.execute(f"SELECT {ROW_COLUMNS} FROM scenes WHERE seq > ? ORDER BY seq",
+                                      (self._read_seq,)).fetchall()
+                deletions = reader.execute("SELECT change, seq FROM deletions WHERE change > ? ORDER BY change",
+                                           (self._read_change,)).fetchall()
+            # The version seen before the snapshot: a commit after it shows as a change next time.
+            self._data_version = version
+            return self._follow(rows, deletions)
 
     # -- writing -----------------------------------------------------------------------------
 
@@ -310,8 +447,7 @@ class SQLiteStore(SceneStore):
         extras = [None if extra is None else clusters_row(extra) for extra in self._extras(scenes, clusters)]
         stored: list[StoredScene] = []
         with self._lock:
-            connection = self._require()
-            with _transaction(connection, immediate=True):
+            with self._database() as connection, _transaction(connection, immediate=True):
                 for row, extra in zip(rows, extras, strict=True):
                     cursor = connection.execute(
                         "INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
@@ -321,6 +457,7 @@ class SQLiteStore(SceneStore):
                     stored.append(self._written(cursor.lastrowid, row))
             for item in stored:
                 self._scenes[item.id] = item
+            self._bump()
         return stored
 
     def delete(self, identifier: str) -> bool:
@@ -328,8 +465,7 @@ class SQLiteStore(SceneStore):
         if seq is None:
             return False
         with self._lock:
-            connection = self._require()
-            with _transaction(connection, immediate=True):
+            with self._database() as connection, _transaction(connection, immediate=True):
                 # The database decides, not the copy in memory: another process may have stored or
                 # deleted it a moment ago.
                 found = connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,)).rowcount > 0
@@ -338,6 +474,8 @@ class SQLiteStore(SceneStore):
                 connection.execute("DELETE FROM clusters WHERE seq = ?", (seq,))
                 connection.execute("DELETE FROM cluster_labels WHERE seq = ?", (seq,))
             self._scenes.pop(identifier, None)
+            if found:
+                self._bump()
         return found
 
     # -- the clusters kept with scenes (read from the database: another process may have labelled them) --
@@ -347,8 +485,7 @@ class SQLiteStore(SceneStore):
         if seq is None:
             return None
         with self._lock:
-            connection = self._require()
-            with _transaction(connection):
+            with self._database() as connection, _transaction(connection):
                 row = connection.execute("SELECT model, clusters, checksum FROM clusters WHERE seq = ?",
                                          (seq,)).fetchone()
                 labels = connection.execute("SELECT n, label FROM cluster_labels WHERE seq = ?", (seq,)).fetchall()
@@ -359,8 +496,7 @@ class SQLiteStore(SceneStore):
         if seq is None:
             return False
         with self._lock:
-            connection = self._require()
-            with _transaction(connection, immediate=True):
+            with self._database() as connection, _transaction(connection, immediate=True):
                 row = connection.execute("SELECT clusters FROM clusters WHERE seq = ?", (seq,)).fetchone()
                 found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
                 if found and label is None:
@@ -371,8 +507,7 @@ class SQLiteStore(SceneStore):
 
     def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
         with self._lock:
-            connection = self._require()
-            with _transaction(connection):
+            with self._database() as connection, _transaction(connection):
                 rows = connection.execute(
                     "SELECT c.seq, c.model, c.clusters, c.checksum FROM clusters c WHERE c.seq IN "
                     "(SELECT seq FROM cluster_labels) ORDER BY c.seq").fetchall()
@@ -380,9 +515,29 @@ class SQLiteStore(SceneStore):
         return labelled_of(rows, labels)
 
     def _require(self) -> sqlite3.Connection:
-        if self._connection is None:
+        if self._closed:
             raise StoreError("the store is closed")
+        self._check_file()
+        if self._connection is None or self._lost:
+            raise StoreUnavailable(f"the store {self.location} is being opened again; try again")
         return self._connection
+
+    @contextmanager
+    def _database(self) -> Iterator[sqlite3.Connection]:
+        """The writing connection; the database's own failures (I/O, a full disk, a damaged or vanished
+        file, a lock held too long) raised as :class:`StoreUnavailable`."""
+        connection = self._require()
+        try:
+            yield connection
+        except sqlite3.DatabaseError as error:
+            if isinstance(error, sqlite3.IntegrityError | sqlite3.ProgrammingError):
+                raise
+            raise self._unavailable(error) from None
+
+
+def _identity(path: Path) -> tuple[int, int]:
+    status = os.stat(path)
+    return status.st_dev, status.st_ino
 
 
 def back_end(location: str | os.PathLike[str]) -> type[SceneStore]:

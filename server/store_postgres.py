@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from collections.abc import Iterable
 from typing import Any
 
@@ -34,6 +35,7 @@ from qsn3d.server.stored_scenes import (
     SceneStore,
     StoredScene,
     StoreError,
+    StoreUnavailable,
     _seq,
     clusters_from_row,
     clusters_row,
@@ -74,12 +76,10 @@ _SCHEMA = [
         PRIMARY KEY (seq, n)
     )""",
 ]
+# Seconds between attempts to connect while the database cannot be reached.
+RECONNECT_AFTER = 1.0
 # pg_advisory_xact_lock key for creating the tables: workers that start together take turns.
 _SCHEMA_LOCK = 0x7173_6E33_6400   # "qsn3d"
-
-
-class StoreUnavailable(ConnectionError):
-    """The database cannot be reached (the next call connects again)."""
 
 
 def redacted(url: str) -> str:
@@ -100,6 +100,10 @@ class PostgresStore(SceneStore):
         self._reader: psycopg.Connection[Any] | None = None
         self._version: int | None = None        # the version the copy in memory is up to date with
         self._closed = False
+        # After a failed connect, the next attempt waits this long: a service whose database is down answers
+        # 503 at once instead of trying (up to connect_timeout) for every request.
+        self._retry_at = 0.0
+        self._unreachable = ""
 
     def _connect(self, snapshots: bool = False) -> psycopg.Connection[Any]:
         """A connection in autocommit (a transaction only where one is opened); with ``snapshots``,
@@ -108,11 +112,16 @@ class PostgresStore(SceneStore):
         previous writer left it."""
         if self._closed:
             raise StoreError("the store is closed")
+        if time.monotonic() < self._retry_at:
+            raise StoreUnavailable(self._unreachable)
         try:
-            connection = psycopg.connect(self.url, autocommit=True, application_name="qsn3d", connect_timeout=10)
+            connection = psycopg.connect(self.url, autocommit=True, application_name="qsn3d", connect_timeout=5,
+                                         keepalives=1, keepalives_idle=10, keepalives_interval=5, keepalives_count=3)
+            connection.execute("SET synchronous_commit TO on")      # whatever the server's default
         except psycopg.Error as error:
-            raise StoreUnavailable(f"cannot connect to {self.location}: {error}".strip()) from None
-        connection.execute("SET synchronous_commit TO on")      # whatever the server's default
+            self._unreachable = " ".join(f"cannot connect to {self.location}: {error}".split())
+            self._retry_at = time.monotonic() + RECONNECT_AFTER
+            raise StoreUnavailable(self._unreachable) from None
         if snapshots:
             connection.isolation_level = psycopg.IsolationLevel.REPEATABLE_READ
         return connection
@@ -166,9 +175,13 @@ class PostgresStore(SceneStore):
                                                    "ORDER BY change", (self._read_change,)).fetchall()
                     self._version = version
                     return self._follow(rows, deletions)
-            except psycopg.OperationalError as error:
+            except (psycopg.OperationalError, psycopg.InterfaceError) as error:
                 self._reader = None
                 reader.close()
+                with self._lock:    # the writing connection is as lost: the next write connects afresh
+                    if self._connection is not None:
+                        self._connection.close()
+                        self._connection = None
                 raise StoreUnavailable(f"lost the connection to {self.location}: {error}".strip()) from None
 
     def _bump(self, connection: psycopg.Connection[Any]) -> int:

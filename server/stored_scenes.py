@@ -76,6 +76,11 @@ class StoreError(ValueError):
     """A scene the store cannot hold (e.g. not JSON-serialisable)."""
 
 
+class StoreUnavailable(ConnectionError):
+    """The database cannot be used just now (PostgreSQL unreachable, the SQLite file gone, replaced or
+    unreadable): nothing was written; the next call tries again (the service answers 503)."""
+
+
 ROW_COLUMNS = "seq, time, name, tags, params, objects, checksum"    # a row as both back ends read it
 Row = tuple[Any, ...]
 
@@ -258,6 +263,15 @@ class SceneStore:
             self.report.dropped.append(f"{identifier}: {error}; left in the database, not loaded")
             return
         self._scenes[identifier] = stored
+
+    def _replace_all(self, rows: Iterable[Row]) -> list[str]:
+        """The copy in memory made that of ``rows`` (every row, seq order: the database opened again, perhaps
+        another file); the ids whose scene went or changed.  Called holding ``_lock``."""
+        old = self._scenes
+        self._scenes = {}
+        self._read_seq = 0
+        self._load_rows(rows)
+        return [identifier for identifier, stored in old.items() if self._scenes.get(identifier) != stored]
 
     def _follow(self, rows: list[Row], deletions: list[tuple[int, int]]) -> list[str]:
         """Take in the rows (seq order) and deletions ``(change, seq)`` another process wrote, read in

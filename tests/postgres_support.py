@@ -80,6 +80,11 @@ class PostgresServer:
         """Start the (stopped) server and wait until it accepts connections."""
         self._run(str(self.bin_dir / "pg_ctl"), "-D", str(self.data), "-l", str(self.log), "-w", "-t", "60", "start")
 
+    def pause(self) -> None:
+        """Stop the server cleanly (``pg_ctl stop``, fast mode: clients are disconnected) and keep the
+        cluster, for :meth:`resume`."""
+        self._run(str(self.bin_dir / "pg_ctl"), "-D", str(self.data), "-m", "fast", "-w", "stop")
+
     def crash(self) -> None:
         """Stop the server as a crash would (``-m immediate``: no checkpoint; the next start recovers)."""
         self._run(str(self.bin_dir / "pg_ctl"), "-D", str(self.data), "-m", "immediate", "-w", "stop")

@@ -89,7 +89,8 @@ def footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
         centre = xz.mean(axis=0) if len(xz) else np.zeros(2)
         return np.eye(2), np.zeros(2), centre
     try:
-        hull = xz[ConvexHull(xz).vertices]
+        candidates = _hull_candidates(xz)
+        hull = candidates[ConvexHull(candidates).vertices]
         edges = np.roll(hull, -1, axis=0) - hull
         angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
     except QhullError:  # collinear points
@@ -106,6 +107,31 @@ def footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     coords = xz @ axes.T
     low, high = percentile_columns(coords, [1, 99])
     return axes, high - low, ((low + high) / 2) @ axes
+
+
+def _hull_candidates(xz: np.ndarray) -> np.ndarray:
+    """The points of a footprint (M, 2) that can be vertices of its convex hull: all but those strictly inside
+    the polygon of its extreme points along x, z and the two diagonals (Akl-Toussaint), by a margin far
+    above rounding, so that the hull (its vertex set, which is all footprint_rectangle uses) is the one of
+    all the points, at a fraction of Qhull's time on a whole cluster."""
+    if len(xz) < 64:
+        return xz
+    x, z = np.ascontiguousarray(xz[:, 0]), np.ascontiguousarray(xz[:, 1])
+    plus, minus = x + z, x - z
+    # Counter-clockwise (x right, z up): leftmost, lowest-left, lowest, lowest-right, rightmost, ...
+    extremes = [int(np.argmin(x)), int(np.argmin(plus)), int(np.argmin(z)), int(np.argmax(minus)),
+                int(np.argmax(x)), int(np.argmax(plus)), int(np.argmax(z)), int(np.argmin(minus))]
+    corners = [index for position, index in enumerate(extremes) if index != extremes[position - 1]]  # no repeats
+    if len(corners) < 3:
+        return xz
+    span = float(max(x.max() - x.min(), z.max() - z.min()))
+    margin = 1e-9 * max(span, 1e-300) ** 2
+    inside = np.ones(len(xz), dtype=bool)
+    for first, second in zip(corners, corners[1:] + corners[:1], strict=True):
+        (ax, az), (bx, bz) = xz[first], xz[second]
+        inside &= (bx - ax) * (z - az) - (bz - az) * (x - ax) > margin  # strictly to the left of the edge
+    inside[corners] = False
+    return xz if not inside.any() else xz[~inside]
 
 
 def _box_along(xz: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -175,8 +201,9 @@ def find_seats(
     peaks = np.flatnonzero(is_peak)
     peaks = peaks[np.argsort(-smoothed[peaks], kind="stable")][:settings.max_peaks]
     noise = settings.noise_sigmas * DEPTH_NOISE_PER_M2 * ranges_of(points)  # × the plane's distance from the camera
-    keys, _ = cell_keys(points * np.array([1.0, 0.0, 1.0]), settings.cell)
-    columns = np.unique(keys, return_inverse=True)[1].ravel()
+    # The floor grid's column of each point: its cube key with y flattened (only counts per column are
+    # taken, so the keys need not be renumbered 0, 1, 2, ...).
+    columns, _ = cell_keys(points * np.array([1.0, 0.0, 1.0]), settings.cell)
     n_columns = int(columns.max()) + 1
     seats: list[Seat] = []
     for peak in peaks:

@@ -40,7 +40,10 @@ def neighbour_pairs(points: np.ndarray, radius: float,
     PCL counts them. The offsets are differences of the float32 coordinates (exact in float64).
     """
     single = np.asarray(points, dtype=np.float32).astype(np.float64)
-    pairs = cKDTree(single).query_pairs(radius * (1 + 1e-6), output_type="ndarray")
+    # An unbalanced, non-compact tree is about a sixth quicker to build and search here; the pairs are the
+    # same, only their order differs (so the neighbourhood sums may differ in the last bit).
+    pairs = cKDTree(single, balanced_tree=False, compact_nodes=False).query_pairs(radius * (1 + 1e-6),
+                                                                                 output_type="ndarray")
     first, second = pairs[:, 0], pairs[:, 1]
     offsets = [single[:, axis].copy()[second] - single[:, axis].copy()[first] for axis in range(3)]
     inside = within_radius_float32(tuple(offsets), radius)

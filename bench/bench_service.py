@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_service.py [--clients 16] [--describes 5000] [--posts 1000]
     .venv/bin/python bench/bench_service.py --workers 1,2,4 [--clients 16] [--asks 600] [--rounds 2] [--store URL]
+        [--baseline DIR]
 
 Targets: GET /scenes/{id}/describe >= 500 requests/s with 16 concurrent clients and p99 < 50 ms;
 POST /scenes (scene JSON) >= 200/s.  With ``--workers``: the throughput of describe and of uncached
@@ -12,7 +13,9 @@ used (from /proc) and how idle the machine was: on a machine that other work kee
 kernel's fair share per session (autogroup) gives the bench one share however many workers it
 runs, and the ratio says nothing about scaling.  ``POST /ask`` is never cached by the service.
 The client is a small asyncio HTTP/1.1 keep-alive client (one connection per simulated client,
-about 0.4 ms of CPU a request), so that the figures measure the server, not httpx.
+about 0.4 ms of CPU a request), so that the figures measure the server, not httpx.  ``--baseline DIR``
+(another checkout, e.g. ``git worktree add /tmp/base HEAD~3``) also serves that tree's code, measured
+in turn with this one's, round after round: before and after, side by side on the same machine.
 """
 
 from __future__ import annotations
@@ -131,7 +134,8 @@ def machine_idle() -> tuple[float, float]:
 
 
 def measured(port: int, pid: int, clients: int, total: int, make: object) -> tuple[float, list[float], str]:
-    """``load`` with what it cost: (seconds, latencies, 'server X cores, client Y cores, machine Z % idle')."""
+    """``load`` with what it cost: (seconds, latencies, 'server X cores (W ms a request), client Y cores,
+    machine Z % idle')."""
     server_before, client_before = tree_cpu_seconds(pid), time.process_time()
     idle_before, all_before = machine_idle()
     elapsed, latencies, _ = asyncio.run(load(port, clients, total, make))
@@ -139,13 +143,28 @@ def measured(port: int, pid: int, clients: int, total: int, make: object) -> tup
     client = (time.process_time() - client_before) / elapsed
     idle_after, all_after = machine_idle()
     idle = (idle_after - idle_before) / max(1.0, all_after - all_before)
-    return elapsed, latencies, f"server {server:.2f} cores, client {client:.2f} cores, machine {100 * idle:.0f} % idle"
+    per_request = 1000 * server * elapsed / total
+    return elapsed, latencies, (f"server {server:.2f} cores ({per_request:.2f} ms CPU a request), client {client:.2f} "
+                                f"cores, machine {100 * idle:.0f} % idle")
 
 
-def start_server(data: str, *args: str) -> tuple[subprocess.Popen[bytes], int]:
+def tree_environment(tree: Path, shim: Path) -> dict[str, str]:
+    """The environment that runs ``tree``'s code with this virtualenv: ``shim/qsn3d/{kb,server,perception}``
+    link to the tree's folders, first on PYTHONPATH (before the editable install of this checkout)."""
+    package = shim / "qsn3d"
+    package.mkdir(parents=True, exist_ok=True)
+    for folder in ("kb", "server", "perception"):
+        link = package / folder
+        if not link.exists():
+            link.symlink_to(tree / folder)
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(shim), str(tree), os.environ.get("PYTHONPATH", "")])}
+
+
+def start_server(data: str, *args: str, tree: Path = ROOT, env: dict[str, str] | None = None
+                 ) -> tuple[subprocess.Popen[bytes], int]:
     port = free_port()
     server = subprocess.Popen([sys.executable, "-m", "qsn3d.server.cli", "serve", "--host", HOST,
-                               "--port", str(port), "--data", data, *args], cwd=ROOT)
+                               "--port", str(port), "--data", data, *args], cwd=tree, env=env)
     deadline = time.monotonic() + 90
     while True:
         try:
@@ -168,34 +187,49 @@ def scaling(args: argparse.Namespace, scene: dict[str, object]) -> int:
     global TOKEN
     counts = [int(n) for n in args.workers.split(",")]
     TOKEN = "bench-token-0123456789abcdef"
-    rates: dict[int, list[float]] = {n: [] for n in counts}
+    trees = [("", ROOT)] + ([("baseline ", Path(args.baseline).resolve())] if args.baseline else [])
+    keys = [(label, n) for label, _ in trees for n in counts]
+    rates: dict[tuple[str, int], list[float]] = {key: [] for key in keys}
     idle_shares: list[float] = []
     with tempfile.TemporaryDirectory(prefix="qsn3d-bench-workers-") as directory:
         tokens = Path(directory) / "tokens"
         tokens.write_text(f"{TOKEN} write\n")
         tokens.chmod(0o600)
-        data = args.store or str(Path(directory) / "data")
-        servers = {n: start_server(data, "--workers", str(n), "--token-file", str(tokens)) for n in counts}
+        servers = {}
+        for label, tree in trees:
+            env = tree_environment(tree, Path(directory) / "shim") if tree != ROOT else None
+            data = args.store or str(Path(directory) / f"data{len(servers)}")
+            for n in counts:
+                servers[(label, n)] = start_server(data, "--workers", str(n), "--token-file", str(tokens),
+                                                   tree=tree, env=env)
         try:
-            port = servers[counts[0]][1]
-            bodies = asyncio.run(load(port, 1, 8, lambda n: ("POST", "/scenes", json.dumps(scene).encode())))[2]
-            ids = [json.loads(body)["id"] for body in bodies]
+            ids: dict[str, list[str]] = {}
+            for label, _ in trees:
+                port = servers[(label, counts[0])][1]
+                bodies = asyncio.run(load(port, 1, 8, lambda n: ("POST", "/scenes", json.dumps(scene).encode())))[2]
+                ids[label] = [json.loads(body)["id"] for body in bodies]
 
-            def describe(n: int) -> tuple[str, str, bytes]:
-                saliency = ("both", "size", "proximity")[n % 3]
-                return "GET", f"/scenes/{ids[n % len(ids)]}/describe?saliency={saliency}", b""
+            def describe_of(label: str) -> object:
+                def describe(n: int) -> tuple[str, str, bytes]:
+                    saliency = ("both", "size", "proximity")[n % 3]
+                    return "GET", f"/scenes/{ids[label][n % len(ids[label])]}/describe?saliency={saliency}", b""
+                return describe
 
-            def ask(n: int) -> tuple[str, str, bytes]:
-                if n % 2:
-                    body = {"query": ASK_GOALS[n % len(ASK_GOALS)], "scene": ids[n % len(ids)]}
-                else:
-                    body = {"question": ASK_QUESTIONS[n % len(ASK_QUESTIONS)], "scene": ids[n % len(ids)]}
-                return "POST", "/ask", json.dumps(body).encode()
+            def ask_of(label: str) -> object:
+                def ask(n: int) -> tuple[str, str, bytes]:
+                    scene_id = ids[label][n % len(ids[label])]
+                    if n % 2:
+                        body = {"query": ASK_GOALS[n % len(ASK_GOALS)], "scene": scene_id}
+                    else:
+                        body = {"question": ASK_QUESTIONS[n % len(ASK_QUESTIONS)], "scene": scene_id}
+                    return "POST", "/ask", json.dumps(body).encode()
+                return ask
 
-            for n in counts:    # warm every worker: Prolog engines, the grammar, the caches
+            for label, n in keys:    # warm every worker: Prolog engines, the grammar, the caches
                 for _ in range(2):
-                    asyncio.run(load(servers[n][1], args.clients, 40 * n, ask))
-                    asyncio.run(load(servers[n][1], args.clients, len(ids) * 3 * n, describe))
+                    asyncio.run(load(servers[(label, n)][1], args.clients, 40 * n, ask_of(label)))
+                    asyncio.run(load(servers[(label, n)][1], args.clients, len(ids[label]) * 3 * n,
+                                     describe_of(label)))
             for round_number in range(1, args.rounds + 1):
                 before = machine_idle()         # how idle the machine is with the bench quiet
                 time.sleep(1.0)
@@ -203,30 +237,34 @@ def scaling(args: argparse.Namespace, scene: dict[str, object]) -> int:
                 idle_shares.append((after[0] - before[0]) / max(1.0, after[1] - before[1]))
                 print(f"round {round_number}: the machine is {100 * idle_shares[-1]:.0f} % idle with the bench quiet")
                 # Alternate the order, so that neither count is always measured first after a pause.
-                for n in (counts if round_number % 2 else counts[::-1]):
-                    server, port = servers[n]
+                for label, n in (keys if round_number % 2 else keys[::-1]):
+                    server, port = servers[(label, n)]
                     if args.describes:
-                        elapsed, latencies, cost = measured(port, server.pid, args.clients, args.describes, describe)
-                        report(f"round {round_number}, {n} worker(s): GET describe (cached, {args.clients} clients; "
-                               f"{cost})", args.describes, elapsed, latencies)
-                    elapsed, latencies, cost = measured(port, server.pid, args.clients, args.asks, ask)
-                    rates[n].append(report(f"round {round_number}, {n} worker(s): POST /ask (uncached, half goals, "
-                                           f"half questions, {args.clients} clients; {cost})", args.asks, elapsed,
-                                           latencies))
+                        elapsed, latencies, cost = measured(port, server.pid, args.clients, args.describes,
+                                                            describe_of(label))
+                        report(f"round {round_number}, {label}{n} worker(s): GET describe (cached, {args.clients} "
+                               f"clients; {cost})", args.describes, elapsed, latencies)
+                    elapsed, latencies, cost = measured(port, server.pid, args.clients, args.asks, ask_of(label))
+                    rates[(label, n)].append(report(
+                        f"round {round_number}, {label}{n} worker(s): POST /ask (uncached, half goals, half questions, "
+                        f"{args.clients} clients; {cost})", args.asks, elapsed, latencies))
         finally:
             for server, _ in servers.values():
                 server.terminate()
                 server.wait(timeout=30)
-    best = {n: max(values) for n, values in rates.items()}
-    median = {n: statistics.median(values) for n, values in rates.items()}
-    for n in counts:
-        print(f"POST /ask with {n} worker(s): best {best[n]:.0f}/s ({best[n] / best[counts[0]]:.2f}x of {counts[0]}), "
-              f"median {median[n]:.0f}/s ({median[n] / median[counts[0]]:.2f}x)")
+    best = {key: max(values) for key, values in rates.items()}
+    median = {key: statistics.median(values) for key, values in rates.items()}
+    for label, n in keys:
+        first = (label, counts[0])
+        print(f"{label}POST /ask with {n} worker(s): best {best[(label, n)]:.0f}/s "
+              f"({best[(label, n)] / best[first]:.2f}x of {counts[0]}), median {median[(label, n)]:.0f}/s "
+              f"({median[(label, n)] / median[first]:.2f}x)")
+    print(f"the machine with the bench quiet: {', '.join(f'{100 * share:.0f}' for share in idle_shares)} % idle")
     if statistics.median(idle_shares) < 0.8:
         print(f"note: the machine was only {100 * statistics.median(idle_shares):.0f} % idle with the bench quiet "
               "(median): other work took the cores, so these ratios do not measure how the workers scale")
-    if 1 in best and 2 in best:
-        ok = best[2] >= 1.3 * best[1]
+    if ("", 1) in best and ("", 2) in best:
+        ok = best[("", 2)] >= 1.3 * best[("", 1)]
         print(f"target (2 workers >= 1.3x the ask throughput of 1): {'met' if ok else 'NOT met'}")
         return 0 if ok else 1
     return 0
@@ -243,6 +281,8 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=2, help="rounds over the servers (with --workers)")
     parser.add_argument("--store", metavar="URL", default=None,
                         help="with --workers: serve this store (e.g. a postgresql:// URL) instead of a fresh directory")
+    parser.add_argument("--baseline", metavar="DIR", default=None,
+                        help="with --workers: also measure the code of this checkout, in turn with this one's")
     args = parser.parse_args()
     scene = json.loads((ROOT / "scenes" / "living-room.json").read_text())
     if args.workers:

@@ -86,29 +86,45 @@ class FairSlots:
 
 # A few goals at a time: each may use its whole time limit, and the service must stay responsive.
 _slots = FairSlots(4)
+# The keys whose scene's facts kb/sandbox.pl was handed (it remembers at most 512, oldest forgotten first):
+# a goal about one of them sends only the key (no scene to check, convert and derive facts from again).
+_handed: dict[str, None] = {}
+_handed_lock = threading.Lock()
+_HANDED_MOST = 512
 # Whom the goals of this context are for (the service sets it per request: a token or an address).
 client: contextvars.ContextVar[str] = contextvars.ContextVar("qsn3d_query_client", default="")
 
 
 
-def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = None) -> dict[str, Any]:
+def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = None, key: str | None = None
+              ) -> dict[str, Any]:
     """``{"bindings": [{"Var": value, ...}, ...], "truncated": bool}`` for the goal text ``goal``
-    against the facts of ``scene``; raises :class:`QueryError` when it is refused or cut off."""
+    against the facts of ``scene``; raises :class:`QueryError` when it is refused or cut off.
+
+    ``key`` names the scene's content (the same key must never name another scene; the service's
+    stored scenes never change under their id): its facts are derived once and remembered."""
     limits = limits or QueryLimits()
     if not isinstance(goal, str):
         raise QueryError("syntax", "the goal must be a string of Prolog text")
     if len(goal) > limits.text:
         raise QueryError("too_large", f"the goal text is longer than {limits.text} characters")
-    checked = validate_scene(scene)
+    handed = key is not None and key in _handed
+    checked = None if handed else validate_scene(scene)
+    prolog_limits = {k: v for k, v in asdict(limits).items() if k != "json_chars"}
     caller = client.get()
     if not _slots.acquire(caller, timeout=limits.time * 2 + 1):
         raise QueryError("busy", "too many goals are running; try again")
     try:
-        answer = prolog.query_once(
-            "qsn3d_sandbox:sandbox_query(Text, Scene, Limits, Status, Answers, Truncated, Message)",
-            Text=goal, Scene=checked, Limits={k: v for k, v in asdict(limits).items() if k != "json_chars"})
+        answer = _sandbox(goal, key, checked, prolog_limits)
+        if answer is not None and answer["Status"] == "no_scene":     # forgotten there meanwhile
+            answer = _sandbox(goal, key, validate_scene(scene), prolog_limits)
     finally:
         _slots.release(caller)
+    if key is not None and not handed:
+        with _handed_lock:
+            _handed[key] = None
+            if len(_handed) > _HANDED_MOST:
+                del _handed[next(iter(_handed))]
     if answer is None:  # sandbox_query/7 is det; failing would be a bug of ours
         raise QueryError("error", "the sandbox could not run the goal")
     if answer["Status"] != "ok":
@@ -118,3 +134,10 @@ def run_query(goal: str, scene: dict[str, Any], limits: QueryLimits | None = Non
         raise QueryError("too_large", f"the answers are longer than {limits.json_chars} characters as JSON")
     truncated = answer["Truncated"]
     return {"bindings": bindings, "truncated": truncated is True or truncated == "true"}
+
+
+def _sandbox(goal: str, key: str | None, scene: dict[str, Any] | None, limits: dict[str, Any]
+             ) -> dict[str, Any] | None:
+    return prolog.query_once(
+        "qsn3d_sandbox:sandbox_query(Text, Key, Scene, Limits, Status, Answers, Truncated, Message)",
+        Text=goal, Key=key, Scene=scene, Limits=limits)

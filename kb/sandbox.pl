@@ -1,5 +1,6 @@
 :- module(qsn3d_sandbox,
           [ sandbox_query/7,        % +GoalText, +Scene, +Limits, -Status, -Answers, -Truncated, -Message
+            sandbox_query/8,        % +GoalText, +Key, +Scene, +Limits, -Status, -Answers, -Truncated, -Message
             scene_predicate/1,      % ?Name/Arity
             allowed_builtin/1,      % ?Name/Arity
             check_goal/1            % +Goal
@@ -10,6 +11,7 @@
 :- use_module(library(apply)).
 :- use_module(library(aggregate)).
 :- use_module(model).
+:- use_module(janus_terms, [python_none/1]).
 
 /** <module> Untrusted Prolog goals about one scene, checked and bounded
 
@@ -116,7 +118,18 @@ strip_carets(G, G).
 %   quoted text); Truncated is true when there were more than `answers` answers.
 
 sandbox_query(Text, Scene, Limits, Status, Answers, Truncated, Message) :-
-    catch(sandbox_query_(Text, Scene, Limits, Answers, Truncated),
+    sandbox_query(Text, none, Scene, Limits, Status, Answers, Truncated, Message).
+
+%!  sandbox_query(+Text, +Key, +Scene, +Limits, -Status, -Answers, -Truncated, -Message) is det.
+%
+%   As sandbox_query/7, the scene's facts remembered under Key (text naming the scene's content,
+%   which never changes under it; `none` or None: not remembered): the facts of a scene asked about again
+%   are not derived again.  Scene may then be None: the remembered facts are used, or Status is
+%   `no_scene` when they are not remembered (any more), and the caller asks again with the scene.
+%   At most 512 scenes' facts are remembered, the oldest forgotten first.
+
+sandbox_query(Text, Key, Scene, Limits, Status, Answers, Truncated, Message) :-
+    catch(sandbox_query_(Text, Key, Scene, Limits, Answers, Truncated),
           Error,
           true),
     (   var(Error)
@@ -126,11 +139,10 @@ sandbox_query(Text, Scene, Limits, Status, Answers, Truncated, Message) :-
         error_message(Error, Message)
     ).
 
-sandbox_query_(Text, Scene, Limits, Answers, Truncated) :-
+sandbox_query_(Text, Key, Scene, Limits, Answers, Truncated) :-
     read_goal(Text, Limits, Goal, Names),
     check_goal(Goal),
-    scene_term(Scene, SceneTerm),
-    scene_facts(SceneTerm, Facts),
+    facts_of(Key, Scene, Facts),
     get_dict(stack, Limits, Stack),
     get_dict(time, Limits, Seconds),
     in_worker(goal(Goal, Names, Facts, Limits), Stack, Seconds, Result),
@@ -168,6 +180,37 @@ read_goal(Text0, Limits, Goal, Names) :-
 
 scene_term(Scene, Scene) :- compound(Scene), Scene = scene(_, _, _), !.
 scene_term(Dict, Scene) :- scene_from_dict(Dict, Scene).
+
+%   facts_of(+Key, +Scene, -Facts): the paper's facts of Scene, remembered under Key.
+:- dynamic remembered_facts/2.          % Key, Facts (oldest first)
+
+facts_of(Key, _, Facts) :-
+    \+ python_none(Key),
+    remembered_facts(Key, Facts0),
+    !,
+    Facts = Facts0.
+facts_of(_, Scene, _) :-
+    python_none(Scene),
+    !,
+    throw(sandbox(no_scene, "the scene's facts are not remembered: send the scene"-[])).
+facts_of(Key, Scene, Facts) :-
+    scene_term(Scene, SceneTerm),
+    scene_facts(SceneTerm, Facts),
+    (   python_none(Key)
+    ->  true
+    ;   with_mutex(qsn3d_sandbox_facts, remember_facts(Key, Facts))
+    ).
+
+remember_facts(Key, Facts) :-
+    (   remembered_facts(Key, _)
+    ->  true
+    ;   assertz(remembered_facts(Key, Facts)),
+        predicate_property(remembered_facts(_, _), number_of_clauses(Count)),
+        (   Count > 512
+        ->  once(retract(remembered_facts(_, _)))
+        ;   true
+        )
+    ).
 
 %   Goals run in worker threads with the goal's stack limit, kept for the next goal: a thread
 %   created for each goal, with the temporary module made in it, cost about 2 ms of CPU a goal,

@@ -8,8 +8,10 @@ HTTP to calls of :class:`SceneService`.
 
 from __future__ import annotations
 
+import itertools
 import tempfile
 import threading
+from collections.abc import Iterator, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -34,6 +36,7 @@ from qsn3d.server.store import SceneClusters, SceneStore, StoredScene, StoreErro
 from qsn3d.server.teaching import Models, cluster_records, models_directory
 
 PICTURE_CACHE_SIZE = 256  # pictures are 50-300 kB each: far fewer than the facts and narratives
+_services = itertools.count(1)   # each service's keys for the sandbox's remembered facts are its own
 
 
 class NotFound(LookupError):
@@ -66,6 +69,11 @@ class SceneService:
         self._rejected = LRUCache(cache_size)
         # matplotlib's rc settings, which render_scene sets while it saves, are process-global.
         self._render_lock = threading.Lock()
+        # What names a stored scene's content for the sandbox (kb/query.py remembers its facts under it):
+        # this service, and how many scenes it has forgotten (a scene id never names other content, but a
+        # store opened again from another file may give an id other content: it is forgotten then).
+        self._service_key = f"service{next(_services)}"
+        self._forgotten = 0
 
     def categories(self) -> list[str]:
         """The categories the knowledge base can name: a stored object must have one of them."""
@@ -159,6 +167,7 @@ class SceneService:
             self._forget(identifier)
 
     def _forget(self, identifier: str) -> None:
+        self._forgotten += 1
         for cache in (self._facts, self._narratives, self._pictures, self._rejected, self._perceived_by):
             cache.drop(lambda key: key == identifier or (isinstance(key, tuple) and key[0] == identifier))
         self._diffs.drop(lambda key: identifier in key)
@@ -232,10 +241,13 @@ class SceneService:
     def ask(self, request: AskRequest) -> Answer | QueryAnswer:
         target = self._target(request.scene)
         if request.query is not None:
-            return QueryAnswer(**query.run_query(request.query, target.scene, self.query_limits))
+            key = f"{self._service_key}.{self._forgotten}:{target.id}"
+            return QueryAnswer(**query.run_query(request.query, target.scene, self.query_limits, key=key))
         every = self.store.all()
-        scenes = {s.id: s.scene for s in every}
-        result = reasoning.ask(request.question, target.scene, scenes=scenes, times={s.id: s.time for s in every})
+        # Most questions are about one scene: the stored ones are made scene dicts only when the question
+        # is about them (kb/reasoning.py asks its parse first), not for every question.
+        result = reasoning.ask(request.question, target.scene, scenes=_StoredScenes(every),
+                               times=_StoredTimes(every))
         return Answer(answer=result["answer"], facts=list(result.get("facts", [])))
 
     def diff(self, before: str, after: str) -> DiffOut:
@@ -247,3 +259,26 @@ class SceneService:
             cached = DiffOut(**result)
             self._diffs.put(key, cached)
         return cached
+
+
+class _StoredScenes(Mapping[str, dict[str, Any]]):
+    """Stored scenes by id, oldest first, each made the knowledge base's scene dict when it is read."""
+
+    def __init__(self, scenes: list[StoredScene]) -> None:
+        self._scenes = {s.id: s for s in scenes}
+
+    def __getitem__(self, identifier: str) -> dict[str, Any]:
+        return self._scenes[identifier].scene
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._scenes)
+
+    def __len__(self) -> int:
+        return len(self._scenes)
+
+
+class _StoredTimes(_StoredScenes, Mapping[str, float]):  # type: ignore[misc]
+    """The stored scenes' time stamps by id."""
+
+    def __getitem__(self, identifier: str) -> float:  # type: ignore[override]
+        return self._scenes[identifier].time

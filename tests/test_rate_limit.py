@@ -189,7 +189,12 @@ def shared(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Server, s
 def test_one_clients_slow_goals_do_not_starve_another(shared: tuple[Server, str]) -> None:
     """The first client sends 44 slow goals at once (more than the 40 threads the routes run in, eleven
     times the sandbox's four slots); the second client's quick goals are still answered, each within
-    about two slow goals' time, never 503."""
+    about two slow goals' time, never 503.
+
+    A slow goal's time is measured in the flood itself, on the same busy machine: the first four slow
+    goals start at once, so the fourth to end took one goal's run with four running.  A quick goal waits
+    for at most one of the running goals to end; queued behind the flood (first come, first served) it
+    would wait for ten of them, or get 503."""
     server, stored = shared
 
     def ask(token: str, goal: str) -> tuple[int, float]:
@@ -198,12 +203,13 @@ def test_one_clients_slow_goals_do_not_starve_another(shared: tuple[Server, str]
                               headers={"Authorization": f"Bearer {token}"}, timeout=60)
         return response.status_code, time.monotonic() - started
 
-    slow_alone = ask(FIRST, SLOW_GOAL)[1]
+    assert ask(FIRST, SLOW_GOAL)[0] == 422                    # warm: the sandbox's workers exist
     with ThreadPoolExecutor(max_workers=45) as pool:
         flood = [pool.submit(ask, FIRST, SLOW_GOAL) for _ in range(44)]
         time.sleep(1.0)
         quick = [ask(SECOND, "is_categorized(O, stool)") for _ in range(3)]
         slow = [future.result(timeout=120) for future in flood]
-    assert all(status == 200 for status, _ in quick), quick
-    assert max(seconds for _, seconds in quick) < 3 * slow_alone + 1.0, (quick, slow_alone)
     assert {status for status, _ in slow} <= {422, 503}      # inference limit, or busy after waiting
+    one_goal = sorted(seconds for _, seconds in slow)[3]     # the first four ran at once
+    assert all(status == 200 for status, _ in quick), quick
+    assert max(seconds for _, seconds in quick) < 2 * one_goal + 1.0, (quick, one_goal)

@@ -128,3 +128,34 @@ def test_hostile_text_is_data_not_goal() -> None:
     with pytest.raises(query.QueryError) as caught:
         query.run_query("true), halt, (true", SCENE)
     assert caught.value.kind == "syntax"
+
+
+def _moved(scene: dict, x: float) -> dict:
+    moved = json.loads(json.dumps(scene))
+    moved["objects"][0]["centre"][0] = x
+    return moved
+
+
+def test_a_keyed_scene_answers_as_the_scene_itself_and_keys_are_not_confused() -> None:
+    goal = "location_wrt_observer(O, L)"
+    left, right = _moved(SCENE, -2.5), _moved(SCENE, 2.5)
+    plain_left, plain_right = query.run_query(goal, left), query.run_query(goal, right)
+    assert plain_left != plain_right          # the two scenes differ where the goal looks
+    for _ in range(2):                        # the second time from the facts remembered under the key
+        assert query.run_query(goal, left, key="test-keyed:left") == plain_left
+        assert query.run_query(goal, right, key="test-keyed:right") == plain_right
+
+
+def test_facts_forgotten_in_prolog_are_sent_again() -> None:
+    goal = "is_categorized(O, C)"
+    expected = query.run_query(goal, SCENE)
+    assert query.run_query(goal, SCENE, key="test-forgotten:first") == expected
+    # Prolog forgets this key (it remembers at most 512): the next call sends the key alone, is told
+    # the facts are gone, and sends the scene.
+    assert prolog.query_once("retractall(qsn3d_sandbox:remembered_facts(K, _))", K="test-forgotten:first") is not None
+    assert query.run_query(goal, SCENE, key="test-forgotten:first") == expected
+    count = "predicate_property(qsn3d_sandbox:remembered_facts(_, _), number_of_clauses(N))"
+    for n in range(530):
+        query.run_query("true", SCENE, key=f"test-forgotten:{n}")
+    assert prolog.query_once(count)["N"] <= 512
+    assert query.run_query(goal, SCENE, key="test-forgotten:first") == expected

@@ -307,3 +307,161 @@ def _opened_parts(points_floor: np.ndarray, settings: SplitSettings, min_size: i
     sizes = np.bincount(point_labels)
     groups = np.split(order, np.cumsum(sizes)[:-1])
     return [groups[label] for label in range(1, len(sizes)) if sizes[label] >= min_size]
+
+
+@dataclass(frozen=True)
+class DebrisSettings:
+    """What :func:`floor_debris` takes for points of the floor that the floor stage left (carpet, noise)."""
+
+    height: float = 0.06  # metres above the floor: points this low ...
+    rise: float = 0.04  # ... in floor cells where nothing rises this much higher, a patch of them ...
+    reach: float = 0.3  # ... reaching farther than this (metres) from every cell where something does, are debris
+    cell: float = 0.05  # metres: side of the floor-plane cells
+
+
+def floor_debris(points_floor: np.ndarray, camera_height: float, settings: DebrisSettings | None = None,
+                 ) -> np.ndarray:
+    """(N,) bool: the points of observer-floor-frame ``points_floor`` that are floor debris.  A floor-plane
+    cell (side ``cell``) is low when all its points are within ``height`` of the floor and none is ``height +
+    rise`` above it; a patch of low cells (8-connected) that reaches farther than ``reach`` from every cell
+    that is not low is debris, all its points.
+
+    A real floor (a carpet's pile, the floor plane's fit a fraction of a degree off, depth noise at a few
+    metres) leaves a skin of points just above the floor stage's band.  Furniture rises out of its cells or
+    has its low parts next to cells that rise (the feet of a pedestal table around its column, a castor under
+    its arm); a skin spreads along the floor.  It joins pieces of furniture standing apart into one cluster (a
+    chest and the far end of a sideboard along the same wall) and stretches a cluster's footprint (an
+    armchair seen from behind 0.86 m deep); nothing that low is furniture."""
+    settings = settings or DebrisSettings()
+    if len(points_floor) == 0:
+        return np.zeros(0, dtype=bool)
+    heights = camera_height - points_floor[:, 1]
+    if not (heights < settings.height).any():
+        return np.zeros(len(points_floor), dtype=bool)
+    coords, shape = _floor_cells(points_floor, settings.cell, 1)
+    occupied = np.zeros(tuple(shape), dtype=bool)
+    occupied[coords[:, 0], coords[:, 1]] = True
+    highest = np.full(tuple(shape), -np.inf)
+    np.maximum.at(highest, (coords[:, 0], coords[:, 1]), heights)
+    low = occupied & (highest < settings.height)
+    standing = occupied & ~low & (highest >= settings.height + settings.rise)
+    if not standing.any():
+        return low[coords[:, 0], coords[:, 1]]
+    distance = ndimage.distance_transform_edt(~standing) * settings.cell
+    patches, count = ndimage.label(low, np.ones((3, 3), dtype=bool))
+    if count == 0:
+        return np.zeros(len(points_floor), dtype=bool)
+    reach = ndimage.maximum(distance, patches, index=np.arange(1, count + 1))
+    debris = np.zeros(count + 1, dtype=bool)
+    debris[1:] = np.asarray(reach) > settings.reach
+    return debris[patches[coords[:, 0], coords[:, 1]]]
+
+
+@dataclass(frozen=True)
+class WeakLinkSettings:
+    """When :func:`split_weak_links` cuts a cluster that pieces of furniture standing apart make together."""
+
+    tolerances: tuple[float, ...] = (0.02, 0.015)  # metres: the tighter neighbour distances tried, in turn
+    min_points: int = 300  # points, at least, in a piece of furniture ...
+    min_extent: float = 0.15  # metres: ... its footprint this long both ways (not a leg, not a rail) ...
+    min_height: float = 0.2  # metres: ... and rising this much (not a patch of floor or a shelf's edge)
+    max_shared: float = 0.3  # a piece with more of its footprint's cells than this on another's stands on it
+    cell: float = 0.05  # metres: side of the floor-plane cells of the footprints
+    max_points: int = 60_000  # a cluster with more points is left to split_oversized (a wall)
+    skin_top: float = 0.1  # metres: a piece left over whose top is lower is floor skin, dropped
+
+
+def _footprint_cells(points_floor: np.ndarray, cell: float) -> set[tuple[int, int]]:
+    coords = np.floor(points_floor[:, [0, 2]] / cell).astype(np.int64)
+    return set(map(tuple, np.unique(coords, axis=0).tolist()))
+
+
+def _dilated(cells: set[tuple[int, int]]) -> set[tuple[int, int]]:
+    return {(i + di, j + dj) for i, j in cells for di in (-1, 0, 1) for dj in (-1, 0, 1)}
+
+
+def split_weak_links(
+    points_floor: np.ndarray,
+    clusters: list[np.ndarray],
+    camera_height: float,
+    settings: WeakLinkSettings | None = None,
+    *,
+    range_knee: float | None = 1.3,
+) -> list[np.ndarray]:
+    """``clusters`` (indices into observer-floor-frame ``points_floor``) with each one that is several pieces
+    of furniture held together by weak links replaced by those pieces, largest first.
+
+    Clustering joins what a chain of points within the tolerance joins, and real frames have such chains
+    between furniture standing close: flying pixels at a depth edge, an arm over a side table, a cushion
+    touching a coffee table.  A cluster is clustered again with each of ``tolerances`` in turn (exactly:
+    the k-d tree method, with ``range_knee``); when it falls apart into two or more pieces of furniture
+    size — ``min_points`` points, a footprint ``min_extent`` long both ways, ``min_height`` from their lowest
+    to their highest point — that do not stand on each other (a piece with more than ``max_shared`` of its
+    floor cells on or next to another's is the same object: a chair's seat over its base), it is cut: every
+    point of it goes to the piece nearest to it (legs, arms and the links themselves included), pieces
+    standing on each other as one.  Other clusters are kept as they are."""
+    settings = settings or WeakLinkSettings()
+    kept: list[np.ndarray] = []
+    for members in clusters:
+        cluster_points = points_floor[members]
+        if len(members) < 2 * settings.min_points or len(members) > settings.max_points:
+            kept.append(members)
+            continue
+        groups = None
+        for tolerance in settings.tolerances:
+            pieces = euclidean_clusters(cluster_points, tolerance, settings.min_points, method="kdtree",
+                                        range_knee=range_knee)
+            big = [piece for piece in pieces if _furniture_sized(cluster_points[piece], camera_height, settings)]
+            if len(big) < 2:
+                continue
+            cells = [_footprint_cells(cluster_points[piece], settings.cell) for piece in big]
+            near = [_dilated(c) for c in cells]
+            parent = list(range(len(big)))
+
+            def root(index: int, parent: list[int] = parent) -> int:
+                while parent[index] != index:
+                    index = parent[index]
+                return index
+
+            for first in range(len(big)):
+                for second in range(first + 1, len(big)):
+                    smaller, other = (first, second) if len(cells[first]) <= len(cells[second]) else (second, first)
+                    if len(cells[smaller] & near[other]) > settings.max_shared * len(cells[smaller]):
+                        parent[max(root(first), root(second))] = min(root(first), root(second))
+            roots = sorted({root(index) for index in range(len(big))})
+            if len(roots) >= 2:
+                groups = [np.concatenate([big[index] for index in range(len(big)) if root(index) == r])
+                          for r in roots]
+                break
+        if groups is None:
+            kept.append(members)
+            continue
+        owner = np.concatenate([np.full(len(group), g) for g, group in enumerate(groups)])
+        tree = cKDTree(cluster_points[np.concatenate(groups)])
+        nearest = owner[tree.query(cluster_points)[1]]
+        # What is left at the tighter tolerance goes to the nearest piece, but for a patch of floor skin
+        # (nothing of it above skin_top): that is no part of either.
+        heights = camera_height - cluster_points[:, 1]
+        labels = np.full(len(members), -1, dtype=np.int64)
+        for index, piece in enumerate(euclidean_clusters(cluster_points, tolerance, 1, method="kdtree",
+                                                         range_knee=range_knee)):
+            labels[piece] = index
+        top = np.full(labels.max() + 1, -np.inf)
+        np.maximum.at(top, labels, heights)
+        in_groups = np.zeros(len(members), dtype=bool)
+        in_groups[np.concatenate(groups)] = True
+        nearest[~in_groups & (top[labels] < settings.skin_top)] = -1
+        kept.extend(members[nearest == g] for g in range(len(groups)))
+    kept.sort(key=lambda members: (-len(members), int(members[0])))
+    return kept
+
+
+def _furniture_sized(points_floor: np.ndarray, camera_height: float, settings: WeakLinkSettings) -> bool:
+    heights = camera_height - points_floor[:, 1]
+    low, high = np.percentile(heights, [2, 98])
+    if high - low < settings.min_height:
+        return False
+    footprint = points_floor[:, [0, 2]] - points_floor[:, [0, 2]].mean(axis=0)
+    _, axes = np.linalg.eigh(footprint.T @ footprint)
+    low, high = np.percentile(footprint @ axes, [2, 98], axis=0)
+    return bool((high - low).min() >= settings.min_extent)

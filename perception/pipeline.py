@@ -27,7 +27,16 @@ from typing import Any, Literal
 
 import numpy as np
 from qsn3d.perception.camera import KINECT_V1
-from qsn3d.perception.clusters import SplitSettings, cell_keys, euclidean_clusters, split_oversized
+from qsn3d.perception.clusters import (
+    DebrisSettings,
+    SplitSettings,
+    WeakLinkSettings,
+    cell_keys,
+    euclidean_clusters,
+    floor_debris,
+    split_oversized,
+    split_weak_links,
+)
 from qsn3d.perception.floor import (
     EmptyCloudError,
     Floor,
@@ -357,6 +366,10 @@ class SegmentSettings:
     cluster_method: Literal["grid", "kdtree"] = "grid"  # euclidean_clusters' neighbour search
     split_oversized: bool = True  # whether clusters no furniture can be are cut into pieces ...
     split: SplitSettings = SplitSettings()  # ... and how (split_oversized)
+    drop_debris: bool = True  # whether the floor's skin left above its band is dropped before clustering ...
+    debris: DebrisSettings = DebrisSettings()  # ... and what it is (floor_debris)
+    split_weak: bool = True  # whether clusters that pieces of furniture make together are cut ...
+    weak_links: WeakLinkSettings = WeakLinkSettings()  # ... and when (split_weak_links)
     merge_fragments: bool = True  # whether the pieces of one object are re-joined ...
     merge: MergeSettings = MergeSettings()  # ... and when (merge_stacked_fragments)
     geometry: GeometrySettings = GeometrySettings()  # seats and backs (object_geometry)
@@ -403,6 +416,8 @@ def _segment(
         else:
             walls = Walls([], np.zeros(len(points_floor), dtype=bool))
         objects = np.flatnonzero(~walls.mask)
+        if settings.drop_debris:
+            objects = objects[~floor_debris(points_floor[objects], floor.camera_height, settings.debris)]
     with _timed(timings, "clusters"):
         found = euclidean_clusters(
             points_floor[objects],
@@ -418,6 +433,13 @@ def _segment(
         if settings.split_oversized:
             found = split_oversized(points_floor[objects], found, floor.camera_height, settings.split,
                                     tolerance=settings.cluster_tolerance, min_size=settings.min_cluster_size)
+            if settings.merge_fragments:
+                # What the cut separated that stands on each other (a chair's seat cut from its base, with the
+                # wall the chair was joined to) is one object again.
+                found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height, settings.merge,
+                                                base_hidden=lambda members: hidden(above[objects[members]]))
+        if settings.split_weak:
+            found = split_weak_links(points_floor[objects], found, floor.camera_height, settings.weak_links)
     with _timed(timings, "geometry"):
         clusters = []
         labels = np.full(len(points), -3, dtype=np.int64)

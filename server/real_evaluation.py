@@ -21,6 +21,9 @@ The figures, per capture and in total:
 * **named sensibly** (of those found): the reported category's words give the piece's key
   (:func:`named_sensibly`: an office chair for a chair, a desk or a table for either; an armchair for a
   dining chair is not).
+* **segmented** (reporting only, to tell segmentation from classification): annotated pieces that count with a
+  cluster of the segmentation — reported or set aside — within :data:`MATCH_DISTANCE`, one-to-one: the
+  pieces that came out as a cluster of their own, whatever describe then made of it.
 
 Clusters describe set aside (``rejected``) are not reports; ``--verbose`` lists them.
 """
@@ -297,6 +300,9 @@ def evaluate_capture(annotation: dict[str, Any], reference: str | Path, model: A
                  for piece in annotation["furniture"]]
     things = [{**thing, "floor": _to_floor(transform, thing["point"])} for thing in annotation.get("not_furniture", [])]
     result = score(furniture, things, described["objects"], parents if parents is not None else category_parents())
+    wanted = [piece for piece in furniture if counted(piece)]
+    centres = [obj["centre"] for obj in described["objects"]] + [r["centre"] for r in described.get("rejected", [])]
+    result["segmented"] = len(match(wanted, centres))
     return {"capture": annotation["capture"], **result, "camera_height": described["camera_height"],
             "rejected": [{"centre": r.get("centre"), "size": r.get("size"),
                           "reason": r.get("reason", r.get("category"))} for r in described.get("rejected", [])]}
@@ -322,6 +328,7 @@ def evaluate(fixtures: str | Path = DEFAULT_FIXTURES, reference: str | Path = DE
             "total": {"captures": len(results), "furniture": furniture, "found": found,
                       "found_share": round(found / furniture, 4) if furniture else None,
                       "named": sum(r["named"] for r in results),
+                      "segmented": sum(r["segmented"] for r in results),
                       "false_reports": sum(r["false_reports"] for r in results),
                       "impossible": sum(r["impossible"] for r in results)}}
 
@@ -337,7 +344,8 @@ def text_report(report: dict[str, Any], verbose: bool = False) -> str:
     lines = []
     for r in report["captures"]:
         lines.append(f"{r['capture']}: found {r['found']} of {r['furniture']} ({_share(r['found'], r['furniture'])}), "
-                     f"named sensibly {r['named']}, false reports {r['false_reports']}, impossible {r['impossible']}")
+                     f"named sensibly {r['named']}, false reports {r['false_reports']}, impossible {r['impossible']}, "
+                     f"segmented {r['segmented']}")
         if verbose:
             for p in r["pieces"]:
                 state = (f"found as {p['reported_category']} {p['reported']} at {p['distance']:.2f} m"
@@ -364,7 +372,7 @@ def text_report(report: dict[str, Any], verbose: bool = False) -> str:
     lines.append(f"total ({t['captures']} captures): found {t['found']} of {t['furniture']} "
                  f"({_share(t['found'], t['furniture'])}), named sensibly {t['named']}, "
                  f"false reports {t['false_reports']}, "
-                 f"impossible {t['impossible']}")
+                 f"impossible {t['impossible']}, segmented {t['segmented']} of {t['furniture']}")
     return "\n".join(lines)
 
 

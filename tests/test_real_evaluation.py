@@ -236,4 +236,4 @@ def test_evaluate_real_json_on_one_capture(capsys: pytest.CaptureFixture[str]) -
     assert [c["capture"] for c in report["captures"]] == [name]
     assert report["total"]["furniture"] == 3
     assert set(report["total"]) == {"captures", "furniture", "found", "found_share", "named", "false_reports",
-                                    "impossible"}
+                                    "impossible", "segmented"}

@@ -578,6 +578,12 @@ _NEIGHBOUR_CELLS = np.array([(i, j, k) for k in (-1, 0, 1) for j in (-1, 0, 1) f
                              if (i, j, k) != (0, 0, 0)], dtype=np.int64)
 
 
+_UPPER_ROWS, _UPPER_COLUMNS = np.triu_indices(len(SURFACE_CLASSES))  # GRSD's 21 pairs of classes
+# GRSD finds a voxel's neighbours through a table of all the grid's cells when the grid has at most this many
+# cells per occupied voxel (a sparse grid, e.g. two far-apart parts, is binary-searched instead).
+_TABLE_CELLS_PER_VOXEL = 64
+
+
 def _voxel_radii(points: np.ndarray, normals: np.ndarray, radius: float, reference: str,
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
     _check_reference(reference)
@@ -626,13 +632,21 @@ def grsd(points: np.ndarray, normals: np.ndarray, radius: float = 0.05, referenc
     shift = _NEIGHBOUR_CELLS + 1  # (26, 3): the step index of each offset along each axis
     in_grid = in_axis[:, 0, shift[:, 0]] & in_axis[:, 1, shift[:, 1]] & in_axis[:, 2, shift[:, 2]]  # (V, 26)
     linear = (cells @ multipliers)[:, None] + (_NEIGHBOUR_CELLS @ multipliers)[None, :]
-    position = np.clip(np.searchsorted(occupied, linear), 0, len(occupied) - 1)
-    found = in_grid & (occupied[position] == linear)
+    cell_count = int(np.prod(upper - lower + 1))
+    if cell_count <= _TABLE_CELLS_PER_VOXEL * len(occupied) + 4096:
+        # A table from linear cell index to voxel: one gather instead of a binary search per neighbour.
+        table = np.full(cell_count, len(occupied), dtype=np.int64)
+        table[occupied] = np.arange(len(occupied))
+        position = table[np.clip(linear, 0, cell_count - 1)]
+        found = in_grid & (position < len(occupied))
+        position = np.minimum(position, len(occupied) - 1)
+    else:
+        position = np.clip(np.searchsorted(occupied, linear), 0, len(occupied) - 1)
+        found = in_grid & (occupied[position] == linear)
     neighbour_classes = np.where(found, classes[position], _EMPTY)
     source_classes = np.broadcast_to(classes[:, None], neighbour_classes.shape)
     size = len(SURFACE_CLASSES)
     transitions = np.bincount((source_classes * size + neighbour_classes).ravel(),
                               minlength=size * size).reshape(size, size)
     symmetric = transitions + transitions.T
-    rows, columns = np.triu_indices(size)
-    return symmetric[rows, columns].astype(np.float64)
+    return symmetric[_UPPER_ROWS, _UPPER_COLUMNS].astype(np.float64)

@@ -1,0 +1,288 @@
+"""The quick paths of the classification and geometry stages against the plain computations they replace.
+
+Each quick path must give the plain one's values bit for bit (the descriptors, and so the classifier's
+probabilities, the facts and the narratives, must not move): the eigenpairs from six covariance columns,
+the thinned cluster, the shape and colour descriptors, GRSD's voxel grid and neighbour table, the footprint's
+hull candidates, and the normals' neighbour pairs. The plain versions are written out here as they were.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from qsn3d.perception import features as features_module
+from qsn3d.perception.classifier import (
+    _BAND,
+    _BANDS,
+    COLOUR_LENGTH,
+    SHAPE_LENGTH,
+    colour_descriptor,
+    shape_descriptor,
+    thinned,
+)
+from qsn3d.perception.features import _voxel_grid, grsd
+from qsn3d.perception.geometry import _hull_candidates, footprint_rectangle
+from qsn3d.perception.normals import (
+    _COLUMNS,
+    _ROWS,
+    _smallest_eigenpairs_upper,
+    estimate_normals,
+    neighbour_pairs,
+    smallest_eigenpairs,
+    within_radius_float32,
+)
+from qsn3d.perception.numeric import percentile_columns
+from scipy.spatial import ConvexHull
+
+seeds = st.integers(0, 2**32 - 1)
+
+
+def same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal to the last bit, NaN where NaN, the same signs of zero."""
+    a, b = np.asarray(a), np.asarray(b)
+    return (a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=True))
+            and bool(np.array_equal(np.signbit(a), np.signbit(b))))
+
+
+def cluster(seed: int, count: int = 600, nan_rows: int = 0) -> np.ndarray:
+    """A chair-sized cloud in the floor frame (y down): a seat, a back and noise, on a 1 cm grid's means."""
+    rng = np.random.default_rng(seed)
+    seat = np.column_stack([rng.uniform(-0.25, 0.25, count // 2), rng.normal(-0.45, 0.004, count // 2),
+                            rng.uniform(-0.25, 0.25, count // 2)])
+    back = np.column_stack([rng.uniform(-0.25, 0.25, count - count // 2), rng.uniform(-0.95, -0.45, count - count // 2),
+                            rng.normal(0.25, 0.004, count - count // 2)])
+    angle = rng.uniform(0, 2 * np.pi)  # any yaw about the vertical (y)
+    turn = np.array([[np.cos(angle), 0, -np.sin(angle)], [0, 1, 0], [np.sin(angle), 0, np.cos(angle)]])
+    points = np.vstack([seat, back]) @ turn.T
+    points += [rng.uniform(-2, 2), 1.2, rng.uniform(1, 4)]
+    points[rng.choice(len(points), nan_rows, replace=False)] = np.nan
+    return points
+
+
+# --- normals ---------------------------------------------------------------------------------------------
+
+def symmetric_matrices(seed: int, kind: int, count: int = 400) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    if kind == 0:
+        m = rng.normal(size=(count, 3, 3))
+        return m + m.transpose(0, 2, 1)
+    if kind in (1, 2):  # rank 1 and 2: repeated eigenvalues, the eigh fallback
+        v = rng.normal(size=(count, 3, kind))
+        return v @ v.transpose(0, 2, 1)
+    if kind == 3:  # small integers: exact ties and zeros of either sign
+        m = rng.integers(-2, 3, size=(count, 3, 3)).astype(float)
+        m = m + m.transpose(0, 2, 1)
+        m[m == 0] = rng.choice([0.0, -0.0], size=int((m == 0).sum()))
+        return (m + m.transpose(0, 2, 1)) / 2
+    return np.zeros((count, 3, 3)) if kind == 4 else np.broadcast_to(np.eye(3) * 1e-30, (count, 3, 3)).copy()
+
+
+@settings(max_examples=60, deadline=None)
+@given(seeds, st.integers(0, 5))
+def test_eigenpairs_from_six_columns_are_the_3x3_ones(seed: int, kind: int) -> None:
+    covariance = symmetric_matrices(seed, kind)
+    values, vectors = smallest_eigenpairs(covariance)
+    fast_values, fast_vectors = _smallest_eigenpairs_upper(covariance[:, _ROWS, _COLUMNS])
+    assert same(fast_values, values) and same(fast_vectors, vectors)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seeds, st.sampled_from([0.02, 0.03, 0.04]))
+def test_neighbour_pairs_are_all_pairs_within_the_radius(seed: int, radius: float) -> None:
+    """The k-d tree's pairs are exactly those a brute-force float32 test keeps, each once, i < j."""
+    points = cluster(seed, 300)[:, [0, 1, 2]]
+    first, second, offsets = neighbour_pairs(points, radius)
+    single = points.astype(np.float32).astype(np.float64)
+    i, j = np.triu_indices(len(points), 1)
+    inside = within_radius_float32(tuple(single[j, axis] - single[i, axis] for axis in range(3)), radius)
+    assert (first < second).all()
+    assert set(zip(first.tolist(), second.tolist(), strict=True)) == set(zip(i[inside].tolist(), j[inside].tolist(),
+                                                                             strict=True))
+    assert len(first) == int(inside.sum())
+    for axis in range(3):
+        assert same(offsets[axis], single[second, axis] - single[first, axis])
+
+
+def test_normals_face_the_viewpoint_and_skip_non_finite_rows() -> None:
+    points = cluster(7, 800, nan_rows=20)
+    normals, curvature = estimate_normals(points, 0.04)
+    finite = np.isfinite(points).all(axis=1)
+    assert np.isnan(normals[~finite]).all() and np.isnan(curvature[~finite]).all()
+    good = np.isfinite(normals).all(axis=1)
+    assert good.sum() > 0.9 * finite.sum()
+    assert (np.einsum("ij,ij->i", -points[good], normals[good]) >= 0).all()
+    whole, _ = estimate_normals(points[finite], 0.04)
+    assert same(whole, normals[finite])  # the finite rows alone give the same normals
+
+
+# --- the classifier's descriptors ------------------------------------------------------------------------
+
+def plain_thinned(points: np.ndarray, normals: np.ndarray | None, voxel: float) -> tuple[np.ndarray, np.ndarray | None]:
+    points = np.asarray(points, dtype=np.float64)
+    keep = np.isfinite(points).all(axis=1)
+    if normals is not None:
+        keep &= np.isfinite(normals).all(axis=1)
+        normals = normals[keep]
+    points = points[keep]
+    cells = np.floor(points / voxel).astype(np.int64)
+    lowest = cells.min(axis=0)
+    spans = cells.max(axis=0) - lowest + 1
+    cells = cells - lowest
+    key = (cells[:, 0] * spans[1] + cells[:, 1]) * spans[2] + cells[:, 2]
+    _, first, inverse, counts = np.unique(key, return_index=True, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    means = np.stack([np.bincount(inverse, points[:, axis], len(counts)) for axis in range(3)], axis=1)
+    return means / counts[:, None], None if normals is None else normals[first]
+
+
+def plain_shape_descriptor(points: np.ndarray) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    points = points[np.isfinite(points).all(axis=1)]
+    out = np.zeros(SHAPE_LENGTH)
+    if len(points) < 3:
+        return out
+    heights = -points[:, 1]
+    top, bottom = np.percentile(heights, [99.5, 0.5])
+    footprint = points[:, [0, 2]] - points[:, [0, 2]].mean(axis=0)
+    _, axes = np.linalg.eigh(footprint.T @ footprint)
+    along = footprint @ axes[:, ::-1]
+    low, high = np.percentile(along, [2, 98], axis=0)
+    out[0] = top - bottom
+    out[1:3] = high - low
+    band = np.clip(((top - heights) / _BAND).astype(np.int64), 0, _BANDS)
+    counts = np.bincount(band, minlength=_BANDS + 1)[:_BANDS]
+    out[3:3 + _BANDS] = counts / len(points)
+    order = np.lexsort((along[:, 0], band))
+    starts = np.searchsorted(band[order], np.arange(_BANDS))
+    for index in np.flatnonzero(counts >= 5):
+        values = along[order[starts[index]: starts[index] + counts[index]], 0]
+        out[3 + _BANDS + index] = values[int(0.95 * (len(values) - 1))] - values[int(0.05 * (len(values) - 1))]
+    return out
+
+
+def plain_colour_descriptor(colours: np.ndarray) -> np.ndarray:
+    rgb = np.asarray(colours, dtype=np.float64) / 255.0
+    value = rgb.max(axis=1)
+    chroma = value - rgb.min(axis=1)
+    saturation = np.divide(chroma, value, out=np.zeros_like(value), where=value > 0)
+    red, green, blue = rgb.T
+    safe = np.where(chroma > 0, chroma, 1.0)
+    hue = np.where(value == red, (green - blue) / safe % 6.0,
+                   np.where(value == green, (blue - red) / safe + 2.0, (red - green) / safe + 4.0))
+    n = len(rgb)
+    hues = np.bincount(np.minimum((hue * 12 / 6.0).astype(np.int64), 11), saturation, 12) / n
+    saturations = np.bincount(np.minimum((saturation * 5).astype(np.int64), 4), minlength=5) / n
+    values = np.bincount(np.minimum((value * 5).astype(np.int64), 4), minlength=5) / n
+    return np.concatenate([hues, saturations, values])
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.integers(3, 900), st.integers(0, 5), st.sampled_from([0.01, 0.02, 0.035]))
+def test_thinned_and_shape_descriptor_are_the_plain_ones(seed: int, count: int, nan_rows: int, voxel: float) -> None:
+    points = cluster(seed, count, nan_rows=min(nan_rows, count - 2))
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=points.shape)
+    normals[rng.random(len(points)) < 0.05] = np.nan
+    for given_normals in (None, normals):
+        thin, thin_normals = thinned(points, given_normals, voxel)
+        plain, plain_normals = plain_thinned(points, given_normals, voxel)
+        assert same(thin, plain)
+        assert (thin_normals is None) == (given_normals is None)
+        if thin_normals is not None:
+            assert same(thin_normals, plain_normals)
+    for cloud in (points, points[::7], np.round(points, 2)):  # a coarse grid: many ties within bands
+        assert same(shape_descriptor(cloud), plain_shape_descriptor(cloud))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.integers(1, 2000))
+def test_colour_descriptor_is_the_plain_one(seed: int, count: int) -> None:
+    rng = np.random.default_rng(seed)
+    colours = rng.integers(0, 256, size=(count, 3), dtype=np.uint8)
+    colours[: count // 3] = colours[: count // 3, :1]  # greys: no hue
+    colours[count // 3: count // 2, 1] = colours[count // 3: count // 2, 0]  # ties between channels
+    described = colour_descriptor(colours)
+    assert described.shape == (COLOUR_LENGTH,)
+    assert same(described, plain_colour_descriptor(colours))
+
+
+# --- GRSD --------------------------------------------------------------------------------------------------
+
+@settings(max_examples=30, deadline=None)
+@given(seeds, st.sampled_from([0.03, 0.05]))
+def test_grsd_voxel_grid_is_the_plain_one(seed: int, leaf: float) -> None:
+    points = cluster(seed, 700).astype(np.float32)
+    centroids, occupied, lower, upper, multipliers = _voxel_grid(points, leaf)
+    cells = np.floor(points * (np.float32(1.0) / np.float32(leaf))).astype(np.int64)
+    assert same(lower, cells.min(axis=0)) and same(upper, cells.max(axis=0))
+    assert same(occupied, np.unique((cells - lower) @ multipliers))
+    assert centroids.dtype == np.float32 and len(centroids) == len(occupied)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seeds)
+def test_grsd_neighbour_table_and_binary_search_agree(seed: int) -> None:
+    points = cluster(seed, 900)
+    normals, _ = estimate_normals(points, 0.04)
+    table = grsd(points, normals, 0.05, "nearest")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(features_module, "_TABLE_CELLS_PER_VOXEL", -10**9)  # no table: the binary search
+        searched = grsd(points, normals, 0.05, "nearest")
+    assert same(table, searched)
+    assert table.sum() > 0
+
+
+# --- geometry ----------------------------------------------------------------------------------------------
+
+def plain_footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    hull = xz[ConvexHull(xz).vertices]
+    edges = np.roll(hull, -1, axis=0) - hull
+    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    u = hull @ directions.T
+    v = hull @ np.stack([-directions[:, 1], directions[:, 0]], axis=1).T
+    areas = (u.max(axis=0) - u.min(axis=0)) * (v.max(axis=0) - v.min(axis=0))
+    first = directions[int(np.argmin(areas))]
+    axes = np.stack([first, [-first[1], first[0]]])
+    if abs(axes[1, 0]) > abs(axes[0, 0]):
+        axes = axes[::-1]
+    low, high = percentile_columns(xz @ axes.T, [1, 99])
+    return axes, high - low, ((low + high) / 2) @ axes
+
+
+def footprints(seed: int, kind: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    count = int(rng.integers(3, 4000))
+    if kind == 0:
+        return rng.normal(size=(count, 2))
+    if kind == 1:  # a grid: duplicates and points along the hull's edges
+        return np.round(rng.uniform(-1, 1, size=(count, 2)) * 20) / 20
+    if kind == 2:  # a rotated rectangle of grid points
+        angle = rng.uniform(0, np.pi)
+        rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        return (np.round(rng.uniform(-1, 1, size=(count, 2)) * 10) / 10 * [1.5, 0.4]) @ rotation.T
+    if kind == 3:  # a thin strip far from the origin
+        return rng.normal(size=(count, 2)) * [1, 1e-3] + [3, 4]
+    return cluster(seed, count)[:, [0, 2]]
+
+
+@settings(max_examples=120, deadline=None)
+@given(seeds, st.integers(0, 4))
+def test_footprint_hull_candidates_keep_every_hull_vertex(seed: int, kind: int) -> None:
+    xz = np.ascontiguousarray(footprints(seed, kind))
+    candidates = _hull_candidates(xz)
+    assert len(candidates) <= len(xz)
+    try:
+        vertices = {tuple(row) for row in xz[ConvexHull(xz).vertices].tolist()}
+    except Exception:  # noqa: BLE001 - collinear or too few points: Qhull refuses, footprint_rectangle copes
+        return
+    assert {tuple(row) for row in candidates[ConvexHull(candidates).vertices].tolist()} == vertices
+    for fast, plain in zip(footprint_rectangle(xz), plain_footprint_rectangle(xz), strict=True):
+        assert same(fast, plain)
+
+
+def test_hull_candidates_drop_the_inside_of_a_dense_footprint() -> None:
+    xz = np.random.default_rng(3).uniform(-0.4, 0.4, size=(5000, 2))
+    assert len(_hull_candidates(xz)) < 0.2 * len(xz)

@@ -29,7 +29,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from qsn3d.perception.numeric import finite_rows
-from scipy.spatial import cKDTree
 
 __all__ = [
     "FEATURE_LENGTH",
@@ -482,6 +481,44 @@ def _nearest_neighbour(voxel: np.ndarray, point: np.ndarray, squared: np.ndarray
     return np.where(least == np.iinfo(np.int64).max, -1, least % np.int64(count))
 
 
+# The 27 cubes around a cube, itself included.
+_AROUND = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], dtype=np.int64)
+
+
+def _pairs_within(queries: np.ndarray, points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(query (M,), point (M,)): candidate pairs holding every pair of ``queries`` (Q, 3) and ``points`` (N, 3)
+    closer than ``radius`` (and others up to about twice as far; the caller tests the distance).
+
+    Both are binned in cubes a hair wider than ``radius`` (in float64, so that no pair within ``radius`` is
+    more than one cube apart along any axis), and each query is paired with the points of the 27 cubes around
+    its own. For a voxel grid's centroids against its surface points, about twice the pairs within the radius,
+    in a fifth of the time of cKDTree.sparse_distance_matrix.
+    """
+    if len(queries) == 0 or len(points) == 0:
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    scale = 1.0 / (radius * (1 + 1e-9))
+    point_cells = [np.floor(points[:, axis].astype(np.float64) * scale).astype(np.int64) for axis in range(3)]
+    query_cells = [np.floor(queries[:, axis].astype(np.float64) * scale).astype(np.int64) for axis in range(3)]
+    lows = [min(int(p.min()), int(q.min())) - 1 for p, q in zip(point_cells, query_cells, strict=True)]
+    extents = [max(int(p.max()), int(q.max())) - low + 2
+               for p, q, low in zip(point_cells, query_cells, lows, strict=True)]
+
+    def keys(cells: list[np.ndarray]) -> np.ndarray:
+        return ((cells[0] - lows[0]) * extents[1] + (cells[1] - lows[1])) * extents[2] + (cells[2] - lows[2])
+
+    point_keys = keys(point_cells)
+    order = np.argsort(point_keys, kind="stable")
+    occupied, starts, counts = np.unique(point_keys[order], return_index=True, return_counts=True)
+    wanted = keys(query_cells)[:, None] + (_AROUND @ np.array([extents[1] * extents[2], extents[2], 1]))[None, :]
+    place = np.minimum(np.searchsorted(occupied, wanted), len(occupied) - 1)
+    query, slot = np.nonzero(occupied[place] == wanted)
+    place = place[query, slot]
+    sizes = counts[place]
+    total = int(sizes.sum())
+    first = np.repeat(starts[place] - (np.cumsum(sizes) - sizes), sizes)
+    return np.repeat(query, sizes).astype(np.intp), order[first + np.arange(total)].astype(np.intp)
+
+
 def _principal_radii(centroids: np.ndarray, points: np.ndarray, normals: np.ndarray, search_radius: float,
                      reference: str = "pcl") -> tuple[np.ndarray, np.ndarray]:
     """pcl::RSDEstimation at each voxel centroid over the whole cloud: (r_min, r_max) per voxel, float32.
@@ -494,11 +531,8 @@ def _principal_radii(centroids: np.ndarray, points: np.ndarray, normals: np.ndar
     """
     voxels = len(centroids)
     subdivisions = _RSD_SUBDIVISIONS
-    # The pairs' order does not matter below. Unbalanced, non-compact trees are quicker to build here.
-    pairs = cKDTree(centroids.astype(np.float64), balanced_tree=False, compact_nodes=False).sparse_distance_matrix(
-        cKDTree(points.astype(np.float64), balanced_tree=False, compact_nodes=False),
-        search_radius * (1 + 1e-6), output_type="ndarray")
-    voxel, point = pairs["i"].astype(np.intp), pairs["j"].astype(np.intp)
+    # The pairs' order does not matter below: every pair within the radius, from a grid of cubes.
+    voxel, point = _pairs_within(centroids, points, search_radius * (1 + 1e-6))
     # Gathers from single columns are about three times quicker than from (N, 3) rows.
     dx, dy, dz = (centroids[:, axis][voxel] - points[:, axis][point] for axis in range(3))
     squared = (dx * dx + dy * dy) + dz * dz  # float32, as FLANN sums it

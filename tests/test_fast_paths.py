@@ -22,7 +22,7 @@ from qsn3d.perception.classifier import (
     shape_descriptor,
     thinned,
 )
-from qsn3d.perception.features import _voxel_grid, grsd
+from qsn3d.perception.features import _pairs_within, _voxel_grid, grsd
 from qsn3d.perception.geometry import _hull_candidates, footprint_rectangle
 from qsn3d.perception.normals import (
     _COLUMNS,
@@ -34,7 +34,7 @@ from qsn3d.perception.normals import (
     within_radius_float32,
 )
 from qsn3d.perception.numeric import percentile_columns
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, cKDTree
 
 seeds = st.integers(0, 2**32 - 1)
 
@@ -219,6 +219,26 @@ def test_grsd_voxel_grid_is_the_plain_one(seed: int, leaf: float) -> None:
     assert same(lower, cells.min(axis=0)) and same(upper, cells.max(axis=0))
     assert same(occupied, np.unique((cells - lower) @ multipliers))
     assert centroids.dtype == np.float32 and len(centroids) == len(occupied)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.sampled_from([0.02, 0.05, 0.1]), st.booleans())
+def test_grid_pairs_hold_every_pair_the_kd_tree_finds(seed: int, radius: float, on_grid: bool) -> None:
+    """RSD's neighbourhoods: the grid's candidates hold every (centroid, point) pair cKDTree finds within the
+    radius, each once (on a coarse grid too, where many pairs sit exactly at the radius)."""
+    rng = np.random.default_rng(seed)
+    points = cluster(seed, 800).astype(np.float32)
+    if on_grid:
+        points = (np.round(points / np.float32(radius / 2)) * np.float32(radius / 2)).astype(np.float32)
+    queries = _voxel_grid(points, radius)[0]
+    queries = np.vstack([queries, points[rng.choice(len(points), 20)]])  # queries on points, too
+    query, point = _pairs_within(queries, points, radius * (1 + 1e-6))
+    candidates = set(zip(query.tolist(), point.tolist(), strict=True))
+    assert len(candidates) == len(query)  # no pair twice
+    found = cKDTree(queries.astype(np.float64)).sparse_distance_matrix(
+        cKDTree(points.astype(np.float64)), radius * (1 + 1e-6), output_type="ndarray")
+    assert set(zip(found["i"].tolist(), found["j"].tolist(), strict=True)) <= candidates
+    assert len(query) < 30 * max(1, len(found))  # candidates, not all pairs
 
 
 @settings(max_examples=20, deadline=None)

@@ -186,8 +186,8 @@ class ClusterOut(BaseModel):
     confidence: float = Field(ge=0, le=1)
     label: str | None = Field(description="the category the user gave it ('clutter': background); null until given")
     cells: list[list[int]] | None = Field(None, description="with ?cells=true only: the 8-pixel squares [column, "
-                                          "row] of the camera view (GET /scenes/{id}/render?view=camera: Kinect "
-                                          "v1, 640x480, 80 x 60 squares) its points fall in")
+                                          "row] (80 x 60 of them) of a 640x480 image that its points fall in, "
+                                          "seen from the capture's camera with Kinect v1 intrinsics")
 
 
 class ClusterList(BaseModel):

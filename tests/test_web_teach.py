@@ -210,6 +210,7 @@ def test_teach_the_dining_room_through_the_page(browser_page: tuple[Any, Server]
         next(iter(labelled["f3"].values())))
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "web-ui-teach.png"), full_page=True)
+    page.locator("#teach-card").screenshot(path=str(ARTIFACTS / "web-ui-teach-card.png"))
 
     # f1 again with the taught model: a new scene, the one before kept (the history has both).
     page.click(f"#scene-list a[data-id='{f1}']")

@@ -214,7 +214,7 @@ def test_clusters_set_aside_are_greyed_in_the_camera_view(browser_page: tuple[An
         page.goto(server.url + "/")
         page.wait_for_selector("body[data-ready='true']")
         identifier = upload(page, path)
-        expect(page.locator("#upload-status")).to_contain_text("(4 objects, 1 set aside)")
+        expect(page.locator("#upload-status")).to_contain_text("(4 objects, 1 set aside, perceived with bundled)")
         expect(page.locator("#rejected-list li")).to_have_count(1)
         expect(page.locator("#rejected-list li")).to_contain_text("set aside: too tall for furniture: 2.")
         wait_for_pictures(page, "picture-top", "picture-camera")

@@ -38,13 +38,12 @@ This module knows nothing of Prolog or HTTP.
 from __future__ import annotations
 
 import fcntl
-import json
 import mmap
 import os
 import sqlite3
 import struct
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,13 +56,10 @@ from qsn3d.server.stored_scenes import (
     Row,
     SceneClusters,
     SceneStore,
+    Statements,
     StoredScene,
     StoreError,
     StoreUnavailable,
-    _seq,
-    clusters_from_row,
-    clusters_row,
-    labelled_of,
     scene_id,
 )
 
@@ -438,81 +434,40 @@ class SQLiteStore(SceneStore):
             self._data_version = version
             return self._follow(rows, deletions)
 
-    # -- writing -----------------------------------------------------------------------------
+    # -- writing and reading (the bodies are SceneStore's: server/stored_scenes.py) ----------------------
 
-    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None,
-                 clusters: Iterable[SceneClusters | None] | None = None) -> list[StoredScene]:
-        scenes = list(scenes)
-        rows = self._rows(scenes, time_stamps)
-        extras = [None if extra is None else clusters_row(extra) for extra in self._extras(scenes, clusters)]
-        stored: list[StoredScene] = []
-        with self._lock:
-            with self._database() as connection, _transaction(connection, immediate=True):
-                for row, extra in zip(rows, extras, strict=True):
-                    cursor = connection.execute(
-                        "INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
-                        row)
-                    if extra is not None:
-                        connection.execute("INSERT INTO clusters VALUES (?, ?, ?, ?)", (cursor.lastrowid, *extra))
-                    stored.append(self._written(cursor.lastrowid, row))
-            for item in stored:
-                self._scenes[item.id] = item
-            self._bump()
-        return stored
+    statements = Statements(
+        insert_scene="INSERT INTO scenes (time, name, tags, params, objects, checksum) VALUES (?, ?, ?, ?, ?, ?)",
+        insert_clusters="INSERT INTO clusters VALUES (?, ?, ?, ?)",
+        delete_scene="DELETE FROM scenes WHERE seq = ?",
+        delete_clusters="DELETE FROM clusters WHERE seq = ?",
+        delete_labels="DELETE FROM cluster_labels WHERE seq = ?",
+        select_clusters="SELECT model, clusters, checksum FROM clusters WHERE seq = ?",
+        select_labels="SELECT n, label FROM cluster_labels WHERE seq = ?",
+        select_for_label="SELECT clusters FROM clusters WHERE seq = ?",     # BEGIN IMMEDIATE holds the lock
+        delete_label="DELETE FROM cluster_labels WHERE seq = ? AND n = ?",
+        put_label="INSERT OR REPLACE INTO cluster_labels VALUES (?, ?, ?)",
+        labelled_rows="SELECT c.seq, c.model, c.clusters, c.checksum FROM clusters c WHERE c.seq IN "
+                      "(SELECT seq FROM cluster_labels) ORDER BY c.seq",
+        all_labels="SELECT seq, n, label FROM cluster_labels ORDER BY seq, n")
 
-    def delete(self, identifier: str) -> bool:
-        seq = _seq(identifier)
-        if seq is None:
-            return False
-        with self._lock:
-            with self._database() as connection, _transaction(connection, immediate=True):
-                # The database decides, not the copy in memory: another process may have stored or
-                # deleted it a moment ago.
-                found = connection.execute("DELETE FROM scenes WHERE seq = ?", (seq,)).rowcount > 0
-                if found:
-                    connection.execute("INSERT INTO deletions (seq) VALUES (?)", (seq,))
-                connection.execute("DELETE FROM clusters WHERE seq = ?", (seq,))
-                connection.execute("DELETE FROM cluster_labels WHERE seq = ?", (seq,))
-            self._scenes.pop(identifier, None)
-            if found:
-                self._bump()
-        return found
+    @contextmanager
+    def _in_transaction(self, write: bool, snapshot: bool = False) -> Iterator[sqlite3.Connection]:
+        # A SQLite read transaction is one snapshot already.
+        with self._database() as connection, _transaction(connection, immediate=write):
+            yield connection
 
-    # -- the clusters kept with scenes (read from the database: another process may have labelled them) --
+    def _inserted_seq(self, cursor: sqlite3.Cursor) -> int:
+        return int(cursor.lastrowid or 0)
 
-    def clusters(self, identifier: str) -> SceneClusters | None:
-        seq = _seq(identifier)
-        if seq is None:
-            return None
-        with self._lock:
-            with self._database() as connection, _transaction(connection):
-                row = connection.execute("SELECT model, clusters, checksum FROM clusters WHERE seq = ?",
-                                         (seq,)).fetchone()
-                labels = connection.execute("SELECT n, label FROM cluster_labels WHERE seq = ?", (seq,)).fetchall()
-        return None if row is None else clusters_from_row(*row, labels)
+    def _log_deletion(self, connection: sqlite3.Connection, seq: int) -> None:
+        connection.execute("INSERT INTO deletions (seq) VALUES (?)", (seq,))
 
-    def set_label(self, identifier: str, n: int, label: str | None) -> bool:
-        seq = _seq(identifier)
-        if seq is None:
-            return False
-        with self._lock:
-            with self._database() as connection, _transaction(connection, immediate=True):
-                row = connection.execute("SELECT clusters FROM clusters WHERE seq = ?", (seq,)).fetchone()
-                found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
-                if found and label is None:
-                    connection.execute("DELETE FROM cluster_labels WHERE seq = ? AND n = ?", (seq, n))
-                elif found:
-                    connection.execute("INSERT OR REPLACE INTO cluster_labels VALUES (?, ?, ?)", (seq, n, label))
-        return found
+    def _added(self, token: Any, stored: list[StoredScene]) -> None:
+        self._bump()
 
-    def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
-        with self._lock:
-            with self._database() as connection, _transaction(connection):
-                rows = connection.execute(
-                    "SELECT c.seq, c.model, c.clusters, c.checksum FROM clusters c WHERE c.seq IN "
-                    "(SELECT seq FROM cluster_labels) ORDER BY c.seq").fetchall()
-                labels = connection.execute("SELECT seq, n, label FROM cluster_labels ORDER BY seq, n").fetchall()
-        return labelled_of(rows, labels)
+    def _deleted(self, token: Any) -> None:
+        self._bump()
 
     def _require(self) -> sqlite3.Connection:
         if self._closed:

@@ -21,25 +21,22 @@ This module knows nothing of Prolog or HTTP.
 
 from __future__ import annotations
 
-import json
 import re
 import time
-from collections.abc import Iterable
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import psycopg
 from qsn3d.server.stored_scenes import (
     ROW_COLUMNS,
     SCHEMA_VERSION,
-    SceneClusters,
     SceneStore,
+    Statements,
     StoredScene,
     StoreError,
     StoreUnavailable,
     _seq,
-    clusters_from_row,
-    clusters_row,
-    labelled_of,
 )
 
 # Tables prefixed with qsn3d_: the database may hold other applications' tables too.
@@ -194,112 +191,56 @@ class PostgresStore(SceneStore):
         if self._version == version - 1:
             self._version = version
 
-    # -- writing -----------------------------------------------------------------------------
+    # -- writing and reading (the bodies are SceneStore's: server/stored_scenes.py) ----------------------
 
-    def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None,
-                 clusters: Iterable[SceneClusters | None] | None = None) -> list[StoredScene]:
-        scenes = list(scenes)
-        rows = self._rows(scenes, time_stamps)
-        extras = [None if extra is None else clusters_row(extra) for extra in self._extras(scenes, clusters)]
-        with self._lock:
-            connection = self._require()
-            try:
-                with connection.transaction():
-                    version = self._bump(connection)
-                    stored = []
-                    for row, extra in zip(rows, extras, strict=True):
-                        seq = connection.execute(
-                            "INSERT INTO qsn3d_scenes (time, name, tags, params, objects, checksum) "
-                            "VALUES (%s, %s, %s, %s, %s, %s) RETURNING seq", row).fetchone()[0]
-                        if extra is not None:
-                            connection.execute("INSERT INTO qsn3d_clusters VALUES (%s, %s, %s, %s)", (seq, *extra))
-                        stored.append(self._written(seq, row))
-            except psycopg.OperationalError as error:
-                self._lost(error)
-            if self._version == version - 1:
-                self._read_seq = max([self._read_seq, *(_seq(item.id) or 0 for item in stored)])
-            self._caught_up(version)
-            for item in stored:
-                self._scenes[item.id] = item
-        return stored
+    statements = Statements(
+        insert_scene="INSERT INTO qsn3d_scenes (time, name, tags, params, objects, checksum) "
+                     "VALUES (%s, %s, %s, %s, %s, %s) RETURNING seq",
+        insert_clusters="INSERT INTO qsn3d_clusters VALUES (%s, %s, %s, %s)",
+        delete_scene="DELETE FROM qsn3d_scenes WHERE seq = %s",
+        delete_clusters="DELETE FROM qsn3d_clusters WHERE seq = %s",
+        delete_labels="DELETE FROM qsn3d_cluster_labels WHERE seq = %s",
+        select_clusters="SELECT model, clusters, checksum FROM qsn3d_clusters WHERE seq = %s",
+        select_labels="SELECT n, label FROM qsn3d_cluster_labels WHERE seq = %s",
+        select_for_label="SELECT clusters FROM qsn3d_clusters WHERE seq = %s FOR UPDATE",
+        delete_label="DELETE FROM qsn3d_cluster_labels WHERE seq = %s AND n = %s",
+        put_label="INSERT INTO qsn3d_cluster_labels VALUES (%s, %s, %s) ON CONFLICT (seq, n) "
+                  "DO UPDATE SET label = excluded.label",
+        labelled_rows="SELECT seq, model, clusters, checksum FROM qsn3d_clusters WHERE seq IN "
+                      "(SELECT seq FROM qsn3d_cluster_labels) ORDER BY seq",
+        all_labels="SELECT seq, n, label FROM qsn3d_cluster_labels ORDER BY seq, n")
 
-    def delete(self, identifier: str) -> bool:
-        seq = _seq(identifier)
-        if seq is None:
-            return False
-        with self._lock:
-            connection = self._require()
-            try:
-                with connection.transaction():
-                    # The database decides, not the copy in memory: another process may have stored or
-                    # deleted it a moment ago.
-                    found = connection.execute("DELETE FROM qsn3d_scenes WHERE seq = %s", (seq,)).rowcount > 0
-                    if found:
-                        version = self._bump(connection)
-                        connection.execute("INSERT INTO qsn3d_deletions VALUES (%s, %s)", (version, seq))
-                    connection.execute("DELETE FROM qsn3d_clusters WHERE seq = %s", (seq,))
-                    connection.execute("DELETE FROM qsn3d_cluster_labels WHERE seq = %s", (seq,))
-            except psycopg.OperationalError as error:
-                self._lost(error)
-            if found:
-                if self._version == version - 1:
-                    self._read_change = max(self._read_change, version)
-                self._caught_up(version)
-            self._scenes.pop(identifier, None)
-        return found
-
-    # -- the clusters kept with scenes (read from the database: another process may have labelled them) --
-
-    def clusters(self, identifier: str) -> SceneClusters | None:
-        seq = _seq(identifier)
-        if seq is None:
-            return None
-        with self._lock:
-            connection = self._require()
-            try:
-                with connection.transaction():
-                    row = connection.execute("SELECT model, clusters, checksum FROM qsn3d_clusters WHERE seq = %s",
-                                             (seq,)).fetchone()
-                    labels = connection.execute("SELECT n, label FROM qsn3d_cluster_labels WHERE seq = %s",
-                                                (seq,)).fetchall()
-            except psycopg.OperationalError as error:
-                self._lost(error)
-        return None if row is None else clusters_from_row(*row, labels)
-
-    def set_label(self, identifier: str, n: int, label: str | None) -> bool:
-        seq = _seq(identifier)
-        if seq is None:
-            return False
-        with self._lock:
-            connection = self._require()
-            try:
-                with connection.transaction():
-                    row = connection.execute("SELECT clusters FROM qsn3d_clusters WHERE seq = %s FOR UPDATE",
-                                             (seq,)).fetchone()
-                    found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
-                    if found and label is None:
-                        connection.execute("DELETE FROM qsn3d_cluster_labels WHERE seq = %s AND n = %s", (seq, n))
-                    elif found:
-                        connection.execute("INSERT INTO qsn3d_cluster_labels VALUES (%s, %s, %s) ON CONFLICT (seq, n) "
-                                           "DO UPDATE SET label = excluded.label", (seq, n, label))
-            except psycopg.OperationalError as error:
-                self._lost(error)
-        return found
-
-    def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
-        with self._lock:
-            connection = self._require()
-            try:
-                with connection.transaction():
+    @contextmanager
+    def _in_transaction(self, write: bool, snapshot: bool = False) -> Iterator[psycopg.Connection[Any]]:
+        connection = self._require()
+        try:
+            with connection.transaction():
+                if snapshot:
                     connection.execute("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ")
-                    rows = connection.execute(
-                        "SELECT seq, model, clusters, checksum FROM qsn3d_clusters WHERE seq IN "
-                        "(SELECT seq FROM qsn3d_cluster_labels) ORDER BY seq").fetchall()
-                    labels = connection.execute("SELECT seq, n, label FROM qsn3d_cluster_labels ORDER BY seq, n"
-                                                ).fetchall()
-            except psycopg.OperationalError as error:
-                self._lost(error)
-        return labelled_of(rows, labels)
+                yield connection
+        except psycopg.OperationalError as error:
+            self._lost(error)
+
+    def _inserted_seq(self, cursor: psycopg.Cursor[Any]) -> int:
+        return int(cursor.fetchone()[0])
+
+    def _adding(self, connection: psycopg.Connection[Any]) -> int:
+        return self._bump(connection)
+
+    def _added(self, version: int, stored: list[StoredScene]) -> None:
+        if self._version == version - 1:
+            self._read_seq = max([self._read_seq, *(_seq(item.id) or 0 for item in stored)])
+        self._caught_up(version)
+
+    def _log_deletion(self, connection: psycopg.Connection[Any], seq: int) -> int:
+        version = self._bump(connection)
+        connection.execute("INSERT INTO qsn3d_deletions VALUES (%s, %s)", (version, seq))
+        return version
+
+    def _deleted(self, version: int) -> None:
+        if self._version == version - 1:
+            self._read_change = max(self._read_change, version)
+        self._caught_up(version)
 
     def _require(self) -> psycopg.Connection[Any]:
         if self._connection is None:

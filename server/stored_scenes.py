@@ -12,6 +12,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterable
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -133,15 +134,35 @@ def labelled_of(rows: Iterable[Row], labels: Iterable[tuple[int, int, str]]) -> 
     return found
 
 
+@dataclass(frozen=True)
+class Statements:
+    """A back end's SQL for the writes and reads :class:`SceneStore` does the same way on both, with the
+    back end's parameters (``?`` or ``%s``) and table names."""
+
+    insert_scene: str           # (time, name, tags, params, objects, checksum); the seq: _inserted_seq
+    insert_clusters: str        # (seq, model, clusters, checksum)
+    delete_scene: str           # (seq,)
+    delete_clusters: str        # (seq,)
+    delete_labels: str          # (seq,)
+    select_clusters: str        # (seq,) -> model, clusters, checksum
+    select_labels: str          # (seq,) -> n, label
+    select_for_label: str       # (seq,) -> clusters, held against other writers until the commit
+    delete_label: str           # (seq, n)
+    put_label: str              # (seq, n, label), replacing a label there is
+    labelled_rows: str          # -> seq, model, clusters, checksum of the scenes with a label, in seq order
+    all_labels: str             # -> seq, n, label, in seq and n order
+
 
 class SceneStore:
     """The stored scenes, in memory and in a database: open with :meth:`open`, then add, get, delete.
 
-    The back ends (:class:`SQLiteStore`, store_postgres.PostgresStore) write and read the database;
-    this class keeps the copy in memory that every read is answered from.
+    The back ends (:class:`SQLiteStore`, store_postgres.PostgresStore) connect, follow other processes
+    and say how (their :class:`Statements`, a transaction, the hooks below); this class keeps the copy in
+    memory that every read is answered from and writes and reads the database the same way for both.
     """
 
     location: str           # where the database is, for messages (a path; a URL without its password)
+    statements: ClassVar[Statements]
 
     def __init__(self) -> None:
         self.report = OpenReport()
@@ -184,29 +205,112 @@ class SceneStore:
         """Read what other processes stored or deleted since the last look; the ids deleted."""
         raise NotImplementedError
 
+    def _in_transaction(self, write: bool, snapshot: bool = False) -> AbstractContextManager[Any]:
+        """One transaction on the writing connection, committed when the block ends, rolled back when it
+        raises (the database's failures raised as StoreUnavailable); ``write``: it will write (SQLite takes
+        the write lock at once); ``snapshot``: all it reads from one snapshot."""
+        raise NotImplementedError
+
+    def _inserted_seq(self, cursor: Any) -> int:
+        """The seq of the row the cursor of ``statements.insert_scene`` inserted."""
+        raise NotImplementedError
+
+    def _log_deletion(self, connection: Any, seq: int) -> Any:
+        """Log the deletion of ``seq`` for the other processes, in the deleting transaction; what
+        :meth:`_deleted` is handed."""
+        raise NotImplementedError
+
+    def _adding(self, connection: Any) -> Any:
+        """Called first in a transaction that adds scenes; what :meth:`_added` is handed."""
+        return None
+
+    def _added(self, token: Any, stored: list[StoredScene]) -> None:
+        """Called after a transaction that added ``stored`` committed, holding ``_lock``."""
+
+    def _deleted(self, token: Any) -> None:
+        """Called after a transaction that deleted a scene committed, holding ``_lock``."""
+
+    # -- writing and reading the database, the same on both back ends --------------------------
+
     def add_many(self, scenes: Iterable[dict[str, Any]], time_stamps: Iterable[float | None] | None = None,
                  clusters: Iterable[SceneClusters | None] | None = None) -> list[StoredScene]:
         """Store several scenes (each with its clusters, when given) in one transaction (imports and
         benchmarks); returns once it is durable."""
-        raise NotImplementedError
+        scenes = list(scenes)
+        rows = self._rows(scenes, time_stamps)
+        extras = [None if extra is None else clusters_row(extra) for extra in self._extras(scenes, clusters)]
+        statements = self.statements
+        with self._lock:
+            with self._in_transaction(write=True) as connection:
+                token = self._adding(connection)
+                stored = []
+                for row, extra in zip(rows, extras, strict=True):
+                    seq = self._inserted_seq(connection.execute(statements.insert_scene, row))
+                    if extra is not None:
+                        connection.execute(statements.insert_clusters, (seq, *extra))
+                    stored.append(self._written(seq, row))
+            self._added(token, stored)
+            for item in stored:
+                self._scenes[item.id] = item
+        return stored
 
     def delete(self, identifier: str) -> bool:
         """Remove a scene (with its clusters and their labels); False when there is none with that id."""
-        raise NotImplementedError
+        seq = _seq(identifier)
+        if seq is None:
+            return False
+        statements = self.statements
+        with self._lock:
+            with self._in_transaction(write=True) as connection:
+                # The database decides, not the copy in memory: another process may have stored or
+                # deleted it a moment ago.
+                found = connection.execute(statements.delete_scene, (seq,)).rowcount > 0
+                token = self._log_deletion(connection, seq) if found else None
+                connection.execute(statements.delete_clusters, (seq,))
+                connection.execute(statements.delete_labels, (seq,))
+            if found:
+                self._deleted(token)
+            self._scenes.pop(identifier, None)
+        return found
+
+    # -- the clusters kept with scenes (read from the database: another process may have labelled them) --
 
     def clusters(self, identifier: str) -> SceneClusters | None:
         """The clusters kept with a scene and their labels (None: no such scene, or none kept)."""
-        raise NotImplementedError
+        seq = _seq(identifier)
+        if seq is None:
+            return None
+        with self._lock:
+            with self._in_transaction(write=False) as connection:
+                row = connection.execute(self.statements.select_clusters, (seq,)).fetchone()
+                labels = connection.execute(self.statements.select_labels, (seq,)).fetchall()
+        return None if row is None else clusters_from_row(*row, labels)
 
     def set_label(self, identifier: str, n: int, label: str | None) -> bool:
         """Give cluster ``n`` of a scene a label (None: take it back), in one transaction; False when the
         scene has no cluster ``n``."""
-        raise NotImplementedError
+        seq = _seq(identifier)
+        if seq is None:
+            return False
+        statements = self.statements
+        with self._lock:
+            with self._in_transaction(write=True) as connection:
+                row = connection.execute(statements.select_for_label, (seq,)).fetchone()
+                found = row is not None and any(item.get("n") == n for item in json.loads(row[0]))
+                if found and label is None:
+                    connection.execute(statements.delete_label, (seq, n))
+                elif found:
+                    connection.execute(statements.put_label, (seq, n, label))
+        return found
 
     def labelled_clusters(self) -> list[tuple[str, dict[str, Any], str]]:
         """Every labelled cluster of every stored scene: ``(scene id, cluster record, label)``, in scene and
         cluster order."""
-        raise NotImplementedError
+        with self._lock:
+            with self._in_transaction(write=False, snapshot=True) as connection:
+                rows = connection.execute(self.statements.labelled_rows).fetchall()
+                labels = connection.execute(self.statements.all_labels).fetchall()
+        return labelled_of(rows, labels)
 
     @staticmethod
     def _extras(scenes: list[Any], clusters: Iterable[SceneClusters | None] | None) -> list[SceneClusters | None]:

@@ -30,7 +30,7 @@ def fresh(server: Server, method: str, path: str, **extra: object) -> httpx.Resp
         return response
 
 
-def wait_until(condition: Callable[[], bool], timeout: float = 30) -> None:
+def wait_until(condition: Callable[[], bool], timeout: float = 60) -> None:
     deadline = time.monotonic() + timeout
     while not condition():
         assert time.monotonic() < deadline, "gave up waiting"

@@ -11,7 +11,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from qsn3d.perception import synth
-from qsn3d.perception.clusters import cell_keys, euclidean_clusters, range_compressed, split_oversized
+from qsn3d.perception.clusters import (
+    DebrisSettings,
+    WeakLinkSettings,
+    cell_keys,
+    euclidean_clusters,
+    floor_debris,
+    range_compressed,
+    split_oversized,
+    split_weak_links,
+)
 from qsn3d.perception.floor import DEPTH_NOISE_PER_M2
 from qsn3d.perception.pipeline import drop_invalid, voxel_downsample
 
@@ -229,3 +238,126 @@ def test_clusters_furniture_can_be_are_left_alone() -> None:
     clusters = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
     pieces = split_oversized(points, clusters, CAMERA_HEIGHT, tolerance=0.03, min_size=100, range_knee=None)
     assert _as_sets(pieces) == _as_sets(clusters)
+
+
+# floor_debris: the skin of points a real floor leaves just above the floor stage's band.
+
+
+def _skin(x: tuple[float, float], z: tuple[float, float], height: float = 0.03, step: float = 0.02) -> np.ndarray:
+    xs, zs = np.arange(x[0], x[1] + step / 2, step), np.arange(z[0], z[1] + step / 2, step)
+    grid = np.stack(np.meshgrid(xs, zs), -1).reshape(-1, 2)
+    return np.column_stack([grid[:, 0], np.full(len(grid), CAMERA_HEIGHT - height), grid[:, 1]])
+
+
+def test_a_skin_along_the_floor_between_two_pieces_is_debris() -> None:
+    # A chest and a sideboard 1.2 m apart along a wall, a 3 cm skin of carpet noise between them: one cluster
+    # at 3 cm until the skin goes; the skin's points are debris, none of the furniture's.
+    chest, sideboard = _box((-0.4, 0.4), (5.0, 5.45), 1.0), _box((-0.4, 0.4), (3.0, 3.8), 0.9)
+    skin = _skin((-0.3, 0.3), (3.84, 4.96))
+    points = np.vstack([chest, sideboard, skin])
+    assert len(euclidean_clusters(points, 0.03, min_size=100, range_knee=None)) == 1
+    debris = floor_debris(points, CAMERA_HEIGHT)
+    in_skin = np.arange(len(points)) >= len(chest) + len(sideboard)
+    assert not debris[~in_skin].any()  # furniture rises out of its cells: its low points are kept
+    assert debris[in_skin].mean() > 0.9  # all of the skin but what lies in the furniture's own cells
+    kept = np.flatnonzero(~debris)
+    assert len(euclidean_clusters(points[kept], 0.03, min_size=100, range_knee=None)) == 2
+
+
+def test_the_low_feet_of_a_table_next_to_its_column_are_no_debris() -> None:
+    # A pedestal table: a 0.1 m column to 0.75 m and a cross of flat feet 3 cm high reaching 0.25 m from it.
+    column = _box((-0.05, 0.05), (2.95, 3.05), 0.75)
+    feet = np.vstack([_skin((-0.3, 0.3), (2.98, 3.02)), _skin((-0.02, 0.02), (2.7, 3.3))])
+    points = np.vstack([column, feet])
+    assert not floor_debris(points, CAMERA_HEIGHT).any()
+    # The same feet 0.4 m long reach farther from the column than a foot does: a skin.
+    long_feet = _skin((-0.02, 0.02), (2.55, 3.45))
+    assert floor_debris(np.vstack([column, long_feet]), CAMERA_HEIGHT, DebrisSettings(reach=0.3)).any()
+
+
+def test_floor_debris_without_low_points_or_without_anything_standing() -> None:
+    assert not floor_debris(np.zeros((0, 3)), CAMERA_HEIGHT).any()
+    box = _box((0.0, 0.5), (2.0, 2.5), 0.6)
+    high = box[CAMERA_HEIGHT - box[:, 1] > 0.1]
+    assert not floor_debris(high, CAMERA_HEIGHT).any()
+    assert floor_debris(_skin((0.0, 1.0), (2.0, 3.0)), CAMERA_HEIGHT).all()  # a rug's edge alone: nothing rises
+
+
+# split_weak_links: pieces of furniture that a chain of points within the tolerance joins.
+
+
+def _bridge(start: tuple[float, float, float], stop: tuple[float, float, float], step: float) -> np.ndarray:
+    """Points from ``start`` to ``stop`` (x, height, z) ``step`` apart: a chain of flying pixels."""
+    a, b = np.array(start), np.array(stop)
+    count = int(np.ceil(np.linalg.norm(b - a) / step)) + 1
+    chain = a + np.linspace(0.0, 1.0, count)[:, None] * (b - a)
+    return np.column_stack([chain[:, 0], CAMERA_HEIGHT - chain[:, 1], chain[:, 2]])
+
+
+def test_two_chairs_joined_by_a_chain_of_flying_pixels_are_cut_apart() -> None:
+    # Two chair-sized boxes 0.3 m apart, a chain of points 2.5 cm apart between their seats: one cluster at
+    # 3 cm, two at 2 cm. Every point of the cluster goes to one of the two, the chain split between them.
+    left, right = _box((-0.7, -0.2), (2.0, 2.5), 0.9, step=0.012), _box((0.1, 0.6), (2.0, 2.5), 0.9, step=0.012)
+    chain = _bridge((-0.19, 0.45, 2.25), (0.09, 0.45, 2.25), 0.025)
+    points = np.vstack([left, right, chain])
+    whole = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
+    assert len(whole) == 1
+    pieces = split_weak_links(points, whole, CAMERA_HEIGHT, range_knee=None)
+    assert len(pieces) == 2
+    assert sum(len(piece) for piece in pieces) == len(points)
+    shares = _owner([left, right, chain], pieces)
+    assert all(max(share[:2]) > 0.99 for share in shares), shares
+    for piece, box in zip(sorted(pieces, key=lambda p: points[p, 0].mean()), (left, right), strict=True):
+        assert np.isin(np.arange(len(box)) + (0 if box is left else len(left)), piece).all()
+
+
+def test_a_seat_over_its_base_joined_weakly_stays_one_chair() -> None:
+    # A chair: a 0.6 m pedestal base 0.25 m high (furniture-sized on its own) and a seat with a back over it,
+    # joined only by a chain of points 2.5 cm apart: they stand on each other, so the chair is not cut.
+    base = _box((-0.3, 0.3), (2.0, 2.6), 0.25, step=0.012)
+    seat = _box((-0.25, 0.25), (2.05, 2.55), 0.95, step=0.012)
+    seat = seat[CAMERA_HEIGHT - seat[:, 1] > 0.5]  # the seat and the back, from 0.5 m up
+    column = _bridge((0.25, 0.26, 2.3), (0.25, 0.5, 2.3), 0.025)  # up the side of the seat
+    points = np.vstack([base, seat, column])
+    whole = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
+    assert len(whole) == 1
+    assert _as_sets(split_weak_links(points, whole, CAMERA_HEIGHT, range_knee=None)) == _as_sets(whole)
+    # What keeps it whole is that the two stand on each other (not that one is too small to be furniture).
+    apart = WeakLinkSettings(max_shared=1.0)
+    assert len(split_weak_links(points, whole, CAMERA_HEIGHT, apart, range_knee=None)) == 2
+
+
+def test_a_table_with_a_leg_joined_weakly_stays_one_table() -> None:
+    # A leg (5 cm square) that the tighter tolerance cuts from its table is no piece of furniture: it goes back.
+    table = _box((0.0, 1.2), (3.0, 3.8), 0.75, step=0.012)
+    table = table[CAMERA_HEIGHT - table[:, 1] > 0.7]  # the top and its edges
+    leg = _box((1.3, 1.35), (3.4, 3.45), 0.7, step=0.012)
+    link = _bridge((1.22, 0.72, 3.42), (1.3, 0.7, 3.42), 0.025)
+    points = np.vstack([table, leg, link])
+    whole = euclidean_clusters(points, 0.03, min_size=50, range_knee=None)
+    assert len(whole) == 1
+    assert _as_sets(split_weak_links(points, whole, CAMERA_HEIGHT, range_knee=None)) == _as_sets(whole)
+
+
+def test_floor_skin_left_over_by_a_cut_is_dropped() -> None:
+    # Two boxes joined by a chain, and a patch of floor skin (3 cm high) hanging off one of them that only the
+    # 3 cm tolerance joins: the cut drops the skin instead of stretching a box's footprint with it.
+    left, right = _box((-0.7, -0.2), (2.0, 2.5), 0.9, step=0.012), _box((0.1, 0.6), (2.0, 2.5), 0.9, step=0.012)
+    chain = _bridge((-0.19, 0.45, 2.25), (0.09, 0.45, 2.25), 0.025)
+    skin = _skin((-0.6, -0.3), (2.525, 3.2), step=0.025)
+    points = np.vstack([left, right, chain, skin])
+    whole = euclidean_clusters(points, 0.03, min_size=100, range_knee=None)
+    assert len(whole) == 1
+    pieces = split_weak_links(points, whole, CAMERA_HEIGHT, range_knee=None)
+    assert len(pieces) == 2
+    skin_rows = np.arange(len(skin)) + len(left) + len(right) + len(chain)
+    assert not np.isin(skin_rows, np.concatenate(pieces)).any()
+
+
+def test_weak_links_leave_small_and_single_clusters_alone() -> None:
+    chair = _box((-0.25, 0.25), (2.0, 2.5), 0.9, step=0.012)
+    clusters = euclidean_clusters(chair, 0.03, min_size=100, range_knee=None)
+    assert _as_sets(split_weak_links(chair, clusters, CAMERA_HEIGHT, range_knee=None)) == _as_sets(clusters)
+    assert split_weak_links(chair, [], CAMERA_HEIGHT) == []
+    few = WeakLinkSettings(max_points=100)  # a cluster this big is left alone
+    assert _as_sets(split_weak_links(chair, clusters, CAMERA_HEIGHT, few, range_knee=None)) == _as_sets(clusters)

@@ -82,3 +82,59 @@ def test_the_check_of_impossible_sizes() -> None:
     assert impossible_size("rubbishBin", [0.03, 0.7, 0.25], seats) == "a slab 0.03 m thin"
     assert impossible_size("officeChair", [0.6, 1.0, 0.6], seats) is None
     assert impossible_size("sofa", [2.2, 0.9, 0.9], seats) is None
+
+
+def _segmented(name: str) -> tuple[list, dict[str, list[float]], float]:
+    """The segmentation's clusters of a capture (as describe makes them) and its annotated pieces' points in
+    the floor frame (tests/fixtures/real)."""
+    import json
+    from dataclasses import replace
+
+    import numpy as np
+    from qsn3d.perception.capture import DEFAULT_OPTIONS, read_capture
+    from qsn3d.perception.pipeline import SegmentSettings, segment
+
+    points, colours = read_capture(REAL / name, dict(DEFAULT_OPTIONS))
+    settings = replace(SegmentSettings(), background_facing=DEFAULT_OPTIONS["background_facing"])
+    segmentation = segment(points, settings, seed=int(DEFAULT_OPTIONS["seed"]), colours=colours)
+    annotation = json.loads((Path(__file__).parent / "fixtures" / "real" / f"{name}.json").read_text())
+    transform = segmentation.camera_to_floor
+    pieces = {piece["id"]: (transform[:3, :3] @ np.asarray(piece["point"]) + transform[:3, 3]).tolist()
+              for piece in annotation["furniture"]}
+    return segmentation.clusters, pieces, segmentation.camera_height
+
+
+def _holding(clusters: list, point: list[float], reach: float = 0.3) -> list[int]:
+    """The clusters with points within ``reach`` of ``point`` on the floor plane, most such points first."""
+    import numpy as np
+
+    counts = [int(np.count_nonzero(np.hypot(c.points[:, 0] - point[0], c.points[:, 2] - point[2]) < reach))
+              for c in clusters]
+    return [i for i in np.argsort(counts)[::-1] if counts[i] > 0]
+
+
+@needs_reference(REAL)
+def test_nyu_f5_armchair_is_a_cluster_of_its_own() -> None:
+    # Issue 16's f5: the wing-back armchair, the sofa and the side table were one cluster (the armchair's arm
+    # over the side table, the side table against the sofa's arm; clusters.split_weak_links cuts the armchair
+    # off). The chest of drawers at the back is no longer joined to the sideboard's far end by the carpet's
+    # skin (clusters.floor_debris): it is less than a metre deep.
+    clusters, pieces, _ = _segmented("nyu_diningroom_f5_depth.pgm")
+    armchair, sofa, chest = (_holding(clusters, pieces[key])[0] for key in ("f0", "f1", "f2"))
+    assert armchair != sofa
+    width, height, depth = clusters[armchair].geometry.size
+    assert max(width, depth) < 1.0 and 1.0 < height < 1.4, clusters[armchair].geometry.size
+    assert sorted(clusters[chest].geometry.size[::2])[1] < 1.0, clusters[chest].geometry.size
+
+
+@needs_reference(REAL)
+def test_tum_office_chairs_are_whole_and_apart() -> None:
+    # TUM: the purple office chair's seat and its five-star base (the column hidden under the seat) are one
+    # cluster after the desk they were joined to is cut away; the yellow chair is another.
+    import numpy as np
+
+    clusters, pieces, camera_height = _segmented("tum_officechairs_desk_depth.png")
+    purple, yellow = (_holding(clusters, pieces[key])[0] for key in ("f0", "f1"))
+    assert purple != yellow
+    heights = camera_height - clusters[purple].points[:, 1]
+    assert np.count_nonzero(heights < 0.15) > 300 and np.count_nonzero(heights > 0.8) > 300  # base and back

@@ -214,12 +214,17 @@ def test_real_captures_do_not_get_worse(measured: dict[str, Any]) -> None:
     #   nyu f3 3/6, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 1/4);
     # - at b81a5b7, with clusters no furniture can be cut at walls (clusters.split_oversized): found 13 of 35
     #   (37 %), named sensibly 5, false reports 1, impossible 0 (doilab 1/3, esanet 0/2, nyu f1 3/7, nyu f3 4/6
-    #   with 1 false, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 3/4).
+    #   with 1 false, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd 0/3, tum 3/4); segmented 25 of 35;
+    # - at b2593ba, with floor debris dropped and clusters cut at weak links (clusters.floor_debris,
+    #   split_weak_links): found 15 of 35 (43 %), named sensibly 5, false reports 1, impossible 0 (doilab 2/3,
+    #   esanet 1/2, nyu f1 3/7, nyu f3 4/6 with 1 false, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd
+    #   0/3, tum 3/4); segmented 31 of 35 (a cluster of its own, reported or set aside, within 0.5 m).
     # The floor is a little below the last: improvements pass, a regression fails. Raise it as they improve.
     total = measured["total"]
     assert total["captures"] == len(TARGET) and total["furniture"] == 35
-    assert total["found"] >= 12, total
+    assert total["found"] >= 14, total
     assert total["named"] >= 4, total
+    assert total["segmented"] >= 29, total
     assert total["false_reports"] <= 2, total  # the target: at most 2 across the nine frames
     assert total["impossible"] == 0, total  # the target: none
     for capture in measured["captures"]:

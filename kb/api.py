@@ -9,7 +9,7 @@ from __future__ import annotations
 import threading
 from typing import Any
 
-from qsn3d.kb import prolog
+from qsn3d.kb import prolog, reasoning
 from qsn3d.kb.scene_format import SceneError, validate_params, validate_scene
 
 
@@ -76,6 +76,7 @@ def use_category_words(categories: dict[str, dict[str, Any]] | None) -> list[str
         rows.append([str(name), parent, "yes" if entry.get("oriented") else "no", article,
                      noun.lower().split(), plural.lower().split()])
     prolog.query_once("qsn3d_categories:use_taught_categories(Rows)", Rows=rows)
+    reasoning.forget_parses()        # a question may parse otherwise with these words
     return [str(answer["C"]) for answer in prolog.query_all("qsn3d_categories:taught_category(C)")]
 
 

@@ -7,6 +7,7 @@ first use (whether or not :mod:`kb.prolog` lists them) and goes through :mod:`kb
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -98,6 +99,18 @@ def _step(step: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+@functools.lru_cache(maxsize=1024)
+def _needs_scenes(question: str) -> bool:
+    """Whether the question reads as one about the stored scenes (its parse decides; remembered, since a
+    service is asked the same questions again and again, until the vocabulary changes: forget_parses)."""
+    return _query("qsn3d_questions:question_needs_scenes(Question, Needs)", Question=question)["Needs"] == "true"
+
+
+def forget_parses() -> None:
+    """The knowledge base's words changed (kb/api.py, use_category_words): a question may parse otherwise."""
+    _needs_scenes.cache_clear()
+
+
 class QuestionError(SceneError):
     """A question the grammar cannot read: the message says where it stopped, ``suggestions`` are
     two or three questions of the grammar closest to it."""
@@ -131,9 +144,8 @@ def ask(
     checked = validate_scene(scene) if scene is not None else None
     stored: list[list[Any]] = []
     # Most questions are about one scene: the stored ones are checked and handed over only to
-    # the questions about them (a parse of the question decides, in well under a millisecond).
-    needs = _query("qsn3d_questions:question_needs_scenes(Question, Needs)", Question=question)["Needs"]
-    if needs != "true":
+    # the questions about them (a parse of the question decides, 0.3-3.5 ms, remembered per question).
+    if not _needs_scenes(question):
         scenes = {}
     for scene_id, stored_scene in (scenes or {}).items():
         if not isinstance(scene_id, str) or not scene_id:

@@ -10,6 +10,9 @@ process tree, so that both columns see the same machine:
     git worktree add /tmp/base <commit>; ln -s $PWD/.local /tmp/base/.local
     mkdir -p /tmp/basepath/qsn3d; for d in kb perception server; do ln -s /tmp/base/$d /tmp/basepath/qsn3d/$d; done
     .venv/bin/python bench/bench_perception.py --baseline /tmp/basepath
+
+``--this DIR`` measures the code under DIR (laid out the same way) as the new column instead of the working
+tree, e.g. a commit without the uncommitted changes of others in a shared tree.
 """
 
 from __future__ import annotations
@@ -59,8 +62,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="runs of the frame (default 7)")
     parser.add_argument("--baseline", metavar="DIR", help="also measure the code under DIR/qsn3d (PYTHONPATH)")
+    parser.add_argument("--this", metavar="DIR", help="measure the code under DIR/qsn3d as the new column "
+                                                       "(default: the working tree)")
     args = parser.parse_args()
-    versions = {"this": None} | ({"baseline": args.baseline} if args.baseline else {})
+    versions = {"this": args.this} | ({"baseline": args.baseline} if args.baseline else {})
     with tempfile.TemporaryDirectory() as directory:
         frame = Path(directory) / "frame.pcd"
         _qsn3d(["synth", str(LAYOUT), "-o", str(frame)], None)
@@ -70,7 +75,7 @@ def main() -> int:
                 rounds[name].append(json.loads(_qsn3d(["bench", str(frame), "--repeat", str(args.repeat), "--json"],
                                                       path)[1]))
         frames = {name: _median_round(runs) for name, runs in rounds.items()}
-        loops = {name: json.loads(_qsn3d(["bench", "--frames", str(frame), "--repeat", "20", "--json"], None)[1])
+        loops = {name: json.loads(_qsn3d(["bench", "--frames", str(frame), "--repeat", "20", "--json"], args.this)[1])
                  for name in ("this",)}  # --frames is new: no baseline
         startup: dict[str, dict[str, list[float]]] = {name: {} for name in versions}
         commands = {"describe": ["describe", str(frame)], "facts": ["facts", str(SCENE)],

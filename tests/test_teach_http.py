@@ -152,7 +152,9 @@ def test_teach_the_dining_room_over_http(server: Server) -> None:
         shown = httpx.get(f"{url}/scenes/{created['id']}/clusters", timeout=30).json()["clusters"]
         assert {c["n"]: c["label"] for c in shown if c["label"]} == labels_of(frame, clusters)
     print(f"labelled: {labelled}")
-    assert {"dining-chair", "wing-chair", "sideboard", "clutter"} <= labelled.keys()
+    # The judged clutter was floor debris and far-wall blobs, which the segmentation now drops or cuts up
+    # (38fab0d): the furniture must all be there; clutter comes from the bundled views anyway.
+    assert {"dining-chair", "wing-chair", "sideboard"} <= labelled.keys()
 
     # Train in the background, with the bundled views.
     started = time.perf_counter()

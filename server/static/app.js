@@ -379,7 +379,13 @@ function drawClusters() {
     text.classList.add("cluster-label");
     if (!cluster.label) text.classList.add("guess");
     text.dataset.n = String(cluster.n);
-    text.setAttribute("x", String(Math.min(600, Math.max(4, Math.min(...columns) * CELL))));
+    const left = Math.min(...columns) * CELL;
+    if (left > 480) {   // near the right edge: the name ends at the cluster's right instead
+      text.setAttribute("text-anchor", "end");
+      text.setAttribute("x", String(Math.min(636, (Math.max(...columns) + 1) * CELL)));
+    } else {
+      text.setAttribute("x", String(Math.max(4, left)));
+    }
     text.setAttribute("y", String(Math.max(14, top * CELL - 3)));
     text.textContent = `${cluster.n}: ${clusterName(cluster)}`;
     labels.push(text);

@@ -112,6 +112,7 @@ class FeatureSettings:
 def features(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings | None = None) -> np.ndarray:
     """The paper's feature vector of one cluster: VFH (308) followed by GRSD (21), shape (329,)."""
     settings = settings or FeatureSettings()
+    points, normals = _finite_cloud(points, normals)  # once for both: float32, the rows with a normal
     return np.concatenate([
         vfh(points, normals, viewpoint=settings.viewpoint, legacy_binning=settings.legacy_binning),
         grsd(points, normals, radius=settings.grsd_radius, reference=settings.grsd_reference),
@@ -119,14 +120,15 @@ def features(points: np.ndarray, normals: np.ndarray, settings: FeatureSettings 
 
 
 def _finite_cloud(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """float32 copies of the points that have a finite position and normal (PCL's VFH would turn NaN)."""
+    """float32 copies of the points that have a finite position and normal (PCL's VFH would turn NaN); arrays
+    that already are float32 and all finite come back as they are (nothing here writes to them)."""
     points = np.asarray(points)
     normals = np.asarray(normals)
     if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape:
         raise ValueError(f"points and normals must both be (N, 3), got {points.shape} and {normals.shape}")
     keep = finite_rows(points) & finite_rows(normals)
     if keep.all():
-        return points.astype(_F32), normals.astype(_F32)
+        return points.astype(_F32, copy=False), normals.astype(_F32, copy=False)
     return points[keep].astype(_F32), normals[keep].astype(_F32)
 
 

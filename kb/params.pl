@@ -37,7 +37,6 @@ of furniture in general, not overridden by a scene (they decide what becomes an 
 | furniture_max_width        | 3.5   | metres: nor anything wider (its larger horizontal extent) |
 | furniture_min_top          | 0.1   | metres: nor anything whose top is lower (a rug's edge, a strip of floor) |
 | slab_sizes                 | [0.05-0.5, 0.08-1.0] | metres, Thickness-Extent: a cluster thinner than Thickness one way (its smaller horizontal extent) and larger than Extent (its height, its top above the floor or its width) is a slab: a wall piece, a door, a curtain |
-| min_candidate_probability  | 0.1   | a category the classifier gives less is no candidate for a cluster |
 
 The slab sizes are chosen from the bundled model's training views and the real captures: 3 of
 the 2440 training views of furniture (fragments of an armchair and a wooden chair) are slabs by
@@ -70,7 +69,6 @@ plausibility_param(furniture_max_top,         2.2).
 plausibility_param(furniture_max_width,       3.5).
 plausibility_param(furniture_min_top,         0.1).
 plausibility_param(slab_sizes,                [0.05-0.5, 0.08-1.0]).
-plausibility_param(min_candidate_probability, 0.1).
 
 %!  param_name(?Name) is nondet.
 %

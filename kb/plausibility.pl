@@ -38,12 +38,15 @@ probability:
 
   1. a cluster that cannot be furniture at all is not an object (the reason says why);
   2. nor is one whose most probable class is the background class (`clutter`) ...
-  3. ... or whose most probable class is below the classifier's threshold (`unsure`, paper
-     section 4.1: "not further processed");
-  4. it is of its most probable category if its size fits that category's ranges;
-  5. else of the most probable other candidate (probability at least
-     min_candidate_probability) whose ranges it fits;
-  6. else it is not an object: "implausible size for officeChair: 3.76 m tall".
+  3. the candidates its size allows are weighed: the background class allows any size, a category
+     the sizes of its ranges.  The most probable of them, if it is a category, is what the cluster
+     is when it has at least the classifier's threshold of the probability the size allows (its
+     probability given that the size is what it is); with less it is `unsure` (paper section 4.1:
+     "not further processed").  A cluster whose most probable category fits its size is so judged
+     as the paper judges it, unless the size rules a competitor out: a stool at 0.45 against an
+     armchair at 0.40 that the size cannot be is a stool;
+  4. if the size allows none but the background class, it is not an object, for the most probable
+     category's reason: "implausible size for officeChair: 3.76 m tall".
 
 A category without size ranges (a taught category before it has them) contradicts no size.
 */
@@ -172,22 +175,34 @@ cluster_choice(_, Size, _, rejected(Reason)) :-
 cluster_choice([Best-_|_], _, _, rejected("clutter")) :-
     background_category(Best),
     !.
-cluster_choice([_-Probability|_], _, Threshold, rejected("unsure")) :-
-    Probability < Threshold,
-    !.
 cluster_choice([], _, _, rejected("unsure")) :-
     !.
-cluster_choice([Best-Probability|_], Size, _, object(Best, Probability)) :-
-    plausible(Best, Size),
+cluster_choice(Candidates, Size, Threshold, Choice) :-
+    include(allowed_by_size(Size), Candidates, Allowed),
+    foldl(add_probability, Allowed, 0.0, Total),
+    (   Allowed = [Category-Probability|_],
+        \+ background_category(Category)
+    ->  (   Total > 0.0,
+            Probability / Total >= Threshold
+        ->  Choice = object(Category, Probability)
+        ;   Choice = rejected("unsure")
+        )
+    ;   Candidates = [Best-_|_],
+        once(implausibility(Best, Size, Reason))
+    ->  Choice = rejected(Reason)
+    ;   Choice = rejected("clutter")
+    ).
+
+%   allowed_by_size(+Size, +Candidate): the background class allows any size; a category, the sizes of
+%   its ranges.
+allowed_by_size(_, Category-_) :-
+    background_category(Category),
     !.
-cluster_choice([_|Others], Size, _, object(Category, Probability)) :-
-    plausibility_param(min_candidate_probability, Least),
-    member(Category-Probability, Others),
-    Probability >= Least,
-    plausible(Category, Size),
-    !.
-cluster_choice([Best-_|_], Size, _, rejected(Reason)) :-
-    once(implausibility(Best, Size, Reason)).
+allowed_by_size(Size, Category-_) :-
+    plausible(Category, Size).
+
+add_probability(_-Probability, Sum0, Sum) :-
+    Sum is Sum0 + Probability.
 
 %!  cluster_choices(+Clusters, +Threshold, -Choices) is det.
 %

@@ -89,9 +89,22 @@ test(choice_the_most_probable_candidate_that_fits) :-
     cluster_choice([stool-0.51, officeChair-0.27, clutter-0.16], size(0.51, 0.56, 0.26, 0.91), 0.5, Choice),
     assertion(Choice == object(officeChair, 0.27)).
 
-test(choice_skips_negligible_candidates) :-
-    cluster_choice([stool-0.9, officeChair-0.05], size(0.51, 0.56, 0.26, 0.91), 0.5, Choice),
-    assertion(Choice == rejected("implausible size for stool: 0.91 m tall")).
+test(choice_weighs_the_candidates_the_size_allows) :-
+    % The size rules the stool out (its top); what is left is weighed against the background class: the
+    % office chair is chosen when it has at least the threshold's share of what the size allows.
+    Size = size(0.51, 0.56, 0.26, 0.91),
+    cluster_choice([stool-0.9, officeChair-0.07, clutter-0.01], Size, 0.5, Alone),
+    assertion(Alone == object(officeChair, 0.07)),
+    cluster_choice([stool-0.9, officeChair-0.05, clutter-0.05], Size, 0.5, Even),
+    assertion(Even == object(officeChair, 0.05)),
+    cluster_choice([stool-0.9, officeChair-0.04, clutter-0.06], Size, 0.5, Less),
+    assertion(Less == rejected("unsure")).
+
+test(choice_none_allowed_but_the_background_class) :-
+    % Nothing but clutter fits (nyu_diningroom_f3's wing-back armchair, 1.26 m tall and 0.80 m wide): not an
+    % object, and the reason is the most probable category's size.
+    cluster_choice([armChair-0.89, officeChair-0.1, clutter-0.01], size(1.24, 0.80, 0.72, 1.26), 0.5, Choice),
+    assertion(Choice == rejected("implausible size for armChair: 1.26 m tall")).
 
 test(choice_none_fits_not_an_object_and_why) :-
     % The sideboard of nyu_diningroom_f5, taken for an armchair.
@@ -101,8 +114,11 @@ test(choice_none_fits_not_an_object_and_why) :-
 test(choice_clutter_and_unsure) :-
     cluster_choice([clutter-0.9, stool-0.1], size(0.5, 0.4, 0.3, 0.5), 0.5, Clutter),
     assertion(Clutter == rejected("clutter")),
-    cluster_choice([stool-0.45, rubbishBin-0.4], size(0.5, 0.4, 0.3, 0.5), 0.5, Unsure),
+    cluster_choice([stool-0.45, officeChair-0.35, clutter-0.2], size(0.5, 0.4, 0.3, 0.5), 0.5, Unsure),
     assertion(Unsure == rejected("unsure")),
+    % Below the threshold, but the size rules out the one competitor: sure enough of what is left.
+    cluster_choice([stool-0.45, armChair-0.4, clutter-0.15], size(0.5, 0.4, 0.3, 0.5), 0.5, Allowed),
+    assertion(Allowed == object(stool, 0.45)),
     cluster_choice([], size(0.5, 0.4, 0.3, 0.5), 0.5, Nothing),
     assertion(Nothing == rejected("unsure")).
 

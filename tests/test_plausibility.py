@@ -136,14 +136,17 @@ def test_the_choice_weighs_sizes_and_says_why() -> None:
         reading([("officeChair", 0.82), ("clutter", 0.18)], 0.57, 0.56, 0.07, 4.04),  # a wall piece high up
         reading([("armChair", 0.82), ("clutter", 0.17)], 1.46, 1.69, 0.48, 1.46),  # a sideboard
         reading([("clutter", 0.97)], 1.0, 1.0, 0.5, 1.0),
-        reading([("stool", 0.45), ("rubbishBin", 0.40)], 0.5, 0.4, 0.3, 0.5),
+        reading([("stool", 0.45), ("rubbishBin", 0.40), ("clutter", 0.15)], 0.5, 0.4, 0.3, 0.5),  # either
         reading([("armChair", 0.9)], 1.6, 0.31, 0.04, 1.63),  # a door edge
+        # Below the threshold, but its top rules out the bin (over 0.55 m): a stool, with 0.75 of what is left.
+        reading([("stool", 0.45), ("rubbishBin", 0.40), ("clutter", 0.15)], 0.6, 0.4, 0.3, 0.7),
     ], model.threshold, model)
     assert choices == [("officeChair", 0.81, None), ("officeChair", 0.27, None),
                        (None, 0.0, "too tall for furniture: 4.04 m tall"),
                        (None, 0.0, "implausible size for armChair: 1.46 m tall"),
                        (None, 0.0, "clutter"), (None, 0.0, "unsure"),
-                       (None, 0.0, "wall piece: 0.04 m thin, 1.63 m tall or wide")]
+                       (None, 0.0, "wall piece: 0.04 m thin, 1.63 m tall or wide"),
+                       ("stool", 0.45, None)]
 
 
 
@@ -189,7 +192,12 @@ def test_the_choice_never_names_a_category_whose_range_the_size_violates() -> No
             category = choice["category"]
             assert category != "clutter"
             assert (category, choice["confidence"]) in [tuple(c) for c in cluster["candidates"]]  # type: ignore
-            assert cluster["candidates"][0][1] >= threshold  # type: ignore[index]
+            # It is the most probable of the candidates the size allows (the background class allows any, a
+            # category without ranges too), with at least the threshold's share of their probability.
+            allowed = [(name, p) for name, p in cluster["candidates"]  # type: ignore[attr-defined]
+                       if name == "clutter" or name not in ranges or _fits(size, ranges[name])]
+            assert allowed[0] == (category, choice["confidence"]), (allowed, choice)
+            assert choice["confidence"] >= threshold * sum(p for _, p in allowed) - 1e-9
             if category in ranges:
                 assert _fits(size, ranges[category]), (category, size, ranges[category])
             assert LIMITS["low"] <= size["top"] <= LIMITS["top"] and size["width"] <= LIMITS["width"]

@@ -58,40 +58,7 @@ def smallest_eigenpairs(covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     3x3 matrices (K, 3, 3), in closed form (trigonometric solution, eigenvector as the widest cross product
     of two rows of A - λ0 I). Near-degenerate matrices, where that is inaccurate, go to ``np.linalg.eigh``.
     """
-    count = len(covariance)
-    scale = np.abs(covariance).reshape(count, 9).max(axis=1)
-    scale[scale == 0] = 1.0
-    a = covariance / scale[:, None, None]
-    a00, a11, a22 = a[:, 0, 0], a[:, 1, 1], a[:, 2, 2]
-    a01, a02, a12 = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
-    mean = (a00 + a11 + a22) / 3
-    off_diagonal = a01 * a01 + a02 * a02 + a12 * a12
-    spread = np.sqrt(((a00 - mean) ** 2 + (a11 - mean) ** 2 + (a22 - mean) ** 2 + 2 * off_diagonal) / 6)
-    safe = np.where(spread > 0, spread, 1.0)
-    b00, b11, b22 = (a00 - mean) / safe, (a11 - mean) / safe, (a22 - mean) / safe
-    b01, b02, b12 = a01 / safe, a02 / safe, a12 / safe
-    half_det = (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
-                + b02 * (b01 * b12 - b11 * b02)) / 2
-    angle = np.arccos(np.clip(half_det, -1.0, 1.0)) / 3
-    largest = mean + 2 * spread * np.cos(angle)
-    smallest = mean + 2 * spread * np.cos(angle + 2 * np.pi / 3)
-    middle = 3 * mean - largest - smallest
-    eigenvalues = np.stack([smallest, middle, largest], axis=1)
-
-    rows = a - smallest[:, None, None] * np.eye(3)
-    crosses = np.stack([np.cross(rows[:, 0], rows[:, 1]), np.cross(rows[:, 0], rows[:, 2]),
-                        np.cross(rows[:, 1], rows[:, 2])], axis=1)  # (K, 3 pairs, 3)
-    lengths = np.einsum("kpi,kpi->kp", crosses, crosses)
-    widest = lengths.argmax(axis=1)
-    vector = crosses[np.arange(count), widest]
-    length = np.sqrt(lengths[np.arange(count), widest])
-    degenerate = (middle - smallest < 1e-5 * np.maximum(largest, 1e-300)) | (length == 0)
-    vector /= np.where(length > 0, length, 1.0)[:, None]
-    if degenerate.any():
-        values, vectors = np.linalg.eigh(a[degenerate])
-        eigenvalues[degenerate] = values
-        vector[degenerate] = vectors[:, :, 0]
-    return eigenvalues * scale[:, None], vector
+    return _smallest_eigenpairs_upper(np.asarray(covariance, dtype=float)[:, _ROWS, _COLUMNS])
 
 
 def _smallest_eigenpairs_upper(upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

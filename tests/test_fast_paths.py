@@ -25,9 +25,6 @@ from qsn3d.perception.classifier import (
 from qsn3d.perception.features import _pairs_within, _voxel_grid, grsd
 from qsn3d.perception.geometry import _hull_candidates, footprint_rectangle
 from qsn3d.perception.normals import (
-    _COLUMNS,
-    _ROWS,
-    _smallest_eigenpairs_upper,
     estimate_normals,
     neighbour_pairs,
     smallest_eigenpairs,
@@ -79,12 +76,51 @@ def symmetric_matrices(seed: int, kind: int, count: int = 400) -> np.ndarray:
     return np.zeros((count, 3, 3)) if kind == 4 else np.broadcast_to(np.eye(3) * 1e-30, (count, 3, 3)).copy()
 
 
+def plain_smallest_eigenpairs(covariance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """smallest_eigenpairs as normals.py had it before the six columns: the closed form on strided
+    (K, 3, 3) views, near-degenerate matrices to ``np.linalg.eigh``."""
+    count = len(covariance)
+    scale = np.abs(covariance).reshape(count, 9).max(axis=1)
+    scale[scale == 0] = 1.0
+    a = covariance / scale[:, None, None]
+    a00, a11, a22 = a[:, 0, 0], a[:, 1, 1], a[:, 2, 2]
+    a01, a02, a12 = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
+    mean = (a00 + a11 + a22) / 3
+    off_diagonal = a01 * a01 + a02 * a02 + a12 * a12
+    spread = np.sqrt(((a00 - mean) ** 2 + (a11 - mean) ** 2 + (a22 - mean) ** 2 + 2 * off_diagonal) / 6)
+    safe = np.where(spread > 0, spread, 1.0)
+    b00, b11, b22 = (a00 - mean) / safe, (a11 - mean) / safe, (a22 - mean) / safe
+    b01, b02, b12 = a01 / safe, a02 / safe, a12 / safe
+    half_det = (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+                + b02 * (b01 * b12 - b11 * b02)) / 2
+    angle = np.arccos(np.clip(half_det, -1.0, 1.0)) / 3
+    largest = mean + 2 * spread * np.cos(angle)
+    smallest = mean + 2 * spread * np.cos(angle + 2 * np.pi / 3)
+    middle = 3 * mean - largest - smallest
+    eigenvalues = np.stack([smallest, middle, largest], axis=1)
+
+    rows = a - smallest[:, None, None] * np.eye(3)
+    crosses = np.stack([np.cross(rows[:, 0], rows[:, 1]), np.cross(rows[:, 0], rows[:, 2]),
+                        np.cross(rows[:, 1], rows[:, 2])], axis=1)  # (K, 3 pairs, 3)
+    lengths = np.einsum("kpi,kpi->kp", crosses, crosses)
+    widest = lengths.argmax(axis=1)
+    vector = crosses[np.arange(count), widest]
+    length = np.sqrt(lengths[np.arange(count), widest])
+    degenerate = (middle - smallest < 1e-5 * np.maximum(largest, 1e-300)) | (length == 0)
+    vector /= np.where(length > 0, length, 1.0)[:, None]
+    if degenerate.any():
+        values, vectors = np.linalg.eigh(a[degenerate])
+        eigenvalues[degenerate] = values
+        vector[degenerate] = vectors[:, :, 0]
+    return eigenvalues * scale[:, None], vector
+
+
 @settings(max_examples=60, deadline=None)
 @given(seeds, st.integers(0, 5))
 def test_eigenpairs_from_six_columns_are_the_3x3_ones(seed: int, kind: int) -> None:
     covariance = symmetric_matrices(seed, kind)
-    values, vectors = smallest_eigenpairs(covariance)
-    fast_values, fast_vectors = _smallest_eigenpairs_upper(covariance[:, _ROWS, _COLUMNS])
+    values, vectors = plain_smallest_eigenpairs(covariance)
+    fast_values, fast_vectors = smallest_eigenpairs(covariance)
     assert same(fast_values, values) and same(fast_vectors, vectors)
 
 

@@ -218,12 +218,15 @@ def test_real_captures_do_not_get_worse(measured: dict[str, Any]) -> None:
     # - at b2593ba, with floor debris dropped and clusters cut at weak links (clusters.floor_debris,
     #   split_weak_links): found 15 of 35 (43 %), named sensibly 5, false reports 1, impossible 0 (doilab 2/3,
     #   esanet 1/2, nyu f1 3/7, nyu f3 4/6 with 1 false, nyu f5 0/5, pcl_kinect 1/2, pcl_office1 1/3, sunrgbd
-    #   0/3, tum 3/4); segmented 31 of 35 (a cluster of its own, reported or set aside, within 0.5 m).
+    #   0/3, tum 3/4); segmented 31 of 35 (a cluster of its own, reported or set aside, within 0.5 m);
+    # - at b9b88c3, with the candidates weighed over what the size allows (kb/plausibility.pl): found 17 of 35
+    #   (49 %), named sensibly 6, false reports 2, impossible 0 (nyu f1 5/7, esanet 1/2 with 1 false; the
+    #   rest as above); segmented 31.
     # The floor is a little below the last: improvements pass, a regression fails. Raise it as they improve.
     total = measured["total"]
     assert total["captures"] == len(TARGET) and total["furniture"] == 35
-    assert total["found"] >= 14, total
-    assert total["named"] >= 4, total
+    assert total["found"] >= 16, total
+    assert total["named"] >= 5, total
     assert total["segmented"] >= 29, total
     assert total["false_reports"] <= 2, total  # the target: at most 2 across the nine frames
     assert total["impossible"] == 0, total  # the target: none

@@ -251,8 +251,10 @@ def test_teach_the_dining_room_then_describe_a_frame_not_trained_on(tmp_path: Pa
                            "--format", "json")
     assert status == 0, err
     f1 = json.loads(out)
-    assert [obj["category"] for obj in f1["objects"]].count("dining-chair") == 2
-    assert "two dining chairs" in f1["narratives"]["A"] and "a wing chair" in f1["narratives"]["A"]
+    # The three dining chairs of the table's near side (the right one cut from the table at its weak links,
+    # clusters.split_weak_links; before that, two).
+    assert [obj["category"] for obj in f1["objects"]].count("dining-chair") == 3
+    assert "dining chairs" in f1["narratives"]["A"] and "a wing chair" in f1["narratives"]["A"]
 
     # The frame not trained on: what it finds of the taught categories is narrated with their words. (Which
     # of f5's clusters it finds is another matter: with two views of the sideboard and four of the dining
@@ -264,8 +266,12 @@ def test_teach_the_dining_room_then_describe_a_frame_not_trained_on(tmp_path: Pa
     print(f"f5 objects: {[(o['category'], o['centre']) for o in f5['objects']]}; narratives: {f5['narratives']}; "
           f"segment + train {trained:.0f} s")
     found = {obj["category"] for obj in f5["objects"]} & {"dining-chair", "wing-chair", "sideboard"}
-    # Today f5 finds none of them (its armchair, sofa and side table are one cluster; see the README), so this
-    # holds whatever it finds to its words rather than to finding something.
+    # Its wing-back armchair is a cluster of its own since the weak-link cuts (it was one with the sofa and the
+    # side table), and the taught model finds it: a wing chair within 0.5 m of where it stands (x 0.35, z 2.57
+    # on the floor plane, as evaluate-real puts its annotation, tests/fixtures/real). What else it finds is
+    # held to its words rather than to being right (the chest at the back is taken for a wing chair too).
+    assert any(obj["category"] == "wing-chair" and math.hypot(obj["centre"][0] - 0.35, obj["centre"][2] - 2.57) < 0.5
+               for obj in f5["objects"]), f5["objects"]
     assert set(f5.get("categories", {})) == found
     for category in found:
         words = taught.category_info[category]

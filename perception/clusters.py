@@ -129,13 +129,28 @@ def euclidean_clusters(
         labels = _kdtree_labels(space, tolerance, slab_points)
     else:
         raise ValueError(f"unknown clustering method {method!r}; expected 'grid' or 'kdtree'")
+    return _grouped(labels, min_size, max_size)
+
+
+def _grouped(labels: np.ndarray, min_size: int, max_size: int | None = None) -> list[np.ndarray]:
+    """The indices of each label's points, for labels with ``min_size`` to ``max_size`` points, largest first
+    (ties by first index)."""
     sizes = np.bincount(labels)
-    keep = (sizes >= min_size) & (sizes <= (max_size if max_size is not None else len(points)))
+    keep = (sizes >= min_size) & (sizes <= (max_size if max_size is not None else len(labels)))
     order = np.argsort(labels, kind="stable")
     groups = np.split(order, np.cumsum(sizes)[:-1])
     clusters = [groups[label] for label in np.flatnonzero(keep)]
     clusters.sort(key=lambda members: (-len(members), int(members[0])))
     return clusters
+
+
+def _pairs_within(points: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(first, second, squared): every pair of ``points`` at most ``tolerance`` apart, as cKDTree's
+    query_pairs finds them, and their squared distances."""
+    pairs = cKDTree(points).query_pairs(tolerance, output_type="ndarray")
+    first, second = pairs[:, 0], pairs[:, 1]
+    offsets = points[first] - points[second]
+    return first, second, np.einsum("ij,ij->i", offsets, offsets)
 
 
 @dataclass(frozen=True)
@@ -408,9 +423,15 @@ def split_weak_links(
             kept.append(members)
             continue
         groups = None
+        # One k-d tree search at the widest tolerance; each tighter one keeps the pairs within it (the same
+        # components as euclidean_clusters(method="kdtree") at that tolerance, one search instead of three).
+        space = range_compressed(cluster_points, range_knee) if range_knee else cluster_points
+        widest = max(settings.tolerances)
+        first_of, second_of, squared = _pairs_within(space, widest)
         for tolerance in settings.tolerances:
-            pieces = euclidean_clusters(cluster_points, tolerance, settings.min_points, method="kdtree",
-                                        range_knee=range_knee)
+            within = slice(None) if tolerance == widest else squared <= tolerance * tolerance
+            labels = _components(len(members), first_of[within], second_of[within])
+            pieces = _grouped(labels, settings.min_points)
             big = [piece for piece in pieces if _furniture_sized(cluster_points[piece], camera_height, settings)]
             if len(big) < 2:
                 continue
@@ -442,10 +463,7 @@ def split_weak_links(
         # What is left at the tighter tolerance goes to the nearest piece, but for a patch of floor skin
         # (nothing of it above skin_top): that is no part of either.
         heights = camera_height - cluster_points[:, 1]
-        labels = np.full(len(members), -1, dtype=np.int64)
-        for index, piece in enumerate(euclidean_clusters(cluster_points, tolerance, 1, method="kdtree",
-                                                         range_knee=range_knee)):
-            labels[piece] = index
+        # (labels: the components at the tolerance that cut it, from the loop above)
         top = np.full(labels.max() + 1, -np.inf)
         np.maximum.at(top, labels, heights)
         in_groups = np.zeros(len(members), dtype=bool)

@@ -77,7 +77,12 @@ def run(args: argparse.Namespace) -> int:
     settings = {"data": str(args.data or default_data_dir()), "max_body": max_body, "token_file": token_file,
                 "rate_limit": args.rate_limit}
     os.environ[SETTINGS_VARIABLE] = json.dumps(settings)
-    uvicorn.run("qsn3d.server.app:app_from_settings", factory=True, host=args.host, port=args.port,
-                log_level="info" if args.access_log else "warning", access_log=args.access_log,
-                timeout_graceful_shutdown=5, workers=args.workers)
+    options = {"factory": True, "host": args.host, "port": args.port, "access_log": args.access_log,
+               "log_level": "info" if args.access_log else "warning", "timeout_graceful_shutdown": 5}
+    if args.workers == 1:
+        uvicorn.run("qsn3d.server.app:app_from_settings", **options)
+    else:  # a socket per worker (SO_REUSEPORT): connections spread over the workers (server/workers.py)
+        from qsn3d.server.workers import run_workers
+
+        run_workers("qsn3d.server.app:app_from_settings", workers=args.workers, **options)
     return 0

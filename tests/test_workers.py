@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -183,3 +185,65 @@ def test_two_stores_over_one_store_follow_each_other(request: pytest.FixtureRequ
         assert reopened.add(SCENE).id == f"s{len(theirs) + 2}"   # ids never reused
     finally:
         reopened.close()
+
+
+def listening_sockets(port: int) -> set[int]:
+    """The inodes of the TCP sockets listening on ``port`` (IPv4, /proc/net/tcp: state 0A)."""
+    inodes = set()
+    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+        fields = line.split()
+        if fields[3] == "0A" and int(fields[1].split(":")[1], 16) == port:
+            inodes.add(int(fields[9]))
+    return inodes
+
+
+def sockets_held(pid: int, inodes: set[int]) -> set[int]:
+    held = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:[") and int(target[8:-1]) in inodes:
+            held.add(int(target[8:-1]))
+    return held
+
+
+def test_each_worker_listens_on_a_socket_of_its_own_and_a_replacement_gets_a_new_one(
+        tmp_path: Path) -> None:
+    """server/workers.py: SO_REUSEPORT sockets, one per worker, so that the kernel spreads connections over the
+    workers (one shared socket let the first worker woken accept a whole burst). The parent holds none: a
+    worker killed takes its socket with it, and no connection is queued where nobody accepts."""
+    server = Server(tmp_path / "data", "--token-file", str(token_file(tmp_path)), "--workers", "2", host="127.0.0.2")
+    try:
+        pids = wait_for_workers(server, 2)
+        inodes = listening_sockets(server.port)
+        held = [sockets_held(pid, inodes) for pid in pids]
+        assert len(inodes) == 2 and all(len(h) == 1 for h in held) and held[0] != held[1], (inodes, held)
+        assert not sockets_held(server.process.pid, inodes)
+        os.kill(pids[0], signal.SIGKILL)
+        deadline = time.monotonic() + 60
+        while pids[0] in workers_of(server) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        replacement = [pid for pid in wait_for_workers(server, 2) if pid != pids[1]]
+        assert len(replacement) == 1
+        inodes = listening_sockets(server.port)
+        assert len(inodes) == 2 and held[1] <= inodes and not held[0] & inodes
+        assert len(sockets_held(replacement[0], inodes)) == 1
+        assert all(fresh(server, "GET", "/scenes", READ).status_code == 200 for _ in range(FRESH))
+    finally:
+        server.stop()
+
+
+def test_a_second_service_on_the_port_is_refused(tmp_path: Path) -> None:
+    """A SO_REUSEPORT socket could share a port with another service of the same user: serve refuses."""
+    server = Server(tmp_path / "data", "--workers", "2")
+    try:
+        wait_for_workers(server, 2)
+        result = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "serve", "--port", str(server.port),
+                                 "--data", str(tmp_path / "other"), "--workers", "2"],
+                                capture_output=True, text=True, timeout=60, cwd=ROOT)
+        assert result.returncode == 2 and "in use" in result.stderr, result.stderr
+        assert len(listening_sockets(server.port)) == 2
+    finally:
+        server.stop()

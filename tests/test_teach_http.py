@@ -311,6 +311,8 @@ def test_a_depth_image_is_perceived_as_the_command_line_perceives_it(server: Ser
     from PIL import Image
     from qsn3d.server.capture import perceive_file
 
+    # The module's server may have a taught model active (the dining-room test): back to the bundled one.
+    assert httpx.put(server.url + "/models/active", json={"name": "bundled"}, timeout=60).status_code == 200
     parts = {"depth": (DEPTH.name, DEPTH.read_bytes()), "intrinsics": (INTRINSICS.name, INTRINSICS.read_bytes()),
              "colour": (COLOUR.name, COLOUR.read_bytes())}
     response = httpx.post(server.url + "/scenes", files=parts, timeout=300)

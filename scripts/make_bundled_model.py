@@ -23,11 +23,14 @@ Every instance has a seed below 2**31, so ``qsn3d evaluate`` (seeds at or above 
 
     .venv/bin/python scripts/make_bundled_model.py [DIR] [--render-only | --train-only | --describe-only]
         [--with-bundled] [-o OUTPUT]
+    .venv/bin/python scripts/make_bundled_model.py DIR --render-only --more-seed N [--more-views K]
+        [--more-rooms R] [--only CATEGORY,...]
 
 DIR keeps the rendered views (a temporary directory without it); ``--render-only`` renders into DIR,
 ``--train-only`` trains on the views already in DIR, ``--describe-only`` computes and caches the
 descriptors of the views there (while another process renders); ``--with-bundled`` takes step 1 from the
-bundled model's stored views (the model before this one was trained on exactly those views).
+bundled model's stored views (the model before this one was trained on exactly those views);
+``--more-seed`` renders an extra round of steps 3 and 4 with another seed (:func:`render_extra_round`).
 """
 
 from __future__ import annotations
@@ -70,14 +73,17 @@ def _write_view(target: Path, name: str, view) -> None:
     write_pcd(target / name, view.points @ view.camera.camera_to_floor[:3, :3].T, colours=view.colours)
 
 
-def render_more_views(directory: Path, seed: int, only: Sequence[str] | None = None) -> dict[str, int]:
+def render_more_views(directory: Path, seed: int, only: Sequence[str] | None = None,
+                      plan: Sequence[tuple[str, int, int]] | None = None, prefix: str = "more") -> dict[str, int]:
     """Steps 2 and 3: single-object views with variety and through the realistic profiles (``only``: of
     these categories; a view whose file is there already is not rendered again, so that a run can be
-    resumed or split between processes)."""
+    resumed or split between processes). ``plan`` (``(category, default views, realistic views)``) and
+    ``prefix`` (of the file names) are for an extra round (:func:`render_extra_round`)."""
     from qsn3d.perception import synth
 
-    plan = [(c, 0, VARIETY_VIEWS) for c in synth.CATEGORIES]
-    plan += [(c, *ROOM_CATEGORY_VIEWS) for c in synth.ROOM_CATEGORIES]
+    if plan is None:
+        plan = [(c, 0, VARIETY_VIEWS) for c in synth.CATEGORIES]
+        plan += [(c, *ROOM_CATEGORY_VIEWS) for c in synth.ROOM_CATEGORIES]
     chosen = [(index, entry) for index, entry in enumerate(plan) if only is None or entry[0] in only]
     bar = ProgressBar(sum(a + b for _, (_, a, b) in chosen), "views")
     written: dict[str, int] = {}
@@ -88,7 +94,7 @@ def render_more_views(directory: Path, seed: int, only: Sequence[str] | None = N
         for number in range(plain + realistic):
             profile = None if number < plain else PROFILES[1 + int(rng.integers(len(PROFILES) - 1))]
             view_seed = int(rng.integers(TRAINING_SEED_LIMIT))
-            path = target / f"more_{'plain' if profile is None else profile}_{number:03d}.pcd"
+            path = target / f"{prefix}_{'plain' if profile is None else profile}_{number:03d}.pcd"
             if not path.exists():
                 (view,) = synth.render_training_views(category, 1, view_seed, variety=True, sensor=profile)
                 _write_view(target, path.name, view)
@@ -176,6 +182,22 @@ def render(directory: Path, paper: bool = True) -> None:
     print("mixed rooms", render_mixed_rooms(directory, MIXED_ROOMS, DEFAULT_TRAINING_SEED + 3))
 
 
+def render_extra_round(directory: Path, seed: int, views: int, rooms: int, only: Sequence[str] | None = None,
+                       ) -> None:
+    """More of steps 3 and 4 with another seed (``--more-seed``), so that the instances differ from the first
+    round's: ``views`` views of each room category (``only``: of these; two in five through the default
+    sensor, the rest through the realistic profiles, files ``more{seed}_*.pcd``) and the clusters of
+    ``rooms`` mixed rooms (files ``room_{seed}_*.pcd``)."""
+    from qsn3d.perception import synth
+
+    plain = 2 * views // 5
+    plan = [(c, plain, views - plain) for c in synth.ROOM_CATEGORIES]
+    if views:
+        print("more views", seed, render_more_views(directory, seed, only, plan=plan, prefix=f"more{seed}"))
+    if rooms:
+        print("mixed rooms", seed, render_mixed_rooms(directory, rooms, seed))
+
+
 def describe_views(directory: Path, model: CategoryClassifier, settle: float = 0.0, from_end: bool = False,
                    ) -> tuple[np.ndarray, np.ndarray]:
     """``(descriptors, labels)`` of every view in ``directory/<category>/``, computed as
@@ -247,7 +269,24 @@ def main() -> None:
     parser.add_argument("--with-bundled", action="store_true",
                         help="step 1 from the bundled model's stored views instead of rendering it again (the "
                              "model before this one was trained on exactly those views)")
+    parser.add_argument("--more-seed", type=int,
+                        help="render an extra round into DIR with this seed instead of steps 1-4 (e.g. "
+                             "DEFAULT_TRAINING_SEED + 4): --more-views of each room category, --more-rooms rooms")
+    parser.add_argument("--more-views", type=int, default=0, help="with --more-seed: views per room category")
+    parser.add_argument("--more-rooms", type=int, default=0, help="with --more-seed: mixed rooms")
+    parser.add_argument("--only", help="with --more-seed: the room categories to render, comma-separated (to "
+                                       "split a round between processes)")
     arguments = parser.parse_args()
+    if arguments.more_seed is not None:
+        if arguments.directory is None or not arguments.render_only:
+            parser.error("--more-seed needs DIR and --render-only")
+        only = arguments.only.split(",") if arguments.only else None
+        from qsn3d.perception.synth import ROOM_CATEGORIES
+        if only is not None and not set(only) <= set(ROOM_CATEGORIES):
+            parser.error(f"--only: room categories are {', '.join(ROOM_CATEGORIES)}")
+        render_extra_round(arguments.directory, arguments.more_seed, arguments.more_views, arguments.more_rooms,
+                           only)
+        return
     if arguments.directory is None:
         if arguments.render_only or arguments.train_only or arguments.describe_only:
             parser.error("--render-only, --train-only and --describe-only need DIR")

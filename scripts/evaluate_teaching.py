@@ -1,0 +1,233 @@
+"""Issue 16's target, measured: teach the NYU dining room from frames 1 and 3, describe frame 5.
+
+What a user (and the withheld check) does, on the command line:
+
+1. ``qsn3d segment f1 f3 -o DIR`` cuts the two training frames into clusters (``DIR/unlabelled/``);
+2. each cluster is labelled from OUR annotations (``tests/fixtures/real/nyu_diningroom_f{1,3}_depth.pgm.json``):
+   the annotated piece (counted or not: a user labels a chair seen only in part too) whose point (or a part's
+   point) is nearest the cluster's centre on the floor plane, within :data:`real_evaluation.MATCH_DISTANCE`
+   (0.5 m), gives it its category; a cluster near no piece is ``clutter``. The category is the piece's name as a
+   user would type it: ``--names name`` (default: "dining chair" -> ``dining-chair``, "chest of drawers" ->
+   ``chest-of-drawers``) or ``--names category`` (the annotation's coarse key: ``chair``, ``cabinet``, ...).
+   ``--labelling one-to-one`` pairs clusters and pieces one to one instead (``real_evaluation.match``): a piece
+   cut into two clusters then teaches one of them and leaves the other clutter;
+3. ``qsn3d train DIR -o MODEL --with-bundled`` (its defaults: what the user gets);
+4. ``qsn3d describe f5 --model MODEL``, scored against ``nyu_diningroom_f5_depth.pgm.json``: the pieces at least
+   half visible (``real_evaluation.counted``) found within 0.5 m by a reported object (one to one,
+   ``real_evaluation.match``) **of the category taught for that piece** (the same naming rule), facing within one
+   sector (45 degrees) where the annotation gives a ``facing``, and the false reports (reported where no
+   annotated furniture stands).
+
+Usage::
+
+    .venv/bin/python scripts/evaluate_teaching.py [--names name|category] [--labelling nearest|one-to-one]
+        [--keep DIR] [--json] [--train-option=--augment=0 ...]
+
+The target: found with the taught category >= 80 % of f5's counted furniture (4 of 5), no false report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURES = ROOT / "tests" / "fixtures" / "real"
+REFERENCE = ROOT.parent / "shared" / "reference" / "real"
+TRAINING = ("nyu_diningroom_f1_depth.pgm", "nyu_diningroom_f3_depth.pgm")
+TEST = "nyu_diningroom_f5_depth.pgm"
+SECTOR = 45.0  # degrees: "within one sector"
+
+
+def category_name(piece: dict[str, Any], names: str) -> str:
+    """The category a user would name an annotated piece: its ``name`` ("chest of drawers" ->
+    ``chest-of-drawers``) or its coarse ``category`` key."""
+    text = piece["name"] if names == "name" else piece["category"]
+    return re.sub(r"[^A-Za-z0-9]+", "-", text.strip().lower()).strip("-")
+
+
+def annotation(capture: str) -> dict[str, Any]:
+    from qsn3d.server.real_evaluation import check_annotation
+
+    path = FIXTURES / f"{capture}.json"
+    return check_annotation(json.loads(path.read_text(encoding="utf-8")), str(path))
+
+
+def floor_pieces(doc: dict[str, Any], transform: Any) -> list[dict[str, Any]]:
+    """The annotation's furniture with ``floor`` and ``floor_parts`` (floor-frame points)."""
+    from qsn3d.server.real_evaluation import _to_floor
+
+    return [{**piece, "floor": _to_floor(transform, piece["point"]),
+             "floor_parts": [_to_floor(transform, part["point"]) for part in piece.get("parts", [])]}
+            for piece in doc["furniture"]]
+
+
+def label_clusters(directory: Path, names: str, labelling: str) -> list[dict[str, Any]]:
+    """Move every cluster of ``directory/unlabelled/`` into ``directory/<category>/`` (see the module
+    docstring); what was decided, one dict per cluster."""
+    from qsn3d.server.real_evaluation import MATCH_DISTANCE, _piece_distance, match
+
+    entries = json.loads((directory / "clusters.json").read_text(encoding="utf-8"))
+    decided = []
+    for capture in TRAINING:
+        mine = [e for e in entries if Path(e["capture"]).name == capture]
+        if not mine:
+            continue
+        pieces = floor_pieces(annotation(capture), mine[0]["camera_to_floor"])
+        if labelling == "one-to-one":
+            pairs = match(pieces, [e["centre"] for e in mine], MATCH_DISTANCE)
+            owner = {j: i for i, j in pairs.items()}
+        else:
+            owner = {}
+            for j, entry in enumerate(mine):
+                near = min(range(len(pieces)), key=lambda i, c=entry["centre"]: _piece_distance(pieces[i], c))
+                if _piece_distance(pieces[near], entry["centre"]) <= MATCH_DISTANCE:
+                    owner[j] = near
+        for j, entry in enumerate(mine):
+            piece = pieces[owner[j]] if j in owner else None
+            label = category_name(piece, names) if piece is not None else "clutter"
+            source = directory / entry["file"]
+            (directory / label).mkdir(exist_ok=True)
+            source.rename(directory / label / source.name)
+            decided.append({"file": Path(entry["file"]).name, "label": label, "piece": None if piece is None
+                            else piece["id"], "what": None if piece is None else piece["what"],
+                            "centre": entry["centre"], "size": entry["size"], "guess": entry["guess"]})
+    return decided
+
+
+def facing_angle(vector: Any) -> float | None:
+    """The angle (degrees, 0 towards the observer) of a floor-frame facing vector."""
+    if vector is None:
+        return None
+    return math.degrees(math.atan2(float(vector[0]), -float(vector[2])))
+
+
+def score_test(described: dict[str, Any], names: str, taught: set[str]) -> dict[str, Any]:
+    """f5's figures: found with the taught category, facing, false reports."""
+    from qsn3d.server.capture import camera_to_floor
+    from qsn3d.server.real_evaluation import _floor_distance, counted, score
+
+    doc = annotation(TEST)
+    transform = camera_to_floor(REFERENCE / TEST)
+    pieces = floor_pieces(doc, transform)
+    things = [{**t, "floor": [float(v) for v in (transform[:3, :3] @ t["point"] + transform[:3, 3])]}
+              for t in doc.get("not_furniture", [])]
+    result = score(pieces, things, described["objects"])
+    objects = {obj["id"]: obj for obj in described["objects"]}
+    wanted = [piece for piece in pieces if counted(piece)]
+    rows = []
+    for piece, row in zip(wanted, result["pieces"], strict=True):
+        expected = category_name(piece, names)
+        reported = objects.get(row["reported"]) if row["found"] else None
+        right = reported is not None and reported["category"] == expected
+        facing_ok = None
+        if right and piece.get("facing") is not None:
+            import numpy as np
+
+            truth = np.asarray(transform)[:3, :3] @ np.asarray(piece["facing"], dtype=float)
+            said = facing_angle(reported.get("facing"))
+            difference = None if said is None else abs((said - facing_angle(truth) + 180.0) % 360.0 - 180.0)
+            facing_ok = difference is not None and difference <= SECTOR
+        near_rejected = min(((_floor_distance(piece["floor"], r["centre"]), r) for r in described.get("rejected", [])),
+                            default=None, key=lambda pair: pair[0])
+        rows.append({"id": piece["id"], "what": piece["what"], "expected": expected, "taught": expected in taught,
+                     "found": row["found"], "reported_category": row["reported_category"], "right": right,
+                     "distance": row["distance"], "facing": None if reported is None else
+                     facing_angle(reported.get("facing")), "facing_ok": facing_ok,
+                     "rejected_near": None if near_rejected is None or near_rejected[0] > 0.5 else
+                     {"distance": round(near_rejected[0], 2), "reason": near_rejected[1].get("reason"),
+                      "size": near_rejected[1].get("size")}})
+    right = [r for r in rows if r["right"] and r["facing_ok"] is not False]
+    return {"furniture": len(rows), "found_any": result["found"], "found_taught": len(right),
+            "share": round(len(right) / len(rows), 4) if rows else None,
+            "false_reports": result["false_reports"], "pieces": rows,
+            "objects": [{k: o[k] for k in ("id", "category", "centre", "size", "matched", "false_report")}
+                        for o in result["objects"]]}
+
+
+def evaluate(directory: Path, names: str, labelling: str, train_options: list[str],
+             verbose: bool = True) -> dict[str, Any]:
+    """Segment, label, train, describe, score (see the module docstring)."""
+    from qsn3d.server.capture import describe
+    from qsn3d.server.cli import main
+
+    def say(text: str) -> None:
+        if verbose:
+            print(text, file=sys.stderr, flush=True)
+
+    times = {}
+    start = time.perf_counter()
+    if main(["segment", *(str(REFERENCE / c) for c in TRAINING), "-o", str(directory)]) != 0:
+        raise RuntimeError("qsn3d segment failed")
+    times["segment"] = time.perf_counter() - start
+    labels = label_clusters(directory, names, labelling)
+    say("labels: " + ", ".join(f"{d['file']} {d['label']}" for d in labels))
+    model = directory / "taught.npz"
+    start = time.perf_counter()
+    if main(["train", str(directory), "-o", str(model), "--with-bundled", *train_options]) != 0:
+        raise RuntimeError("qsn3d train failed")
+    times["train"] = time.perf_counter() - start
+    taught = {d["label"] for d in labels} - {"clutter"}
+    start = time.perf_counter()
+    described = describe(REFERENCE / TEST, str(model), details=True)
+    times["describe"] = time.perf_counter() - start
+    result = score_test(described, names, taught)
+    return {"names": names, "labelling": labelling, "train_options": train_options, "labels": labels,
+            **result, "rejected": described.get("rejected", []), "narrative": described["narratives"]["A"],
+            "seconds": {k: round(v, 1) for k, v in times.items()}}
+
+
+def text_report(report: dict[str, Any]) -> str:
+    lines = [f"labels ({report['names']}, {report['labelling']}): " + ", ".join(
+        f"{d['file'].removeprefix('nyu_diningroom_').removesuffix('.pcd')} {d['label']}" for d in report["labels"])]
+    for p in report["pieces"]:
+        state = (f"found as {p['reported_category']} at {p['distance']:.2f} m" if p["found"] else "not found")
+        facing = "" if p["facing"] is None else f", facing {p['facing']:.0f} deg"
+        extra = "" if p["found"] or p["rejected_near"] is None else f" (set aside near it: {p['rejected_near']})"
+        lines.append(f"  {p['id']} {p['what']} [{p['expected']}{'' if p['taught'] else ', never taught'}]: "
+                     f"{state}{facing}{' RIGHT' if p['right'] else ''}{extra}")
+    for o in report["objects"]:
+        if o["false_report"]:
+            lines.append(f"  FALSE report {o['id']} {o['category']} at {o['centre']}, size {o['size']}")
+    lines.append(f"f5: found with the taught category {report['found_taught']} of {report['furniture']} "
+                 f"({100 * report['share']:.0f} %), found as anything {report['found_any']}, false reports "
+                 f"{report['false_reports']}; seconds {report['seconds']}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--names", choices=("name", "category"), default="name",
+                        help="label with the annotation's 'name' (default) or its coarse 'category' key")
+    parser.add_argument("--labelling", choices=("nearest", "one-to-one"), default="nearest")
+    parser.add_argument("--keep", metavar="DIR", help="work in DIR (kept) instead of a temporary directory")
+    parser.add_argument("--train-option", action="append", default=[], metavar="OPT",
+                        help="an extra option for qsn3d train (repeatable), e.g. --train-option=--augment=0")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    if not (REFERENCE / TEST).exists():
+        print(f"evaluate_teaching: {REFERENCE / TEST}: no such capture", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory(prefix="teach-") as temporary:
+        directory = Path(args.keep) if args.keep else Path(temporary) / "teach"
+        if directory.exists() and any(directory.iterdir()):
+            print(f"evaluate_teaching: {directory}: not empty", file=sys.stderr)
+            return 2
+        report = evaluate(directory, args.names, args.labelling, args.train_option)
+    if args.json:
+        json.dump(report, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(text_report(report))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -29,8 +29,9 @@ from typing import Literal
 
 import numpy as np
 from qsn3d.perception.floor import DEPTH_NOISE_PER_M2
+from qsn3d.perception.numeric import percentile, percentile_columns
 from scipy import ndimage
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
@@ -62,6 +63,24 @@ def range_compressed(points: np.ndarray, knee: float) -> np.ndarray:
 
 
 def _components(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """(n,) the connected component of each of ``n`` nodes joined by the edges ``sources[i]``-``targets[i]``
+    (numbered as scipy numbers them; which nodes share a component is all the callers use)."""
+    if n > _RADIX_NODES or len(sources) >= 2**31:
+        return _components_coo(n, sources, targets)
+    # The graph as CSR directly: its rows grouped by a stable radix sort of 16-bit node numbers, about twice
+    # as quick as coo_matrix's conversion, which also sorts every row's columns and sums duplicates (the
+    # components need neither).
+    order = np.argsort(sources.astype(np.uint16), kind="stable")
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(np.bincount(sources, minlength=n), out=indptr[1:])
+    graph = csr_matrix((np.ones(len(sources)), targets[order].astype(np.int32), indptr), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+_RADIX_NODES = 2**16  # node numbers that fit in 16 bits: numpy's stable sort of them is a radix sort
+
+
+def _components_coo(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
     graph = coo_matrix((np.ones(len(sources), dtype=np.int8), (sources, targets)), shape=(n, n))
     return connected_components(graph, directed=False)[1]
 
@@ -177,15 +196,15 @@ class SplitSettings:
 
 def _too_big(points_floor: np.ndarray, camera_height: float, settings: SplitSettings) -> bool:
     heights = camera_height - points_floor[:, 1]
-    low, high = np.percentile(points_floor[:, [0, 2]], [2, 98], axis=0)
-    return bool(np.percentile(heights, 98) > settings.max_height or (high - low).max() > settings.max_footprint)
+    low, high = percentile_columns(points_floor[:, [0, 2]], [2, 98])
+    return bool(percentile(heights, 98) > settings.max_height or (high - low).max() > settings.max_footprint)
 
 
 def _long(points_floor: np.ndarray, settings: SplitSettings) -> bool:
     """Whether ``points_floor`` (the high points of a cluster) span ``wall_length`` along the floor (2nd-98th)."""
     if len(points_floor) < settings.wall_points or settings.wall_length is None:
         return False
-    low, high = np.percentile(points_floor[:, [0, 2]], [2, 98], axis=0)
+    low, high = percentile_columns(points_floor[:, [0, 2]], [2, 98])
     return bool(np.hypot(*(high - low)) >= settings.wall_length)
 
 
@@ -269,9 +288,9 @@ def split_oversized(
         standing, floating = [], []
         for piece in pieces:
             piece = rest[piece]
-            if np.percentile(from_wall[piece], settings.protrusion_percentile) < settings.min_protrusion:
+            if percentile(from_wall[piece], settings.protrusion_percentile) < settings.min_protrusion:
                 continue  # a moulding, a door frame, a picture: the wall's, not furniture against it
-            base = camera_height - np.percentile(cluster_points[piece, 1], 95)
+            base = camera_height - percentile(cluster_points[piece, 1], 95)
             (floating if base > settings.max_base else standing).append(piece)
         standing = _with_floating(coords, shape, standing, floating)
         if not standing and _too_big(cluster_points, camera_height, settings):
@@ -476,10 +495,10 @@ def split_weak_links(
 
 def _furniture_sized(points_floor: np.ndarray, camera_height: float, settings: WeakLinkSettings) -> bool:
     heights = camera_height - points_floor[:, 1]
-    low, high = np.percentile(heights, [2, 98])
+    low, high = percentile(heights, [2, 98])
     if high - low < settings.min_height:
         return False
     footprint = points_floor[:, [0, 2]] - points_floor[:, [0, 2]].mean(axis=0)
     _, axes = np.linalg.eigh(footprint.T @ footprint)
-    low, high = np.percentile(footprint @ axes, [2, 98], axis=0)
+    low, high = percentile_columns(footprint @ axes, [2, 98])
     return bool((high - low).min() >= settings.min_extent)

@@ -50,7 +50,7 @@ from qsn3d.perception.floor import (
 )
 from qsn3d.perception.geometry import GeometrySettings, ObjectGeometry, footprint_rectangle, object_geometry
 from qsn3d.perception.normals import estimate_normals
-from qsn3d.perception.numeric import finite_rows, one_blas_thread, ranges_of
+from qsn3d.perception.numeric import finite_rows, one_blas_thread, percentile, ranges_of
 from scipy.spatial import cKDTree
 
 __all__ = [
@@ -227,7 +227,7 @@ def merge_stacked_fragments(
         return clusters
     footprints = [points_floor[members][:, [0, 2]] for members in clusters]
     rectangles = [footprint_rectangle(xz) for xz in footprints]
-    spans = [camera_height - np.percentile(points_floor[members, 1], [95, 5]) for members in clusters]  # heights
+    spans = [camera_height - percentile(points_floor[members, 1], [95, 5]) for members in clusters]  # heights
     parent = list(range(len(clusters)))
 
     def root(index: int) -> int:
@@ -335,21 +335,25 @@ class HiddenBase:
         if rows.max() >= bottom - self.edge_bins:
             return True  # the bottom of the image cuts it off
         columns = np.floor(column[members]).astype(np.int64)
-        first = int(columns.min())
-        lowest = np.full(int(columns.max()) - first + 1, -np.inf)
-        np.maximum.at(lowest, columns - first, rows)
+        first, last = int(columns.min()), int(columns.max())
+        # The cluster's own columns only (a z-up cloud's slopes span millions of bins: no array that long).
+        used, index = np.unique(columns, return_inverse=True)
+        lowest = np.full(len(used), -np.inf)
+        np.maximum.at(lowest, index.ravel(), rows)
         # The points of the cloud just under the cluster: its columns, from its top to below its lowest row.
-        window = np.flatnonzero((column >= first) & (column < first + len(lowest))
+        window = np.flatnonzero((column >= first) & (column < last + 1)
                                 & (row >= rows.min()) & (row < rows.max() + self.below_bins))
         window = window[ranges[window] < np.median(ranges[members]) - self.nearer]
         if len(window) == 0:
             return False
-        under = np.floor(column[window]).astype(np.int64) - first
+        under_columns = np.floor(column[window]).astype(np.int64)
+        under = np.minimum(np.searchsorted(used, under_columns), len(used) - 1)
+        mine = used[under] == under_columns  # a column without a point of the cluster has nothing to be under
+        under, window = under[mine], window[mine]
         depth = row[window] - lowest[under]  # bins under the cluster's lowest point in that column
-        occluded = np.zeros(len(lowest), dtype=bool)
+        occluded = np.zeros(len(used), dtype=bool)
         occluded[under[(depth > 0) & (depth <= self.below_bins)]] = True
-        used = np.isfinite(lowest)
-        return bool(occluded[used].mean() > 0.5)
+        return bool(occluded.mean() > 0.5)
 
 
 @dataclass(frozen=True)
@@ -419,8 +423,9 @@ def _segment(
         if settings.drop_debris:
             objects = objects[~floor_debris(points_floor[objects], floor.camera_height, settings.debris)]
     with _timed(timings, "clusters"):
+        objects_floor = points_floor[objects]  # gathered once for every step below
         found = euclidean_clusters(
-            points_floor[objects],
+            objects_floor,
             settings.cluster_tolerance,
             settings.min_cluster_size,
             settings.max_cluster_size,
@@ -428,18 +433,18 @@ def _segment(
         )
         if settings.merge_fragments:
             hidden = HiddenBase(points)
-            found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height, settings.merge,
+            found = merge_stacked_fragments(objects_floor, found, floor.camera_height, settings.merge,
                                             base_hidden=lambda members: hidden(above[objects[members]]))
         if settings.split_oversized:
-            found = split_oversized(points_floor[objects], found, floor.camera_height, settings.split,
+            found = split_oversized(objects_floor, found, floor.camera_height, settings.split,
                                     tolerance=settings.cluster_tolerance, min_size=settings.min_cluster_size)
             if settings.merge_fragments:
                 # What the cut separated that stands on each other (a chair's seat cut from its base, with the
                 # wall the chair was joined to) is one object again.
-                found = merge_stacked_fragments(points_floor[objects], found, floor.camera_height, settings.merge,
+                found = merge_stacked_fragments(objects_floor, found, floor.camera_height, settings.merge,
                                                 base_hidden=lambda members: hidden(above[objects[members]]))
         if settings.split_weak:
-            found = split_weak_links(points_floor[objects], found, floor.camera_height, settings.weak_links)
+            found = split_weak_links(objects_floor, found, floor.camera_height, settings.weak_links)
     with _timed(timings, "geometry"):
         clusters = []
         labels = np.full(len(points), -3, dtype=np.int64)

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from qsn3d.perception import clusters as clusters_module
 from qsn3d.perception import features as features_module
 from qsn3d.perception.classifier import (
     _BAND,
@@ -31,6 +32,7 @@ from qsn3d.perception.normals import (
     within_radius_float32,
 )
 from qsn3d.perception.numeric import percentile_columns
+from qsn3d.perception.pipeline import HiddenBase
 from scipy.spatial import ConvexHull, cKDTree
 
 seeds = st.integers(0, 2**32 - 1)
@@ -342,3 +344,90 @@ def test_footprint_hull_candidates_keep_every_hull_vertex(seed: int, kind: int) 
 def test_hull_candidates_drop_the_inside_of_a_dense_footprint() -> None:
     xz = np.random.default_rng(3).uniform(-0.4, 0.4, size=(5000, 2))
     assert len(_hull_candidates(xz)) < 0.2 * len(xz)
+
+
+# --- segmentation ------------------------------------------------------------------------------------------
+
+def same_partition(first: np.ndarray, second: np.ndarray) -> bool:
+    """Two labellings put the same nodes together (whatever the numbers)."""
+    pairs = np.unique(np.stack([first, second]), axis=1)
+    return pairs.shape[1] == len(np.unique(first)) == len(np.unique(second))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.sampled_from([1, 7, 300, 5000, 2**16, 2**16 + 3, 70_000]), st.floats(0.0, 3.0))
+def test_components_from_csr_are_coo_matrix_ones(seed: int, n: int, density: float) -> None:
+    """The radix-sorted CSR graph has the components of scipy's coo_matrix conversion (duplicate edges,
+    self-loops, either order of the two ends, isolated nodes), and so euclidean_clusters' groups."""
+    rng = np.random.default_rng(seed)
+    count = int(density * n)
+    sources = rng.integers(0, n, count)
+    targets = np.where(rng.random(count) < 0.8, np.minimum(sources + rng.integers(0, 4, count), n - 1),
+                       rng.integers(0, n, count))  # mostly chains, some long links
+    if count:
+        sources[: count // 10] = sources[count // 10: 2 * (count // 10)]  # duplicates
+    fast = clusters_module._components(n, sources, targets)
+    plain = clusters_module._components_coo(n, sources, targets)
+    assert len(fast) == n and same_partition(fast, plain)
+    for grouped, plain_grouped in zip(clusters_module._grouped(fast, 2), clusters_module._grouped(plain, 2),
+                                      strict=True):
+        assert same(grouped, plain_grouped)
+
+
+def plain_hidden_base(hidden: HiddenBase, members: np.ndarray) -> bool:
+    """HiddenBase.__call__ as it was: an array over every column from the cluster's first to its last."""
+    if len(members) == 0:
+        return False
+    column, row, ranges, bottom = hidden._rays
+    rows = row[members]
+    if rows.max() >= bottom - hidden.edge_bins:
+        return True
+    columns = np.floor(column[members]).astype(np.int64)
+    first = int(columns.min())
+    lowest = np.full(int(columns.max()) - first + 1, -np.inf)
+    np.maximum.at(lowest, columns - first, rows)
+    window = np.flatnonzero((column >= first) & (column < first + len(lowest))
+                            & (row >= rows.min()) & (row < rows.max() + hidden.below_bins))
+    window = window[ranges[window] < np.median(ranges[members]) - hidden.nearer]
+    if len(window) == 0:
+        return False
+    under = np.floor(column[window]).astype(np.int64) - first
+    depth = row[window] - lowest[under]
+    occluded = np.zeros(len(lowest), dtype=bool)
+    occluded[under[(depth > 0) & (depth <= hidden.below_bins)]] = True
+    used = np.isfinite(lowest)
+    return bool(occluded[used].mean() > 0.5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seeds, st.integers(0, 2))
+def test_hidden_base_over_its_own_columns_is_the_plain_one(seed: int, kind: int) -> None:
+    """A cluster behind a nearer object, one in the open, and a z-up cloud's (slopes over huge ranges)."""
+    rng = np.random.default_rng(seed)
+    back = cluster(seed, 900)
+    back[:, 1] -= 0.6  # camera frame: y down, the cluster above the floor
+    # Nearer along the same rays, a bin or two lower: under the cluster's lowest point in the columns it covers.
+    front = back[rng.random(len(back)) < rng.uniform(0.1, 1.0)] * 0.6
+    front[:, 1] += rng.uniform(0.5, 2.5) * 0.0087 * front[:, 2]
+    floor = np.column_stack([rng.uniform(-2, 2, 2000), np.full(2000, 1.2), rng.uniform(0.5, 5, 2000)])
+    cloud = np.vstack([back, front, floor])
+    if kind == 2:
+        cloud[:, 2] = rng.uniform(0.005, 0.05, len(cloud))  # z near 0: columns over many thousand bins
+    elif kind == 1:
+        cloud = np.round(cloud / 0.02) * 0.02  # on a grid: points exactly on bin edges
+    hidden = HiddenBase(cloud)
+    outcomes = set()
+    for members in (np.arange(len(back)), np.arange(len(back), len(back) + len(front)),
+                    np.sort(rng.choice(len(cloud), 50, replace=False)), np.arange(0)):
+        outcome = hidden(members)
+        assert outcome == plain_hidden_base(hidden, members)
+        outcomes.add(outcome)
+    OUTCOMES.update(outcomes)
+
+
+OUTCOMES: set[bool] = set()
+
+
+def test_hidden_base_cases_reach_both_answers() -> None:
+    test_hidden_base_over_its_own_columns_is_the_plain_one()
+    assert OUTCOMES == {True, False}

@@ -80,10 +80,10 @@ def use_category_words(categories: dict[str, dict[str, Any]] | None) -> list[str
     return [str(answer["C"]) for answer in prolog.query_all("qsn3d_categories:taught_category(C)")]
 
 
-# The size ranges last stated in the knowledge base (category_size_range/4 facts), and the lock that keeps
-# another thread's ranges from replacing them between stating them and choosing with them.
+# The size ranges last stated in the knowledge base (category_size_range/4 and fallback_size_range/4 facts),
+# and the lock that keeps another thread's ranges from replacing them between stating them and choosing.
 _size_lock = threading.Lock()
-_stated_ranges: list[list[Any]] | None = None
+_stated_ranges: tuple[list[list[Any]], list[list[Any]]] | None = None
 
 
 def size_range_rows(category_sizes: dict[str, dict[str, Any]]) -> list[list[Any]]:
@@ -93,31 +93,64 @@ def size_range_rows(category_sizes: dict[str, dict[str, Any]]) -> list[list[Any]
             for category, size in sorted(category_sizes.items()) for measure, bounds in sorted(size.items())]
 
 
-def choose_categories(category_sizes: dict[str, dict[str, Any]], clusters: list[dict[str, Any]],
-                      threshold: float) -> list[dict[str, Any]]:
-    """What each cluster of a frame is, as ``kb/plausibility.pl`` decides (``cluster_choices/3``):
-    ``{"category", "confidence"}`` or ``{"reason"}`` for each of ``clusters``, each ``{"candidates":
-    [[category, probability], ...] (most probable first), "size": {"height", "width", "depth", "top"}}``.
+def _checked_cluster(cluster: dict[str, Any]) -> dict[str, Any]:
+    """A cluster as ``cluster_choices/4`` reads it: candidates as ``[category, probability]`` pairs, the
+    fallback stage's when there are any, the size's four measures and its length when given."""
+    def pairs(candidates: Any) -> list[list[Any]]:
+        return [[str(category), float(probability)] for category, probability in candidates]
 
-    ``category_sizes`` (``{category: {measure: [low, high]}}``, the classifier's learnt ranges) become the
-    knowledge base's ``category_size_range/4`` facts first, when they are not those stated already;
-    ``threshold`` is the classifier's rejection threshold."""
+    size = {measure: float(cluster["size"][measure]) for measure in ("height", "width", "depth", "top")}
+    if cluster["size"].get("length") is not None:
+        size["length"] = float(cluster["size"]["length"])
+    checked: dict[str, Any] = {"candidates": pairs(cluster["candidates"]), "size": size}
+    if cluster.get("fallback_candidates"):
+        checked["fallback_candidates"] = pairs(cluster["fallback_candidates"])
+    return checked
+
+
+def choose_categories(category_sizes: dict[str, dict[str, Any]], clusters: list[dict[str, Any]],
+                      threshold: float, fallback_sizes: dict[str, dict[str, Any]] | None = None,
+                      fallback_threshold: float | None = None) -> list[dict[str, Any]]:
+    """What each cluster of a frame is, as ``kb/plausibility.pl`` decides (``cluster_choices/4``):
+    ``{"category", "confidence"}``, ``{"category", "confidence", "stage": "fallback", "set_aside"}`` (an
+    object of the fallback stage; ``set_aside``: the first stage's reason) or ``{"reason"}`` for each of
+    ``clusters``, each ``{"candidates": [[category, probability], ...] (most probable first),
+    "fallback_candidates"?: [...] (the fallback stage's, the same way), "size": {"height", "width", "depth",
+    "top", "length"?}}`` (``length``: the reported box's longer horizontal side, for the rule of seats;
+    the width without it).
+
+    ``category_sizes`` and ``fallback_sizes`` (``{category: {measure: [low, high]}}``, the classifier's and
+    its fallback stage's learnt ranges; None: no fallback stage) become the knowledge base's
+    ``category_size_range/4`` and ``fallback_size_range/4`` facts first, when they are not those stated
+    already; ``threshold`` and ``fallback_threshold`` are the stages' rejection thresholds (the fallback's
+    ``threshold`` without it)."""
     global _stated_ranges
-    rows = size_range_rows(category_sizes)
-    checked = [{"candidates": [[str(category), float(probability)] for category, probability in c["candidates"]],
-                "size": {measure: float(c["size"][measure]) for measure in ("height", "width", "depth", "top")}}
-               for c in clusters]
+    rows = (size_range_rows(category_sizes), size_range_rows(fallback_sizes or {}))
+    checked = [_checked_cluster(c) for c in clusters]
     with _size_lock:
         if rows != _stated_ranges:
-            prolog.query_once("qsn3d_plausibility:set_category_size_ranges(Rows)", Rows=rows)
+            prolog.query_once("qsn3d_plausibility:set_size_ranges(Rows, FallbackRows)", Rows=rows[0],
+                              FallbackRows=rows[1])
             _stated_ranges = rows
         if not checked:
             return []
-        answer = prolog.query_once("qsn3d_plausibility:cluster_choices(Clusters, Threshold, Choices)",
-                                   Clusters=checked, Threshold=float(threshold))
-    if answer is None:  # cluster_choices/3 is det
+        answer = prolog.query_once(
+            "qsn3d_plausibility:cluster_choices(Clusters, Threshold, FallbackThreshold, Choices)",
+            Clusters=checked, Threshold=float(threshold),
+            FallbackThreshold=float(threshold if fallback_threshold is None else fallback_threshold))
+    if answer is None:  # cluster_choices/4 is det
         raise RuntimeError("the knowledge base could not choose the clusters' categories")
     return [{str(key): value for key, value in dict(choice).items()} for choice in answer["Choices"]]
+
+
+def fallback_size_ranges() -> dict[str, dict[str, list[float]]]:
+    """The fallback stage's size ranges the knowledge base states now (``fallback_size_range/4``), as
+    :func:`category_size_ranges`: those of the model used last ({} when it had no fallback stage)."""
+    answers = prolog.query_all("qsn3d_plausibility:fallback_size_range(Category, Measure, Low, High)")
+    out: dict[str, dict[str, list[float]]] = {}
+    for answer in answers:
+        out.setdefault(str(answer["Category"]), {})[str(answer["Measure"])] = [answer["Low"], answer["High"]]
+    return out
 
 
 def category_size_ranges() -> dict[str, dict[str, list[float]]]:

@@ -11,7 +11,8 @@
             category_word/1,            % ?Word
             category_table/1,           % -Rows
             use_taught_categories/1,    % +Rows
-            taught_category/1           % ?Category
+            taught_category/1,          % ?Category
+            seat_category/1             % ?Category
           ]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
@@ -121,6 +122,23 @@ category_is_a(Category, Category).
 category_is_a(Category, Kind) :-
     category_parent(Category, Parent),
     category_is_a(Parent, Kind).
+
+%!  seat_category(?Category) is nondet.
+%
+%   Category is a seat: a chair of any kind (a category that is a chair: armchair, office chair,
+%   dining chair, a taught chair), the white and the wooden chair (which the paper's table gives
+%   no parent), or a stool.  No seat is taller or longer than plausibility_param/2's seat limits
+%   (qsn3d_plausibility).
+
+seat_category(Category) :-
+    category(Category),
+    once(( category_is_a(Category, Kind), seat_kind(Kind) )).
+
+%   seat_kind(?Kind): the categories whose kinds are seats.
+seat_kind(chair).
+seat_kind('white-chair').
+seat_kind('wooden-chair').
+seat_kind(stool).
 
 %!  category_oriented(?Category, ?Oriented) is nondet.
 %

@@ -37,11 +37,16 @@ of furniture in general, not overridden by a scene (they decide what becomes an 
 | furniture_max_width        | 3.5   | metres: nor anything wider (its larger horizontal extent) |
 | furniture_min_top          | 0.1   | metres: nor anything whose top is lower (a rug's edge, a strip of floor) |
 | slab_sizes                 | [0.05-0.5, 0.08-1.0] | metres, Thickness-Extent: a cluster thinner than Thickness one way (its smaller horizontal extent) and larger than Extent (its height, its top above the floor or its width) is a slab: a wall piece, a door, a curtain |
+| seat_max_top               | 1.5   | metres: no seat (seat_category/1 of qsn3d_categories: chairs, stools) has its top higher above the floor |
+| seat_max_length            | 1.3   | metres: nor is any longer (the longer horizontal side of the box it is reported with) |
 
 The slab sizes are chosen from the bundled model's training views and the real captures: 3 of
 the 2440 training views of furniture (fragments of an armchair and a wooden chair) are slabs by
 them, 51 of its 164 clutter views are; the first pair is the thin slab of issue 17's check of
 impossible sizes (thinner than 5 cm, taller than 0.5 m).
+The seat limits are issue 17's impossible sizes of a chair or a stool; they bound both stages of
+a model with a fallback stage, whose own ranges (learnt from wing-back armchairs and bar stools)
+may be wider.
 */
 
 %!  default_param(?Name, ?Value) is nondet.
@@ -69,6 +74,8 @@ plausibility_param(furniture_max_top,         2.2).
 plausibility_param(furniture_max_width,       3.5).
 plausibility_param(furniture_min_top,         0.1).
 plausibility_param(slab_sizes,                [0.05-0.5, 0.08-1.0]).
+plausibility_param(seat_max_top,              1.5).
+plausibility_param(seat_max_length,           1.3).
 
 %!  param_name(?Name) is nondet.
 %

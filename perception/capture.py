@@ -29,7 +29,10 @@ its number of points. What each cluster is, an object of a category or set aside
 chosen by ``decide`` (:mod:`server.capture` hands in the knowledge base's choice, ``kb/plausibility.pl``,
 which also weighs the categories' sizes); without one, by the paper's rule (:func:`paper_choices`): a
 cluster the classifier rejects (confidence below its threshold, or its background class) is not further
-processed (section 4.1). Set-aside clusters are kept in :attr:`Perceived.rejected` with their reason. Facing
+processed (section 4.1). A model with a fallback stage (:attr:`~perception.classifier.CategoryClassifier.fallback`)
+gives each reading the fallback's candidates as well (``fallback_candidates``, from the same descriptors
+in one more batched SVM call), for ``decide`` to weigh; the paper's rule ignores them. Set-aside clusters
+are kept in :attr:`Perceived.rejected` with their reason. Facing
 comes from the geometry
 (section 4.3: seat and back planes), with two documented refinements (options ``background_facing`` and
 ``orientation_by_category``, see DEFAULT_OPTIONS): an object whose back alone was found faces along that
@@ -122,9 +125,14 @@ class ClusterReading:
     centre: list[float]  # the centre of its box, observer floor frame
     box: list[float]  # [width (x), height, depth (z)]: the size it is reported with
     points: int  # points in the cluster
+    # The model's fallback stage's candidates (CategoryClassifier.fallback), as ``candidates``: () when the
+    # model has no fallback stage or the cluster could not be described.
+    fallback_candidates: tuple[tuple[str, float], ...] = ()
 
 
-# What a cluster is: (category, confidence, None) for an object, (None, confidence, reason) set aside.
+# What a cluster is: (category, confidence, None) for an object, (None, confidence, reason) set aside, and
+# (category, confidence, reason) for an object of the model's fallback stage, which the first stage set
+# aside for ``reason`` (server.capture.choose).
 Choice = tuple[str | None, float, str | None]
 # Chooses for the clusters of a frame, given the classifier's rejection threshold and its size knowledge.
 Decide = Callable[[Sequence[ClusterReading], float, CategoryClassifier], "list[Choice]"]
@@ -294,19 +302,27 @@ def _render_layout_file(path: Path, seed: int) -> tuple[np.ndarray, np.ndarray |
 # --- perceiving ----------------------------------------------------------------------------------------
 
 
-def _reading(cluster: Any, vector: np.ndarray | None, classes: np.ndarray,
-             probabilities: np.ndarray | None) -> ClusterReading:
-    """The :class:`ClusterReading` of a segmented cluster, its descriptor (None: undescribed) and its row of
-    class probabilities."""
+def ranked(classes: np.ndarray, probabilities: np.ndarray | None) -> tuple[tuple[str, float], ...]:
+    """``((category, probability), ...)`` of a row of class probabilities, most probable first (ties in
+    ``classes`` order); () for None."""
+    if probabilities is None:
+        return ()
+    order = np.argsort(-probabilities, kind="stable")
+    return tuple((str(classes[i]), float(probabilities[i])) for i in order)
+
+
+def _reading(cluster: Any, vector: np.ndarray | None, classes: np.ndarray, probabilities: np.ndarray | None,
+             fallback_classes: np.ndarray | None = None, fallback_probabilities: np.ndarray | None = None,
+             ) -> ClusterReading:
+    """The :class:`ClusterReading` of a segmented cluster, its descriptor (None: undescribed) and its rows
+    of class probabilities (the model's, and its fallback stage's when it has one)."""
     geometry = cluster.geometry
     shape = vector[FEATURE_LENGTH:FEATURE_LENGTH + 3] if vector is not None else shape_descriptor(cluster.points)[:3]
     box = [float(value) for value in geometry.size]
     size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]), "top": box[1]}
-    candidates: tuple[tuple[str, float], ...] = ()
-    if probabilities is not None:
-        order = np.argsort(-probabilities, kind="stable")
-        candidates = tuple((str(classes[i]), float(probabilities[i])) for i in order)
-    return ClusterReading(candidates, size, [float(v) for v in geometry.centre], box, len(cluster.points))
+    fallback = ranked(fallback_classes, fallback_probabilities) if fallback_classes is not None else ()
+    return ClusterReading(ranked(classes, probabilities), size, [float(v) for v in geometry.centre], box,
+                          len(cluster.points), fallback)
 
 
 def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
@@ -341,12 +357,19 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
             vectors.append(vector if vector is not None and np.isfinite(vector[:GEOMETRY_LENGTH]).all() else None)
         described = [i for i, vector in enumerate(vectors) if vector is not None]
         rows: list[np.ndarray | None] = [None] * len(vectors)
-        if described:  # one SVM call for all clusters of the frame
-            probabilities = classifier.predict_proba(np.stack([vectors[i] for i in described]))
-            for i, row in zip(described, probabilities, strict=True):
+        fallback_rows: list[np.ndarray | None] = [None] * len(vectors)
+        fallback = getattr(classifier, "fallback", None)
+        if described:  # one SVM call for all clusters of the frame (and one of the fallback stage)
+            stacked = np.stack([vectors[i] for i in described])
+            for i, row in zip(described, classifier.predict_proba(stacked), strict=True):
                 rows[i] = row
-        readings = [_reading(cluster, vector, classifier.classes_, row)
-                    for cluster, vector, row in zip(segmentation.clusters, vectors, rows, strict=True)]
+            if fallback is not None:  # the same descriptors: the stages describe clusters alike
+                for i, row in zip(described, fallback.predict_proba(stacked), strict=True):
+                    fallback_rows[i] = row
+        fallback_classes = None if fallback is None else fallback.classes_
+        readings = [_reading(cluster, vector, classifier.classes_, row, fallback_classes, fallback_row)
+                    for cluster, vector, row, fallback_row in zip(segmentation.clusters, vectors, rows,
+                                                                  fallback_rows, strict=True)]
     with timed(timings, "choose"):
         choices = (decide or paper_choices)(readings, threshold, classifier)
     objects: list[dict[str, Any]] = []
@@ -358,7 +381,10 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
             perceived = perceived_object(cluster, len(objects), category, confidence)
             if options["orientation_by_category"] and category in non_oriented:
                 perceived["facing"] = None
-            if reading.candidates and reading.candidates[0][0] != category:
+            if reason is not None:  # the fallback stage's object
+                notes.append(f"{perceived['id']}: {category} ({confidence:.2f}) by the model's fallback stage; "
+                             f"the first stage set it aside: {reason}")
+            elif reading.candidates and reading.candidates[0][0] != category:
                 best, probability = reading.candidates[0]
                 notes.append(f"{perceived['id']}: {category} ({confidence:.2f}), the most probable category "
                              f"whose sizes it fits; {best} ({probability:.2f}) does not")

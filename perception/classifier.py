@@ -41,7 +41,7 @@ A trained model is a file with its settings, not a pickle
 - ``geometry_svc.*`` and, for a model with colour, ``colour_svc.*``: each fitted SVC as arrays
   (:class:`FittedSVC`: standardisation and column weights, the training rows that are its support
   vectors, dual coefficients, intercepts, gamma, the Platt sigmoid of each class);
-- ``settings``: a JSON document with the format version (3), the chosen ``C`` and ``gamma`` of each SVC,
+- ``settings``: a JSON document with the format version (4), the chosen ``C`` and ``gamma`` of each SVC,
   the grid, the threshold, the weights, the :class:`~perception.features.FeatureSettings` the features
   were computed with, the cross-validated accuracy and confusion matrix, and the library versions that
   fitted it;
@@ -50,7 +50,12 @@ A trained model is a file with its settings, not a pickle
   "depth": [...], "top": [...]}, ...}}`` (see *Sizes* below). It is read and written whole: keys this
   module does not know (words, a parent) are kept as they are. A file without it, or a category without
   a ``size``, gets the sizes from its stored training descriptors when it is loaded (milliseconds), so
-  the entry changes nothing older readers need (the format version stays 3).
+  the entry changes nothing older readers need (it came with version 3);
+- ``fallback.*`` (version 4, optional): the model's fallback stage (*A fallback stage* below), a whole
+  model's entries (``fallback.settings``, ``fallback.categories``, ``fallback.labels``,
+  ``fallback.geometry_svc.*``, ...) but for its training rows: ``fallback.shared`` (n,) int32 gives for
+  each the first stage's row with the same bits, or -1, and ``fallback.features`` holds the rows with -1
+  in order (a fallback trained with the first stage's views, ``--with-bundled``, stores them once).
 
 :meth:`CategoryClassifier.load` reads the SVCs back and fits nothing (tens of milliseconds, and no
 scikit-learn import: :class:`FittedSVC` evaluates the RBF kernel, the one-vs-one votes and the sigmoids
@@ -62,7 +67,20 @@ as colourless models) and 2 (the training set only) still load: their SVCs are r
 C and gamma (LIBSVM with a fixed ``random_state`` is deterministic, so the refit is the fitted model; a
 second or two for each SVC, the geometry one when a colourless cluster first comes), with a note in
 ``notes_``; ``qsn3d train --convert OLD -o NEW`` (:meth:`CategoryClassifier.convert`) rewrites one in
-the present format.
+the present format. Version 3 differs from 4 only in having no fallback stage: such a file loads as a
+model without one.
+
+A fallback stage
+----------------
+A model may carry a second model, :attr:`CategoryClassifier.fallback` (:meth:`CategoryClassifier.with_fallback`),
+for the clusters its own sizes set aside: the bundled model of the paper's seven categories carries one
+trained on the furniture of ordinary rooms as well (sofas, cabinets, desks, wing-back armchairs...), which
+loses points of the paper's accuracy as a first stage but names what the first stage cannot be. The fallback
+describes clusters as the first stage does (the same feature settings and voxel: one descriptor serves
+both), has its own threshold, classes and size ranges (its ``category_info``) and no fallback of its own.
+This module only carries it: perception computes both stages' probabilities for each cluster
+(:mod:`perception.capture`) and the knowledge base decides when the fallback's answer is taken
+(``kb/plausibility.pl``). ``scripts/attach_fallback.py`` attaches one to a model file.
 
 Sizes
 -----
@@ -106,9 +124,12 @@ __all__ = ["CLUTTER", "COLOUR_LENGTH", "DESCRIPTOR_LENGTH", "FORMAT", "FORMAT_VE
            "size_ranges"]
 
 FORMAT = "qsn3d-category-model"
-FORMAT_VERSION = 3
-# Version 1: no colour columns (read as colourless training views); 1 and 2: no fitted SVCs (refitted at load).
-READABLE_VERSIONS = (1, 2, 3)
+FORMAT_VERSION = 4
+# Version 1: no colour columns (read as colourless training views); 1 and 2: no fitted SVCs (refitted at load);
+# 1-3: no fallback stage.
+READABLE_VERSIONS = (1, 2, 3, 4)
+# The entries of a model's fallback stage in its file: "fallback.settings", "fallback.colour_svc.mean", ...
+FALLBACK_PREFIX = "fallback."
 
 # Normals on a 2 cm grid need a wider radius than PCL's 3 cm on a 1 cm grid to have enough neighbours.
 # GRSD's reference normal is the nearest neighbour's, not the one PCL's search happens to find first: the
@@ -530,6 +551,8 @@ class CategoryClassifier:
         self.random_state = random_state
         self.size_settings = size_settings
         self.category_info: dict[str, dict[str, Any]] = {}
+        # A second stage for the clusters this model's sizes set aside (module docstring, "A fallback stage").
+        self.fallback: CategoryClassifier | None = None
 
     # --- learning ----------------------------------------------------------------------------------------
 
@@ -730,11 +753,23 @@ class CategoryClassifier:
     # --- the model file ----------------------------------------------------------------------------------
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the model file (see the module docstring); float32 features keep it small."""
-        import scipy
-        import sklearn
-
+        """Write the model file (see the module docstring); float32 features keep it small. A model with a
+        :attr:`fallback` stage writes it into the same file under ``fallback.``-prefixed entries, its
+        training rows that are the first stage's stored once (``fallback.shared``)."""
         self._check_fitted()
+        entries = self._entries()
+        if self.fallback is not None:
+            self._check_fallback(self.fallback)
+            fallback = self.fallback._entries()
+            shared, own = _shared_rows(fallback.pop("features"), entries["features"])
+            fallback |= {"shared": shared, "features": own}
+            entries |= {f"{FALLBACK_PREFIX}{key}": value for key, value in fallback.items()}
+        path = Path(path)
+        with open(path, "wb") as out:  # an open file keeps numpy from appending ".npz" to the name
+            np.savez_compressed(out, **entries)
+
+    def _entries(self) -> dict[str, np.ndarray]:
+        """This stage's entries of a model file: features, labels, settings, categories and the SVCs."""
         settings = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
@@ -760,39 +795,82 @@ class CategoryClassifier:
             "geometry_cv_accuracy": getattr(self, "geometry_cv_accuracy_", None),
             "cv_confusion": None if getattr(self, "cv_confusion_", None) is None
             else self.cv_confusion_.tolist(),
-            "fitted_with": {"numpy": np.__version__, "scipy": scipy.__version__, "scikit-learn": sklearn.__version__},
+            # The libraries that fitted the SVCs: a loaded model re-saved keeps those of its file.
+            "fitted_with": getattr(self, "fitted_with_", None) or _library_versions(),
         }
+        if self.fallback is not None:
+            settings["fallback"] = [str(c) for c in self.fallback.classes_]
         svcs = {"geometry_svc": self.geometry_svc()} | ({"colour_svc": self.svc_} if self.colour_ else {})
         arrays = {f"{name}.{key}": value for name, svc in svcs.items() for key, value in svc.arrays().items()}
-        path = Path(path)
-        with open(path, "wb") as out:  # an open file keeps numpy from appending ".npz" to the name
-            np.savez_compressed(out, features=self.training_features_.astype(np.float32),
-                                labels=np.asarray(self.training_labels_, dtype=str),
-                                settings=np.asarray(json.dumps(settings)),
-                                categories=np.asarray(json.dumps(self.category_info, sort_keys=True)), **arrays)
+        return {"features": self.training_features_.astype(np.float32),
+                "labels": np.asarray(self.training_labels_, dtype=str),
+                "settings": np.asarray(json.dumps(settings)),
+                "categories": np.asarray(json.dumps(self.category_info, sort_keys=True)), **arrays}
+
+    def _check_fallback(self, fallback: Any) -> None:
+        """A fallback stage must be a fitted model without a fallback of its own that describes clusters as
+        this one does (the same feature settings and voxel: one descriptor a cluster serves both)."""
+        if not isinstance(fallback, CategoryClassifier):
+            raise TypeError(f"a fallback stage is a CategoryClassifier, not {type(fallback).__name__}")
+        fallback._check_fitted()
+        if fallback is self or fallback.fallback is not None:
+            raise ValueError("a fallback stage cannot have a fallback stage of its own")
+        if fallback.settings != self.settings or (fallback.voxel or None) != (self.voxel or None):
+            raise ValueError("the fallback stage describes clusters with other feature settings or voxel than "
+                             "the first stage")
+
+    def with_fallback(self, fallback: CategoryClassifier | None) -> CategoryClassifier:
+        """This model with ``fallback`` as its second stage (None: without one), checked; returns self."""
+        if fallback is not None:
+            self._check_fallback(fallback)
+        self.fallback = fallback
+        return self
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], threshold: float | None = None) -> CategoryClassifier:
-        """Read a model file: its fitted SVCs as stored (nothing is fitted; tens of milliseconds).
-        ``threshold`` overrides the stored rejection threshold.  Files of versions 1 and 2 hold no fitted
-        SVCs: theirs are refitted with the stored C and gamma (deterministic, a second or two each), and
-        ``notes_`` says how to convert the file once (``qsn3d train --convert OLD -o NEW``).  Version 1
-        files (before colour) load as models without colour."""
+        """Read a model file: its fitted SVCs as stored (nothing is fitted; tens of milliseconds), and its
+        fallback stage when it has one (format version 4).  ``threshold`` overrides the stored rejection
+        threshold of the first stage.  Files of versions 1 and 2 hold no fitted SVCs: theirs are refitted
+        with the stored C and gamma (deterministic, a second or two each), and ``notes_`` says how to
+        convert the file once (``qsn3d train --convert OLD -o NEW``).  Version 1 files (before colour) load
+        as models without colour.  Files of versions 1-3 have no fallback stage."""
         path = Path(path)
         try:
             with np.load(path, allow_pickle=False) as archive:
-                settings = json.loads(str(archive["settings"][()]))
-                features_matrix = np.asarray(archive["features"], dtype=np.float64)
-                labels = np.asarray(archive["labels"], dtype=str)
-                svc_arrays = {name: {key: archive[f"{name}.{key}"] for key in _SVC_ARRAYS
-                                     if f"{name}.{key}" in archive.files}
-                              for name in ("colour_svc", "geometry_svc")}
-                categories = (json.loads(str(archive["categories"][()])) if "categories" in archive.files
-                              else {})
+                entries = _stage_entries(archive, "")
+                fallback_entries = (_stage_entries(archive, FALLBACK_PREFIX)
+                                    if f"{FALLBACK_PREFIX}settings" in archive.files else None)
+                shared = (np.asarray(archive[f"{FALLBACK_PREFIX}shared"]) if fallback_entries is not None
+                          else None)
         except FileNotFoundError:
             raise ModelFormatError(f"{path}: no such model file") from None
         except (OSError, ValueError, KeyError, json.JSONDecodeError) as error:
             raise ModelFormatError(f"{path}: not a qsn3d category model ({type(error).__name__}: {error})") from None
+        model = cls._from_entries(path, entries, threshold)
+        if fallback_entries is not None:
+            if model.format_version_ < 4:
+                raise ModelFormatError(f"{path}: damaged model file (a fallback stage in a version "
+                                       f"{model.format_version_} file)")
+            try:
+                fallback_entries["features"] = _unshared_rows(shared, fallback_entries["features"],
+                                                              entries["features"])
+            except ValueError as error:
+                raise ModelFormatError(f"{path}: damaged model file (fallback stage: {error})") from None
+            fallback = cls._from_entries(path, fallback_entries, None, stage="fallback stage: ")
+            if fallback.format_version_ < 3:
+                raise ModelFormatError(f"{path}: damaged model file (a fallback stage without fitted SVCs)")
+            try:
+                model.with_fallback(fallback)
+            except ValueError as error:
+                raise ModelFormatError(f"{path}: damaged model file ({error})") from None
+        return model
+
+    @classmethod
+    def _from_entries(cls, path: Path, entries: dict[str, Any], threshold: float | None,
+                      stage: str = "") -> CategoryClassifier:
+        """One stage of a model file from its entries (:func:`_stage_entries`)."""
+        settings, features_matrix, labels = entries["settings"], entries["features"], entries["labels"]
+        svc_arrays, categories = entries["svcs"], entries["categories"]
         if not isinstance(settings, dict) or settings.get("format") != FORMAT:
             raise ModelFormatError(f"{path}: not a qsn3d category model")
         version = settings.get("format_version")
@@ -827,14 +905,20 @@ class CategoryClassifier:
                 if any(len(svc.n_support) != len(np.unique(checked_labels)) for svc in svcs.values()):
                     raise ValueError("an SVC has other classes than the training set")
             # Sizes stored are kept; a file without them (written before sizes were learnt) gets them from
-            # its training views, as fit() would have.
-            model.category_info = _with_sizes(
-                _checked_category_info(categories),
-                size_ranges(checked_features, checked_labels, model.size_settings), replace=False)
+            # its training views, as fit() would have (tens of milliseconds: not when every category has them).
+            info = _checked_category_info(categories)
+            if any(str(category) != CLUTTER and not isinstance(info.get(str(category), {}).get("size"), dict)
+                   for category in np.unique(checked_labels)):
+                info = _with_sizes(info, size_ranges(checked_features, checked_labels, model.size_settings),
+                                   replace=False)
+            model.category_info = info
         except (KeyError, TypeError, ValueError) as error:
-            raise ModelFormatError(f"{path}: damaged model file ({error})") from None
+            raise ModelFormatError(f"{path}: damaged model file ({stage}{error})") from None
+        model.format_version_ = int(version)
         model.cv_accuracy_ = settings.get("cv_accuracy")
         model.geometry_cv_accuracy_ = settings.get("geometry_cv_accuracy")
+        if isinstance(settings.get("fitted_with"), dict) and version >= 3:
+            model.fitted_with_ = settings["fitted_with"]
         confusion = settings.get("cv_confusion")
         model.notes_ = []
         if version >= 3:
@@ -852,18 +936,67 @@ class CategoryClassifier:
     @classmethod
     def convert(cls, old: str | os.PathLike[str], new: str | os.PathLike[str]) -> CategoryClassifier:
         """Rewrite a model file of an older format version in the present one: the SVCs the old file's
-        settings give, fitted once and stored (predictions unchanged)."""
+        settings give, fitted once and stored (predictions unchanged; a fallback stage kept)."""
         model = cls.load(old)
         model.save(new)
         return model
 
     def describe(self) -> dict[str, Any]:
-        """A summary for people: classes, C, gamma, threshold, training size and cross-validated accuracy."""
+        """A summary for people: classes, C, gamma, threshold, training size and cross-validated accuracy,
+        and the same of the fallback stage (``fallback``, None without one)."""
         self._check_fitted()
         counts = dict(zip(*np.unique(self.training_labels_, return_counts=True), strict=True))
         return {"classes": [str(c) for c in self.classes_], "C": self.C_, "gamma": self.gamma_,
                 "threshold": self.threshold, "views": {str(k): int(v) for k, v in counts.items()},
-                "cv_accuracy": getattr(self, "cv_accuracy_", None)}
+                "cv_accuracy": getattr(self, "cv_accuracy_", None),
+                "fallback": None if self.fallback is None else self.fallback.describe()}
+
+
+def _library_versions() -> dict[str, str]:
+    """The versions of the libraries that fit a model's SVCs (recorded in its file)."""
+    import scipy
+    import sklearn
+
+    return {"numpy": np.__version__, "scipy": scipy.__version__, "scikit-learn": sklearn.__version__}
+
+
+def _stage_entries(archive: Any, prefix: str) -> dict[str, Any]:
+    """The entries of one stage of a model file (``prefix`` "" or :data:`FALLBACK_PREFIX`), read."""
+    svcs = {name: {key: archive[f"{prefix}{name}.{key}"] for key in _SVC_ARRAYS
+                   if f"{prefix}{name}.{key}" in archive.files}
+            for name in ("colour_svc", "geometry_svc")}
+    return {"settings": json.loads(str(archive[f"{prefix}settings"][()])),
+            "features": np.asarray(archive[f"{prefix}features"], dtype=np.float64),
+            "labels": np.asarray(archive[f"{prefix}labels"], dtype=str), "svcs": svcs,
+            "categories": (json.loads(str(archive[f"{prefix}categories"][()]))
+                           if f"{prefix}categories" in archive.files else {})}
+
+
+def _shared_rows(rows: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(shared (n,) int32, own (k, d) float32)`` of a fallback stage's training rows (float32): for each
+    row, the first stage's row (of ``first``) with the same bits, or -1; the rows with -1, in order. A
+    fallback trained with the first stage's views (``--with-bundled``) so stores them once."""
+    rows, first = np.ascontiguousarray(rows, dtype=np.float32), np.ascontiguousarray(first, dtype=np.float32)
+    index: dict[bytes, int] = {}
+    if first.ndim == 2 and first.shape[1:] == rows.shape[1:]:
+        for i, row in enumerate(first):
+            index.setdefault(row.tobytes(), i)
+    shared = np.array([index.get(row.tobytes(), -1) for row in rows], dtype=np.int32)
+    return shared, rows[shared < 0]
+
+
+def _unshared_rows(shared: np.ndarray, own: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """A fallback stage's training rows from :func:`_shared_rows`' arrays and the first stage's rows."""
+    shared, own = np.asarray(shared), np.asarray(own, dtype=np.float64)
+    if shared.ndim != 1 or not np.issubdtype(shared.dtype, np.integer) or (len(shared) and shared.max() >= len(first)):
+        raise ValueError("its shared rows are not rows of the first stage")
+    mine = shared < 0
+    if own.ndim != 2 or len(own) != int(mine.sum()) or (len(own) and own.shape[1] != first.shape[1]):
+        raise ValueError("its own rows do not match its shared rows")
+    out = np.empty((len(shared), first.shape[1]))
+    out[~mine] = first[shared[~mine]]
+    out[mine] = own
+    return out
 
 
 def _colourless(geometry: np.ndarray) -> np.ndarray:

@@ -412,6 +412,9 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     if few:
         raise TrainingDataError(f"{directory}: every category needs at least 2 views ({', '.join(few)} has 1)")
     model.fit(features_matrix, labels)
+    # Trained with the bundled model's views, it carries the bundled model's fallback stage (the furniture of
+    # ordinary rooms, perception/classifier.py); without them, none.
+    model.with_fallback(_bundled(None).fallback if with_bundled else None)
     info = dict(getattr(model, "category_info", None) or {})
     for name in taught:
         votes = [bool(v) for v, label in zip(seat_and_back, labels, strict=False) if label == name]
@@ -480,6 +483,9 @@ def training_report(model: CategoryClassifier) -> str:
                          + (f", brought to {count} by perturbed copies: its cross-validated accuracy is "
                             f"optimistic (copies of one view fall in different folds)" if count > real else
                             ": its accuracy is a guess") + "; segment more captures of it")
+    if summary.get("fallback"):
+        lines.append(f"fallback stage (the bundled model's, for clusters no category's size fits): "
+                     f"{len(summary['fallback']['classes'])} classes ({', '.join(summary['fallback']['classes'])})")
     return "\n".join(lines)
 
 

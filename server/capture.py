@@ -11,7 +11,8 @@ The application layer over both halves of the system. The data's path:
    and what furniture cannot be: an object of a category, or set aside with the reason (``rejected``) -> a
    scene (the format of :mod:`kb.scene_format`, observer floor frame), objects of the categories that the
    knowledge base says have no front (``oriented`` false in :func:`kb.api.category_table`) left without a
-   facing;
+   facing; a model with a fallback stage (its ranges as ``fallback_size_range/4``) names what the first
+   stage sets aside because no category's size fits, when the fallback's choice is an object;
 4. :func:`kb.api.derive`: the scene -> qualitative facts (Prolog clauses);
 5. :func:`kb.narrative.narratives`: the scene -> narratives A and B.
 
@@ -102,16 +103,31 @@ def _without_front(taught: dict[str, dict[str, Any]], options: dict[str, Any] | 
     return non_oriented_categories() | {name for name, words in taught.items() if not words["oriented"]}
 
 
+def _sizes(model: CategoryClassifier) -> dict[str, dict[str, Any]]:
+    """``{category: {measure: [low, high]}}``: the size ranges a model (a stage) learnt."""
+    return {category: info["size"] for category, info in model.category_info.items()
+            if isinstance(info.get("size"), dict)}
+
+
 def choose(readings: list[ClusterReading] | tuple[ClusterReading, ...], threshold: float,
            model: CategoryClassifier) -> list[Choice]:
     """What each cluster of a frame is, as the knowledge base decides (``kb/plausibility.pl``,
-    ``cluster_choice/4``), with ``model``'s size ranges stated as its ``category_size_range/4`` facts."""
-    sizes = {category: info["size"] for category, info in model.category_info.items()
-             if isinstance(info.get("size"), dict)}
-    answers = api.choose_categories(sizes, [{"candidates": list(r.candidates), "size": r.size} for r in readings],
-                                    threshold)
-    return [(str(a["category"]), float(a["confidence"]), None) if "category" in a else (None, 0.0, str(a["reason"]))
-            for a in answers]
+    ``cascade_choice/6``), with ``model``'s size ranges stated as its ``category_size_range/4`` facts and,
+    when it has a fallback stage, the fallback's as ``fallback_size_range/4``: a cluster the first stage
+    sets aside because no category's size fits is the fallback stage's choice (over its candidates, with
+    its ranges and threshold) when that is an object, ``(category, confidence, reason)`` with the first
+    stage's reason; an object of the first stage is ``(category, confidence, None)``, a cluster set aside
+    ``(None, 0.0, reason)``. Readings' fallback candidates are ignored when ``model`` has no fallback stage.
+    The rule of seats reads the longer horizontal side of each reading's box."""
+    fallback = getattr(model, "fallback", None)
+    clusters = [{"candidates": list(r.candidates),
+                 "fallback_candidates": [] if fallback is None else list(r.fallback_candidates),
+                 "size": {**r.size, "length": max(float(r.box[0]), float(r.box[2]))}} for r in readings]
+    answers = api.choose_categories(_sizes(model), clusters, threshold,
+                                    None if fallback is None else _sizes(fallback),
+                                    None if fallback is None else fallback.threshold)
+    return [(str(a["category"]), float(a["confidence"]), None if "set_aside" not in a else str(a["set_aside"]))
+            if "category" in a else (None, 0.0, str(a["reason"])) for a in answers]
 
 
 def perceive_points(points: np.ndarray, model: Model = None, options: dict[str, Any] | None = None,

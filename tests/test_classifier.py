@@ -62,7 +62,7 @@ def test_save_load_roundtrip_without_pickle(tmp_path: Path, toy: tuple[np.ndarra
         settings = json.loads(str(archive["settings"][()]))
         assert archive["features"].dtype == np.float32 and archive["features"].shape == X.shape
         svc_keys = {name for name in archive.files if "." in name}
-    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 3
+    assert settings["format"] == "qsn3d-category-model" and settings["format_version"] == 4
     assert {f"{svc}.{key}" for svc in ("colour_svc", "geometry_svc") for key in ("support", "dual_coef",
             "intercept", "sigmoid_a", "sigmoid_b", "n_support", "gamma")} <= svc_keys
     assert settings["colour"] is True and settings["descriptor"]["colour"] == COLOUR_LENGTH
@@ -108,7 +108,8 @@ def test_shape_descriptor_knows_up() -> None:
 
 
 def test_bundled_model_is_small_and_loads() -> None:
-    assert BUNDLED.stat().st_size < 2_000_000
+    # 1.4 MB for the first stage, 1.2 MB more for its fallback stage (its views not in the first's).
+    assert BUNDLED.stat().st_size < 3_000_000
     assert zipfile.is_zipfile(BUNDLED)
     model = CategoryClassifier.load(BUNDLED)
     from qsn3d.perception.synth import CATEGORIES
@@ -208,10 +209,10 @@ def test_version_1_model_files_load_without_colour(tmp_path: Path, toy: tuple[np
         np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
     loaded = CategoryClassifier.load(old)
     assert not loaded.uses_colour and list(loaded.predict(X)) == list(y)
-    settings["format_version"] = 4
+    settings["format_version"] = 5
     with open(old, "wb") as out:
         np.savez_compressed(out, features=features, labels=labels, settings=np.asarray(json.dumps(settings)))
-    with pytest.raises(ModelFormatError, match="version 4"):
+    with pytest.raises(ModelFormatError, match="version 5"):
         CategoryClassifier.load(old)
 
 

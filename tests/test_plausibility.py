@@ -98,10 +98,19 @@ def test_the_bundled_model_knows_the_sizes_of_its_categories() -> None:
 
 MEASURES = ("height", "width", "depth", "top")
 LIMITS = {"top": 2.2, "width": 3.5, "low": 0.1}  # kb/params.pl: furniture_max_top, _max_width, _min_top
+SEAT_LIMITS = {"top": 1.5, "length": 1.3}  # kb/params.pl: seat_max_top, seat_max_length
+SEATS = {"stool", "officeChair", "armChair"}  # of the categories below (kb/categories.pl, seat_category/1)
 
 
 def _fits(size: dict[str, float], ranges: dict[str, list[float]]) -> bool:
     return all(low <= size[measure] <= high for measure, (low, high) in ranges.items())
+
+
+def _seat_fits(category: str, size: dict[str, float]) -> bool:
+    """The rule of seats: no chair or stool taller than 1.5 m or longer than 1.3 m (its length: the width
+    when the size gives none)."""
+    length = max(size["width"], size.get("length", size["width"]))
+    return category not in SEATS or (size["top"] <= SEAT_LIMITS["top"] and length <= SEAT_LIMITS["length"])
 
 
 def _slab(size: dict[str, float]) -> bool:
@@ -174,6 +183,8 @@ def test_the_choice_never_names_a_category_whose_range_the_size_violates() -> No
             total = sum(weights) or 1.0
             candidates = sorted(((n, w / total) for n, w in zip(names, weights, strict=True)), key=lambda c: -c[1])
             size = {measure: draw(length) for measure in MEASURES}
+            if draw(st.booleans()):
+                size["length"] = size["width"] + draw(st.floats(0.0, 0.3))  # the reported box, a little longer
             clusters.append({"candidates": candidates, "size": size})
         return ranges, clusters, draw(st.floats(0.0, 1.0))
 
@@ -195,11 +206,13 @@ def test_the_choice_never_names_a_category_whose_range_the_size_violates() -> No
             # It is the most probable of the candidates the size allows (the background class allows any, a
             # category without ranges too), with at least the threshold's share of their probability.
             allowed = [(name, p) for name, p in cluster["candidates"]  # type: ignore[attr-defined]
-                       if name == "clutter" or name not in ranges or _fits(size, ranges[name])]
+                       if name == "clutter" or ((name not in ranges or _fits(size, ranges[name]))
+                                                and _seat_fits(name, size))]
             assert allowed[0] == (category, choice["confidence"]), (allowed, choice)
             assert choice["confidence"] >= threshold * sum(p for _, p in allowed) - 1e-9
             if category in ranges:
                 assert _fits(size, ranges[category]), (category, size, ranges[category])
+            assert _seat_fits(category, size), (category, size)
             assert LIMITS["low"] <= size["top"] <= LIMITS["top"] and size["width"] <= LIMITS["width"]
             assert not _slab(size)
 

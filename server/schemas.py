@@ -186,12 +186,20 @@ class ClusterOut(BaseModel):
     confidence: float = Field(ge=0, le=1)
     label: str | None = Field(description="the category the user gave it ('clutter': background); null until given")
     cells: list[list[int]] | None = Field(None, description="with ?cells=true only: the 8-pixel squares [column, "
-                                          "row] (80 x 60 of them) of a 640x480 image that its points fall in, "
-                                          "seen from the capture's camera with Kinect v1 intrinsics")
+                                          "row] of the camera view (see ClusterList.view) that its points fall "
+                                          "in, seen from the capture's camera: a depth image's intrinsics, else "
+                                          "Kinect v1's (640x480)")
+
+
+class CameraView(BaseModel):
+    width: int = Field(gt=0, description="pixels")
+    height: int = Field(gt=0, description="pixels")
 
 
 class ClusterList(BaseModel):
     clusters: list[ClusterOut]
+    view: CameraView | None = Field(None, description="with ?cells=true only: the size of the camera image the "
+                                                      "squares are in (a depth image's own, else 640x480)")
 
 
 class LabelIn(BaseModel):

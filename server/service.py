@@ -137,7 +137,7 @@ class SceneService:
                 perceived = perceive_file(str(path), model_path, details=True,  # with the clusters set aside
                                           options=options)
                 scene = perceived.scene
-                kept = SceneClusters(model, cluster_records(perceived))
+                kept = SceneClusters(model, cluster_records(perceived, (options or {}).get("intrinsics")))
             except (ValueError, OSError) as error:
                 reason = str(error).replace(f"{Path(directory) / 'upload_colour.png'}: ", "the colour image: ")
                 raise SceneError(f"{what} could not be perceived: {reason.replace(f'{path}: ', '')}") from None

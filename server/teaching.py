@@ -101,10 +101,12 @@ def cluster_cloud(record: dict[str, Any]) -> tuple[np.ndarray, np.ndarray | None
     return points, colours
 
 
-def cluster_records(perceived: Any) -> list[dict[str, Any]]:
+def cluster_records(perceived: Any, intrinsics: Any = None) -> list[dict[str, Any]]:
     """What to keep of the clusters of a :class:`perception.capture.Perceived` (its ``clusters``, ``readings``,
     scene objects and ``rejected``, in segmentation order): one record per cluster, the largest
-    :data:`MAX_CLUSTERS`."""
+    :data:`MAX_CLUSTERS`. ``intrinsics`` (a :class:`perception.camera.CameraIntrinsics`: a depth image's) is the
+    camera the squares of the view are taken with (:func:`camera_cells`); None: Kinect v1's (a cloud's)."""
+    camera = _camera(intrinsics)
     objects = list(perceived.scene["objects"])
     rejected = list(perceived.rejected)
     records = []
@@ -126,18 +128,26 @@ def cluster_records(perceived: Any) -> list[dict[str, Any]]:
             "points": int(reading.points), "guess": guess, "confidence": round(float(confidence), 4),
             "seat": geometry.seat is not None, "back": geometry.back is not None,
             "camera_height": float(perceived.camera_height or 0.0), **made,
-            "cells": camera_cells(cluster.points_camera),
+            "cells": camera_cells(cluster.points_camera, intrinsics=camera),
+            "view": [int(camera.width), int(camera.height)],
             "cloud": {"xyz": _encode(points.astype(np.float32)),
                       "rgb": None if colours is None else _encode(colours),
                       "count": _encode(counts.astype(np.uint32))}})
     return records
 
 
-def camera_cells(points: np.ndarray, cell: int = CELL) -> list[list[int]]:
-    """The ``cell``-pixel squares ``[column, row]``, row after row, of the camera view (Kinect v1, 640x480)
-    that camera-frame points (x right, y down, z forward) fall in: what the page draws and a click picks."""
-    from qsn3d.perception.camera import KINECT_V1 as K
+def _camera(intrinsics: Any = None) -> Any:
+    """``intrinsics``, else Kinect v1's (the camera of a cloud, whose intrinsics are not known)."""
+    from qsn3d.perception.camera import KINECT_V1
 
+    return KINECT_V1 if intrinsics is None else intrinsics
+
+
+def camera_cells(points: np.ndarray, cell: int = CELL, intrinsics: Any = None) -> list[list[int]]:
+    """The ``cell``-pixel squares ``[column, row]``, row after row, of the camera view (``intrinsics``: the
+    capture's pinhole camera, a :class:`perception.camera.CameraIntrinsics`; default Kinect v1, 640x480) that
+    camera-frame points (x right, y down, z forward) fall in: what the page draws and a click picks."""
+    K = _camera(intrinsics)
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     points = points[np.isfinite(points).all(axis=1) & (points[:, 2] > NEAR)]
     u = K.fx * points[:, 0] / points[:, 2] + K.cx
@@ -156,6 +166,17 @@ def record_cells(record: dict[str, Any]) -> list[list[int]]:
     if isinstance(record.get("cells"), list):
         return record["cells"]
     return camera_cells(_decode(record["cloud"]["xyz"], np.float32, 3))
+
+
+def record_view(kept: SceneClusters) -> list[int]:
+    """``[width, height]`` (pixels) of the camera view the kept clusters' squares are in: the capture's own
+    camera when it was known (a depth image's intrinsics), else Kinect v1's 640x480."""
+    for record in kept.clusters:
+        view = record.get("view")
+        if isinstance(view, list) and len(view) == 2 and all(isinstance(v, int) and v > 0 for v in view):
+            return view
+    camera = _camera()
+    return [int(camera.width), int(camera.height)]
 
 
 def public_clusters(kept: SceneClusters, cells: bool = False) -> list[dict[str, Any]]:
@@ -450,8 +471,12 @@ class Teacher:
             raise self.not_found(f"scene {identifier[:40]!r} has no clusters (not perceived in a point cloud here)")
         return kept
 
-    def clusters(self, identifier: str, cells: bool = False) -> list[dict[str, Any]]:
-        return public_clusters(self._kept(identifier), cells)
+    def clusters(self, identifier: str, cells: bool = False) -> dict[str, Any]:
+        """``{"clusters", "view"?}``: the kept clusters and, with ``cells``, the ``{"width", "height"}`` of the
+        camera view their squares are in."""
+        kept = self._kept(identifier)
+        view = dict(zip(("width", "height"), record_view(kept), strict=True))
+        return {"clusters": public_clusters(kept, cells), **({"view": view} if cells else {})}
 
     def label(self, identifier: str, n: int, category: str | None) -> dict[str, Any]:
         from qsn3d.perception.training import valid_category_name

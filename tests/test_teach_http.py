@@ -309,7 +309,9 @@ def test_a_depth_image_is_perceived_as_the_command_line_perceives_it(server: Ser
     clusters and their squares of the camera view."""
     import numpy as np
     from PIL import Image
+    from qsn3d.perception.cloud_io import read_intrinsics
     from qsn3d.server.capture import perceive_file
+    from qsn3d.server.teaching import camera_cells
 
     # The module's server may have a taught model active (the dining-room test): back to the bundled one.
     assert httpx.put(server.url + "/models/active", json={"name": "bundled"}, timeout=60).status_code == 200
@@ -319,7 +321,8 @@ def test_a_depth_image_is_perceived_as_the_command_line_perceives_it(server: Ser
     assert response.status_code == 201, response.text
     created = response.json()
     # The command line's reading: the colour frame beside the image, the intrinsics given.
-    expected = perceive_file(DEPTH, None, options={"intrinsics": str(INTRINSICS)})
+    perceived = perceive_file(DEPTH, None, options={"intrinsics": str(INTRINSICS)}, details=True)
+    expected = perceived.scene
     assert _objects(created) == _objects(expected) and len(created["objects"]) >= 1
     assert created["model"] == "bundled"
     stored = httpx.get(f"{server.url}/scenes/{created['id']}", timeout=30).json()
@@ -328,8 +331,16 @@ def test_a_depth_image_is_perceived_as_the_command_line_perceives_it(server: Ser
                          timeout=30).json()["clusters"]
     assert len(clusters) >= 5 and all(c["cells"] for c in clusters)
     assert all(0 <= u < 80 and 0 <= v < 60 for c in clusters for u, v in c["cells"])
-    plain = httpx.get(f"{server.url}/scenes/{created['id']}/clusters", timeout=30).json()["clusters"]
-    assert all("cells" not in c for c in plain)
+    # The squares are those of the depth image's own camera (NYU's fx 518, cx 325.5), not Kinect v1's (525,
+    # 319.5): the camera view the page draws and clicks in is the capture's.
+    nyu = read_intrinsics(INTRINSICS)
+    assert [c["cells"] for c in clusters] == [camera_cells(c.points_camera, intrinsics=nyu)
+                                              for c in perceived.clusters][:len(clusters)]
+    assert any(c["cells"] != camera_cells(k.points_camera) for c, k in zip(clusters, perceived.clusters, strict=False))
+    listing = httpx.get(f"{server.url}/scenes/{created['id']}/clusters", params={"cells": "true"}, timeout=30).json()
+    assert listing["view"] == {"width": 640, "height": 480}
+    plain = httpx.get(f"{server.url}/scenes/{created['id']}/clusters", timeout=30).json()
+    assert all("cells" not in c for c in plain["clusters"]) and "view" not in plain
 
     # The same depths as a 16-bit PNG in half millimetres, without colour, with depth_scale 2000 and
     # plain intrinsics: the scene of the PGM perceived without its colour frame.
@@ -347,6 +358,21 @@ def test_a_depth_image_is_perceived_as_the_command_line_perceives_it(server: Ser
     alone.parent.mkdir()
     alone.write_bytes(DEPTH.read_bytes())
     assert _objects(response.json()) == _objects(perceive_file(alone, None, options={"intrinsics": str(INTRINSICS)}))
+
+    # Every other pixel of it, 320x240 with its camera's intrinsics halved: the camera view is 320x240, its
+    # 8-pixel squares 40 x 30.
+    half = tmp_path / "f1_half_depth.png"
+    Image.fromarray((depth[::2, ::2] * 2).astype(np.uint16)).save(half)
+    half_intrinsics = json.dumps({"width": 320, "height": 240, "fx": 259.0, "fy": 259.5, "cx": 162.5, "cy": 126.5})
+    response = httpx.post(server.url + "/scenes", files={"depth": (half.name, half.read_bytes()),
+                                                         "intrinsics": ("i.json", half_intrinsics)},
+                          data={"depth_scale": "2000"}, timeout=300)
+    assert response.status_code == 201, response.text
+    listing = httpx.get(f"{server.url}/scenes/{response.json()['id']}/clusters", params={"cells": "true"},
+                        timeout=30).json()
+    assert listing["view"] == {"width": 320, "height": 240} and listing["clusters"]
+    assert all(0 <= u < 40 and 0 <= v < 30 for c in listing["clusters"] for u, v in c["cells"])
+    assert max(v for c in listing["clusters"] for _, v in c["cells"]) >= 20  # the lower part of the image too
 
 
 @needs_reference(DEPTH)

@@ -91,7 +91,7 @@ def click_cluster(page: Any, n: int, cells: list[list[int]]) -> None:
     view = page.locator("#cluster-view")
     view.scroll_into_view_if_needed()
     box = view.bounding_box()
-    scale = box["width"] / 640
+    scale = box["width"] / int(view.get_attribute("data-width") or 640)   # the capture's camera image
     middle = (sum(c for c, _ in cells) / len(cells), sum(r for _, r in cells) / len(cells))
     for column, row in sorted(cells, key=lambda cell: math.dist(cell, middle)):
         x, y = box["x"] + (column * 8 + 4) * scale, box["y"] + (row * 8 + 4) * scale
@@ -154,6 +154,9 @@ def test_teach_the_dining_room_through_the_page(browser_page: tuple[Any, Server]
     expect(page.locator("#error")).to_be_hidden()
     expect(page.locator("#scene-meta")).to_contain_text("perceived with bundled")
     expect(page.locator("#upload-status")).to_contain_text(f"stored nyu_diningroom_f1_depth.pgm as {f1}")
+    view = api.get(f"/scenes/{f1}/clusters", params={"cells": "true"}).json()["view"]
+    assert view == {"width": 640, "height": 480}   # NYU's 640x480, its squares with NYU's fx, cx (the API test)
+    expect(page.locator("#cluster-view")).to_have_attribute("viewBox", "0 0 640 480")
     labelled = {"f1": label_by_clicking(page, api, f1, "f1")}
 
     # A name that is no category name: the 422 is shown, the cluster keeps no label.
@@ -281,3 +284,52 @@ def test_the_teaching_page_with_a_token(browser_page: tuple[Any, Server], tmp_pa
             assert api.get(f"/scenes/{scene}/clusters").json()["clusters"][1]["label"] is None
     finally:
         guarded.stop()
+
+
+@needs_reference(REAL / "nyu_diningroom_f1_depth.pgm")
+def test_the_camera_view_is_the_capture_s_own(browser_page: tuple[Any, Server], tmp_path: Path) -> None:  # noqa: F811
+    """A depth image of another size (NYU f1 at every other pixel, 320x240, its intrinsics halved) uploaded
+    through the page: the camera view of its clusters is 320x240 (the intrinsics'), the squares fill it, and a
+    click on one picks its cluster."""
+    import json
+
+    import numpy as np
+    from PIL import Image
+    from playwright.sync_api import expect
+
+    depth = np.frombuffer((REAL / "nyu_diningroom_f1_depth.pgm").read_bytes()[-640 * 480 * 2:],
+                          dtype=">u2").reshape(480, 640)
+    half = tmp_path / "f1_half_depth.png"
+    Image.fromarray((depth[::2, ::2] * 2).astype(np.uint16)).save(half)
+    intrinsics = tmp_path / "f1_half_intrinsics.json"
+    intrinsics.write_text(json.dumps({"width": 320, "height": 240, "fx": 259.0, "fy": 259.5, "cx": 162.5,
+                                      "cy": 126.5}))
+    page, _ = browser_page
+    server = Server(tmp_path / "data")
+    try:
+        _ready(page, server.url)
+        page.set_input_files("#upload-file", str(half))
+        page.wait_for_selector("#depth-fields:not([hidden])")
+        page.set_input_files("#upload-intrinsics", str(intrinsics))
+        page.fill("#upload-depth-scale", "2000")
+        page.click("#upload-button")
+        page.wait_for_function("() => location.hash.startsWith('#/scene/')")
+        scene = page.evaluate("decodeURIComponent(location.hash.slice('#/scene/'.length))")
+        page.wait_for_function("id => document.getElementById('cluster-view').dataset.scene === id", arg=scene)
+        with httpx.Client(base_url=server.url, timeout=60) as api:
+            listing = api.get(f"/scenes/{scene}/clusters", params={"cells": "true"}).json()
+        assert listing["view"] == {"width": 320, "height": 240}
+        expect(page.locator("#cluster-view")).to_have_attribute("viewBox", "0 0 320 240")
+        cells = [cell for c in listing["clusters"] for cell in c["cells"]]
+        assert all(0 <= u < 40 and 0 <= v < 30 for u, v in cells) and max(v for _, v in cells) >= 20
+        # The drawn squares span the view as the image's pixels do: the lowest square's bottom edge is as far
+        # down the picture as in the image.
+        box = page.locator("#cluster-view").bounding_box()
+        lowest = page.evaluate("""() => Math.max(...[...document.querySelectorAll('#cluster-view path.cluster')]
+            .map((p) => p.getBoundingClientRect().bottom))""")
+        assert abs((lowest - box["y"]) / box["height"] - (max(v for _, v in cells) + 1) * 8 / 240) < 0.02
+        first = max(listing["clusters"], key=lambda c: len(c["cells"]))
+        click_cluster(page, first["n"], first["cells"])
+        expect(page.locator("#cluster-info")).to_contain_text(f"Cluster {first['n']}: not labelled")
+    finally:
+        server.stop()

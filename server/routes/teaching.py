@@ -11,6 +11,7 @@ from qsn3d.server.routes import Service
 from qsn3d.server.schemas import (
     ActiveIn,
     ActiveOut,
+    CameraView,
     ClusterList,
     ClusterOut,
     ErrorBody,
@@ -39,7 +40,9 @@ def clusters(scene_id: str, service: Service,
                                                     "draws them and a click on one picks the cluster)")
              ) -> ClusterList:
     """The clusters perception kept of the cloud the scene was perceived in, with their labels."""
-    return ClusterList(clusters=[ClusterOut(**c) for c in Teacher(service, NotFound).clusters(scene_id, cells)])
+    listing = Teacher(service, NotFound).clusters(scene_id, cells)
+    return ClusterList(clusters=[ClusterOut(**c) for c in listing["clusters"]],
+                       **({"view": CameraView(**listing["view"])} if "view" in listing else {}))
 
 
 @router.post("/scenes/{scene_id}/clusters/{n}/label", response_model=LabelOut, responses=BODY_ERRORS)

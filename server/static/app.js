@@ -8,6 +8,7 @@ const state = {
   scenes: [],          // summaries from GET /scenes, oldest first
   current: null,       // the id of the scene on show
   clusters: [],        // GET /scenes/{current}/clusters?cells=true, when the scene kept its clusters
+  view: { width: 640, height: 480 },  // the camera image their squares are in (the capture's own camera)
   chosen: null,        // the number of the cluster chosen to label
   models: [],          // GET /models: their status
   active: null,        // the active model's name
@@ -324,6 +325,7 @@ async function loadClusters(id) {
   const listing = await api(`/scenes/${encodeURIComponent(id)}/clusters?cells=true`);
   if (state.current !== id) return;
   state.clusters = listing.clusters;
+  state.view = listing.view || { width: 640, height: 480 };
   for (const cluster of state.clusters) if (cluster.label && cluster.label !== "clutter") state.categories.add(cluster.label);
   $("teach-card").hidden = false;
   fillCategories();
@@ -354,6 +356,11 @@ function clusterName(cluster) {
 function drawClusters() {
   const view = $("cluster-view");
   view.replaceChildren();
+  // The capture's own camera image (a depth image's intrinsics), else Kinect v1's 640x480.
+  const { width, height } = state.view;
+  view.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  view.dataset.width = String(width);
+  view.dataset.height = String(height);
   const order = [...state.clusters].sort((a, b) => b.centre[2] - a.centre[2]);
   const labels = [];
   for (const cluster of order) {
@@ -380,9 +387,9 @@ function drawClusters() {
     if (!cluster.label) text.classList.add("guess");
     text.dataset.n = String(cluster.n);
     const left = Math.min(...columns) * CELL;
-    if (left > 480) {   // near the right edge: the name ends at the cluster's right instead
+    if (left > width * 0.75) {   // near the right edge: the name ends at the cluster's right instead
       text.setAttribute("text-anchor", "end");
-      text.setAttribute("x", String(Math.min(636, (Math.max(...columns) + 1) * CELL)));
+      text.setAttribute("x", String(Math.min(width - 4, (Math.max(...columns) + 1) * CELL)));
     } else {
       text.setAttribute("x", String(Math.max(4, left)));
     }

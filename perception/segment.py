@@ -12,8 +12,8 @@ training view needs:
   which :mod:`perception.training` puts the view back in the floor frame (the classifier's shape
   descriptor needs to know which way is up);
 - the cluster's centre and size in the floor frame, the model's guess and confidence, and whether the
-  geometry stage found a seat and a back in it (:mod:`perception.geometry`): a category whose views
-  mostly have both is oriented.
+  geometry stage found a seat and a back in it (:mod:`perception.geometry`): a category with either in at
+  least half of its views is oriented (:func:`perception.training.derived_words`).
 
 :func:`cluster_picture` draws a small picture of one cluster: the capture's frame (its colour image, or its
 depth in grey), dimmed, with the cluster's points over it and a box around them.

@@ -29,7 +29,10 @@ A category the user names gets words and knowledge, written into the model file
 - without it, the noun comes from the name (``dining-chair`` -> "dining chair", ``sideTable`` -> "side
   table"), the plural by the usual English rules on the head noun ("chests of drawers"), the article by
   the first sound ("an armoire", "a unit"), the parent is none, and ``oriented`` is decided from the views:
-  true when the geometry stage (:mod:`perception.geometry`) found a seat and a back in most of them.
+  true when the geometry stage (:mod:`perception.geometry`) found a seat or a back in at least half of them
+  (a front: a view from behind hides the seat, one from the side shows the back edge-on, so one view seldom
+  has both; of the NYU dining room's labelled clusters, f1 and f3, a seat and a back were found together in
+  2 of 4 dining chairs' views and in neither of the armchair's, one of them in 3 of 4 and 1 of 2).
 
 ``train_directory(..., with_bundled=True)`` adds the bundled model's stored training descriptors and
 labels to the user's views, so that a user who teaches only dining chairs keeps the other categories.
@@ -150,7 +153,7 @@ def load_training_directory(directory: str | os.PathLike[str], model: CategoryCl
 
 def _load_views(directory: Path, model: CategoryClassifier, progress: bool, augment_to: int = 0, seed: int = 0,
                 ) -> tuple[np.ndarray, np.ndarray, list[Path], list[bool]]:
-    """:func:`load_training_directory` and, per view, whether it has a seat and a back (what
+    """:func:`load_training_directory` and, per view, whether it shows a front, a seat or a back (what
     :func:`derived_words` decides ``oriented`` from). With ``augment_to``, a category with fewer views is
     brought to about that many rows by perturbed copies of its views (:func:`perturbed_view`, seeded by
     ``seed``), appended after the views themselves (the files and seat-and-back lists cover only those)."""
@@ -185,7 +188,7 @@ def _load_views(directory: Path, model: CategoryClassifier, progress: bool, augm
             raise TrainingDataError(f"{path}: cannot compute features ({error})") from None
         vectors.append(vector)
         labels.append(category)
-        oriented.append(_has_seat_and_back(points, frame))
+        oriented.append(_shows_a_front(points, frame))
         bar.step()
         if copies[category]:
             floor = float(frame["camera_height"]) if frame is not None and "camera_height" in frame else None
@@ -229,18 +232,18 @@ def perturbed_view(points: np.ndarray, colours: np.ndarray | None, rng: np.rando
     return moved + rng.normal(0.0, 0.003, moved.shape), colours
 
 
-def _has_seat_and_back(points: np.ndarray, frame: dict[str, Any] | None) -> bool:
-    """Whether the geometry stage finds a seat and a back in a floor-frame view: as `qsn3d segment` found
+def _shows_a_front(points: np.ndarray, frame: dict[str, Any] | None) -> bool:
+    """Whether the geometry stage finds a seat or a back in a floor-frame view: as `qsn3d segment` found
     them, or (a view of another origin) on its points, the floor taken at its lowest point."""
     if frame is not None and isinstance(frame.get("seat"), bool) and isinstance(frame.get("back"), bool):
-        return bool(frame["seat"] and frame["back"])
+        return bool(frame["seat"] or frame["back"])
     from qsn3d.perception.geometry import object_geometry
 
     points = points[np.isfinite(points).all(axis=1)]
     if len(points) < 10:
         return False
     geometry = object_geometry(points, float(np.percentile(points[:, 1], 99.5)))
-    return geometry.seat is not None and geometry.back is not None
+    return geometry.seat is not None or geometry.back is not None
 
 
 # --- the words of the user's categories --------------------------------------------------------------------
@@ -330,15 +333,16 @@ def article_of(noun: str) -> str:
     return "an" if word[:1] in "aeiou" else "a"
 
 
-def derived_words(name: str, given: dict[str, Any] | None = None, seat_and_back: Sequence[bool] = ()) -> dict[str, Any]:
+def derived_words(name: str, given: dict[str, Any] | None = None, fronts: Sequence[bool] = ()) -> dict[str, Any]:
     """The words and knowledge of a category the user named: ``given`` (its categories.json entry) where it
     says, otherwise derived: noun from the name, plural and article from the noun, no parent, oriented
-    when a seat and a back were found in most (more than half) of its views ``seat_and_back``."""
+    when a front (a seat or a back) was found in at least half of its views ``fronts``. (Oriented only lets
+    an object of it have a facing: the geometry stage gives one only where it finds a back.)"""
     given = given or {}
     noun = given.get("noun") or noun_of(name)
     oriented = given.get("oriented")
     if oriented is None:
-        oriented = bool(seat_and_back) and 2 * sum(bool(v) for v in seat_and_back) > len(seat_and_back)
+        oriented = bool(fronts) and 2 * sum(bool(v) for v in fronts) >= len(fronts)
     return {"parent": given.get("parent"), "noun": noun, "plural": given.get("plural") or plural_of(noun),
             "article": given.get("article") or article_of(noun), "oriented": bool(oriented)}
 
@@ -390,7 +394,7 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     model = model or CategoryClassifier()
     directory = Path(directory)
     given = read_categories_file(directory)  # a bad categories.json fails before any feature is computed
-    features_matrix, labels, files, seat_and_back = _load_views(directory, model, progress, augment_to,
+    features_matrix, labels, files, fronts = _load_views(directory, model, progress, augment_to,
                                                                 model.random_state)
     own = dict(zip(*np.unique(labels[:len(files)], return_counts=True), strict=True))
     taught = sorted(str(name) for name in own if name != CLUTTER)
@@ -417,7 +421,7 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     model.with_fallback(_bundled(None).fallback if with_bundled else None)
     info = dict(getattr(model, "category_info", None) or {})
     for name in taught:
-        votes = [bool(v) for v, label in zip(seat_and_back, labels, strict=False) if label == name]
+        votes = [bool(v) for v, label in zip(fronts, labels, strict=False) if label == name]
         info[name] = {**info.get(name, {}), **derived_words(name, given.get(name), votes)}
     # A category of categories.json with no views of its own is a parent only ("seat" of "bench-seat"): its
     # words go with the model too, unless the knowledge base has it already.

@@ -9,8 +9,10 @@ What a user (and the withheld check) does, on the command line:
    (0.5 m), gives it its category; a cluster near no piece is ``clutter``. The category is the piece's name as a
    user would type it: ``--names name`` (default: "dining chair" -> ``dining-chair``, "chest of drawers" ->
    ``chest-of-drawers``) or ``--names category`` (the annotation's coarse key: ``chair``, ``cabinet``, ...).
-   ``--labelling one-to-one`` pairs clusters and pieces one to one instead (``real_evaluation.match``): a piece
-   cut into two clusters then teaches one of them and leaves the other clutter;
+   Clusters and pieces are paired one to one (default, ``--labelling one-to-one``: ``real_evaluation.match``, as
+   evaluate-real pairs reports and pieces; a piece cut into two clusters teaches one of them, the other is
+   clutter) or each cluster takes its nearest piece (``--labelling nearest``: a small piece seen in part, the
+   table's corner, takes the cluster of the chair in front of it);
 3. ``qsn3d train DIR -o MODEL --with-bundled`` (its defaults: what the user gets);
 4. ``qsn3d describe f5 --model MODEL``, scored against ``nyu_diningroom_f5_depth.pgm.json``: the pieces at least
    half visible (``real_evaluation.counted``) found within 0.5 m by a reported object (one to one,
@@ -20,8 +22,8 @@ What a user (and the withheld check) does, on the command line:
 
 Usage::
 
-    .venv/bin/python scripts/evaluate_teaching.py [--names name|category] [--labelling nearest|one-to-one]
-        [--keep DIR] [--json] [--train-option=--augment=0 ...]
+    .venv/bin/python scripts/evaluate_teaching.py [--names name|category] [--labelling one-to-one|nearest]
+        [--http] [--keep DIR] [--json] [--train-option=--augment=0 ...]
 
 The target: found with the taught category >= 80 % of f5's counted furniture (4 of 5), no false report.
 """
@@ -29,12 +31,14 @@ The target: found with the taught category >= 80 % of f5's counted furniture (4 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import re
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -69,29 +73,35 @@ def floor_pieces(doc: dict[str, Any], transform: Any) -> list[dict[str, Any]]:
             for piece in doc["furniture"]]
 
 
+def labels_for(capture: str, clusters: list[dict[str, Any]], transform: Any, names: str,
+               labelling: str) -> list[dict[str, Any] | None]:
+    """The annotated piece (or None: clutter) of each of a training capture's clusters (``centre`` in the floor
+    frame ``transform`` puts the capture's points in), as the module docstring says."""
+    from qsn3d.server.real_evaluation import MATCH_DISTANCE, _piece_distance, match
+
+    pieces = floor_pieces(annotation(capture), transform)
+    if labelling == "one-to-one":
+        owner = {j: i for i, j in match(pieces, [c["centre"] for c in clusters], MATCH_DISTANCE).items()}
+    else:
+        owner = {}
+        for j, cluster in enumerate(clusters):
+            near = min(range(len(pieces)), key=lambda i, c=cluster["centre"]: _piece_distance(pieces[i], c))
+            if _piece_distance(pieces[near], cluster["centre"]) <= MATCH_DISTANCE:
+                owner[j] = near
+    return [pieces[owner[j]] if j in owner else None for j in range(len(clusters))]
+
+
 def label_clusters(directory: Path, names: str, labelling: str) -> list[dict[str, Any]]:
     """Move every cluster of ``directory/unlabelled/`` into ``directory/<category>/`` (see the module
     docstring); what was decided, one dict per cluster."""
-    from qsn3d.server.real_evaluation import MATCH_DISTANCE, _piece_distance, match
-
     entries = json.loads((directory / "clusters.json").read_text(encoding="utf-8"))
     decided = []
     for capture in TRAINING:
         mine = [e for e in entries if Path(e["capture"]).name == capture]
         if not mine:
             continue
-        pieces = floor_pieces(annotation(capture), mine[0]["camera_to_floor"])
-        if labelling == "one-to-one":
-            pairs = match(pieces, [e["centre"] for e in mine], MATCH_DISTANCE)
-            owner = {j: i for i, j in pairs.items()}
-        else:
-            owner = {}
-            for j, entry in enumerate(mine):
-                near = min(range(len(pieces)), key=lambda i, c=entry["centre"]: _piece_distance(pieces[i], c))
-                if _piece_distance(pieces[near], entry["centre"]) <= MATCH_DISTANCE:
-                    owner[j] = near
-        for j, entry in enumerate(mine):
-            piece = pieces[owner[j]] if j in owner else None
+        for entry, piece in zip(mine, labels_for(capture, mine, mine[0]["camera_to_floor"], names, labelling),
+                                strict=True):
             label = category_name(piece, names) if piece is not None else "clutter"
             source = directory / entry["file"]
             (directory / label).mkdir(exist_ok=True)
@@ -109,8 +119,11 @@ def facing_angle(vector: Any) -> float | None:
     return math.degrees(math.atan2(float(vector[0]), -float(vector[2])))
 
 
-def score_test(described: dict[str, Any], names: str, taught: set[str]) -> dict[str, Any]:
-    """f5's figures: found with the taught category, facing, false reports."""
+def score_test(described: dict[str, Any], expected_category: Callable[[dict[str, Any]], str],
+               taught: set[str]) -> dict[str, Any]:
+    """f5's figures: found with the taught category (``expected_category(piece)``, the category the user
+    taught for an annotated piece), facing within one sector where the annotation gives a ``facing``
+    (a vector in the annotation's frame), false reports."""
     from qsn3d.server.capture import camera_to_floor
     from qsn3d.server.real_evaluation import _floor_distance, counted, score
 
@@ -124,7 +137,7 @@ def score_test(described: dict[str, Any], names: str, taught: set[str]) -> dict[
     wanted = [piece for piece in pieces if counted(piece)]
     rows = []
     for piece, row in zip(wanted, result["pieces"], strict=True):
-        expected = category_name(piece, names)
+        expected = expected_category(piece)
         reported = objects.get(row["reported"]) if row["found"] else None
         right = reported is not None and reported["category"] == expected
         facing_ok = None
@@ -164,29 +177,99 @@ def evaluate(directory: Path, names: str, labelling: str, train_options: list[st
 
     times = {}
     start = time.perf_counter()
-    if main(["segment", *(str(REFERENCE / c) for c in TRAINING), "-o", str(directory)]) != 0:
+    with contextlib.redirect_stdout(sys.stderr):   # the commands' own output: stdout is the figures
+        status = main(["segment", *(str(REFERENCE / c) for c in TRAINING), "-o", str(directory)])
+    if status != 0:
         raise RuntimeError("qsn3d segment failed")
     times["segment"] = time.perf_counter() - start
     labels = label_clusters(directory, names, labelling)
     say("labels: " + ", ".join(f"{d['file']} {d['label']}" for d in labels))
     model = directory / "taught.npz"
     start = time.perf_counter()
-    if main(["train", str(directory), "-o", str(model), "--with-bundled", *train_options]) != 0:
+    with contextlib.redirect_stdout(sys.stderr):
+        status = main(["train", str(directory), "-o", str(model), "--with-bundled", *train_options])
+    if status != 0:
         raise RuntimeError("qsn3d train failed")
     times["train"] = time.perf_counter() - start
     taught = {d["label"] for d in labels} - {"clutter"}
     start = time.perf_counter()
     described = describe(REFERENCE / TEST, str(model), details=True)
     times["describe"] = time.perf_counter() - start
-    result = score_test(described, names, taught)
+    result = score_test(described, lambda piece: category_name(piece, names), taught)
     return {"names": names, "labelling": labelling, "train_options": train_options, "labels": labels,
             **result, "rejected": described.get("rejected", []), "narrative": described["narratives"]["A"],
             "seconds": {k: round(v, 1) for k, v in times.items()}}
 
 
+def evaluate_http(directory: Path, names: str, labelling: str, verbose: bool = True) -> dict[str, Any]:
+    """The same over HTTP, in this process (FastAPI's TestClient over a store in ``directory``): post f1 and
+    f3 (depth image, intrinsics, colour frame), label their clusters (``POST /scenes/{id}/clusters/{n}/label``,
+    pieces paired with ``GET /scenes/{id}/clusters``' centres as above), ``POST /models {"with_bundled":
+    true}``, follow it to ready, ``PUT /models/active``, post f5, score its objects."""
+    from fastapi.testclient import TestClient
+    from qsn3d.server.app import create_app
+    from qsn3d.server.capture import camera_to_floor
+
+    intrinsics = REFERENCE / "nyu_diningroom_intrinsics.json"
+
+    def post(client: TestClient, capture: str) -> dict[str, Any]:
+        colour = REFERENCE / capture.replace("_depth.pgm", "_color.png")
+        files = {"depth": (capture, (REFERENCE / capture).read_bytes()),
+                 "intrinsics": (intrinsics.name, intrinsics.read_bytes()),
+                 "colour": (colour.name, colour.read_bytes())}
+        response = client.post("/scenes", files=files)
+        if response.status_code != 201:
+            raise RuntimeError(f"POST /scenes {capture}: {response.status_code} {response.text}")
+        return response.json()
+
+    times: dict[str, float] = {}
+    decided = []
+    start = time.perf_counter()
+    with TestClient(create_app(directory)) as client:
+        for capture in TRAINING:
+            scene = post(client, capture)["id"]
+            clusters = client.get(f"/scenes/{scene}/clusters").json()["clusters"]
+            transform = camera_to_floor(REFERENCE / capture)
+            for cluster, piece in zip(clusters, labels_for(capture, clusters, transform, names, labelling),
+                                      strict=True):
+                label = category_name(piece, names) if piece is not None else "clutter"
+                response = client.post(f"/scenes/{scene}/clusters/{cluster['n']}/label", json={"category": label})
+                if response.status_code != 200:
+                    raise RuntimeError(f"label {label}: {response.status_code} {response.text}")
+                decided.append({"file": f"{capture}#{cluster['n']}", "label": label,
+                                "piece": None if piece is None else piece["id"], "centre": cluster["centre"],
+                                "size": cluster["size"], "guess": cluster["guess"]})
+        times["post and label"] = time.perf_counter() - start
+        if verbose:
+            print("labels: " + ", ".join(f"{d['file']} {d['label']}" for d in decided), file=sys.stderr)
+        start = time.perf_counter()
+        response = client.post("/models", json={"name": "taught", "with_bundled": True})
+        if response.status_code != 202:
+            raise RuntimeError(f"POST /models: {response.status_code} {response.text}")
+        deadline = time.monotonic() + 3600
+        while (status := client.get("/models/taught").json())["status"] == "training":
+            if time.monotonic() > deadline:
+                raise RuntimeError("training took over an hour")
+            time.sleep(2.0)
+        if status["status"] != "ready":
+            raise RuntimeError(f"training failed: {status}")
+        times["train"] = time.perf_counter() - start
+        if client.put("/models/active", json={"name": "taught"}).status_code != 200:
+            raise RuntimeError("PUT /models/active failed")
+        start = time.perf_counter()
+        created = post(client, TEST)
+        times["describe"] = time.perf_counter() - start
+    taught = {d["label"] for d in decided} - {"clutter"}
+    result = score_test(created, lambda piece: category_name(piece, names), taught)
+    return {"names": names, "labelling": f"{labelling}, over HTTP", "train_options": [], "labels": decided,
+            **result, "rejected": created.get("rejected", []), "narrative": created["narratives"]["A"],
+            "seconds": {k: round(v, 1) for k, v in times.items()}}
+
+
 def text_report(report: dict[str, Any]) -> str:
     lines = [f"labels ({report['names']}, {report['labelling']}): " + ", ".join(
-        f"{d['file'].removeprefix('nyu_diningroom_').removesuffix('.pcd')} {d['label']}" for d in report["labels"])]
+        f"{d['file'].removeprefix('nyu_diningroom_').removesuffix('.pcd').replace('_depth.pgm#', '_depth-')} "
+        f"{d['label']}" for d in report["labels"])]
     for p in report["pieces"]:
         state = (f"found as {p['reported_category']} at {p['distance']:.2f} m" if p["found"] else "not found")
         facing = "" if p["facing"] is None else f", facing {p['facing']:.0f} deg"
@@ -206,10 +289,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--names", choices=("name", "category"), default="name",
                         help="label with the annotation's 'name' (default) or its coarse 'category' key")
-    parser.add_argument("--labelling", choices=("nearest", "one-to-one"), default="nearest")
+    parser.add_argument("--labelling", choices=("one-to-one", "nearest"), default="one-to-one")
     parser.add_argument("--keep", metavar="DIR", help="work in DIR (kept) instead of a temporary directory")
     parser.add_argument("--train-option", action="append", default=[], metavar="OPT",
                         help="an extra option for qsn3d train (repeatable), e.g. --train-option=--augment=0")
+    parser.add_argument("--http", action="store_true", help="over HTTP: post the frames, label, train and "
+                        "post f5 through the service (in this process)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if not (REFERENCE / TEST).exists():
@@ -220,7 +305,8 @@ def main(argv: list[str] | None = None) -> int:
         if directory.exists() and any(directory.iterdir()):
             print(f"evaluate_teaching: {directory}: not empty", file=sys.stderr)
             return 2
-        report = evaluate(directory, args.names, args.labelling, args.train_option)
+        report = (evaluate_http(directory, args.names, args.labelling) if args.http else
+                  evaluate(directory, args.names, args.labelling, args.train_option))
     if args.json:
         json.dump(report, sys.stdout, indent=1)
         sys.stdout.write("\n")

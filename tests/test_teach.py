@@ -9,11 +9,13 @@ bundled views, and describe frame 5, which was not trained on.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import shutil
 import time
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 from qsn3d.perception.classifier import CategoryClassifier
@@ -52,11 +54,14 @@ def test_words_from_the_name(name: str, noun: str, plural: str, article: str) ->
     assert (noun_of(name), plural_of(noun_of(name)), article_of(noun_of(name))) == (noun, plural, article)
 
 
-def test_given_words_win_and_oriented_comes_from_most_views() -> None:
+def test_given_words_win_and_oriented_comes_from_half_the_views() -> None:
     words = derived_words("dining-chair", {"parent": "chair", "plural": "dining chairs"}, [True, False, True])
     assert words == {"parent": "chair", "noun": "dining chair", "plural": "dining chairs", "article": "a",
                      "oriented": True}
-    assert derived_words("bench", None, [True, False])["oriented"] is False  # half is not most
+    # A front (a seat or a back) in half of the views is enough: a view from behind hides the seat.
+    assert derived_words("bench", None, [True, False])["oriented"] is True
+    assert derived_words("bench", None, [False, True, False])["oriented"] is False
+    assert derived_words("bench", {"oriented": False}, [True])["oriented"] is False
     assert derived_words("bench", {"oriented": True}, [False])["oriented"] is True
     assert derived_words("bench", None, [])["oriented"] is False
 
@@ -273,6 +278,13 @@ def test_teach_the_dining_room_then_describe_a_frame_not_trained_on(tmp_path: Pa
     assert any(obj["category"] == "wing-chair" and math.hypot(obj["centre"][0] - 0.35, obj["centre"][2] - 2.57) < 0.5
                for obj in f5["objects"]), f5["objects"]
     assert set(f5.get("categories", {})) == found
+    # Scored as the issue's target scores it (scripts/evaluate_teaching.py against the annotations of
+    # tests/fixtures/real): the armchair found as the wing chair it was taught as, nothing reported where no
+    # furniture stands.
+    taught_as = {"armchair": "wing-chair", "dining chair": "dining-chair", "sideboard": "sideboard"}
+    scored = evaluate_teaching().score_test(f5, lambda piece: taught_as.get(piece["name"], "-"),
+                                            set(taught_as.values()))
+    assert scored["found_taught"] >= 1 and scored["false_reports"] == 0, scored
     for category in found:
         words = taught.category_info[category]
         assert f5["categories"][category] == {key: words[key] for key in ("parent", "noun", "plural", "article",
@@ -280,3 +292,34 @@ def test_teach_the_dining_room_then_describe_a_frame_not_trained_on(tmp_path: Pa
         narrative_a = f5["narratives"]["A"]
         assert f"{words['article']} {words['noun']}" in narrative_a or words["plural"] in narrative_a
         assert any("is_categorized(object_" in fact and category in fact for fact in f5["facts"])
+
+
+def evaluate_teaching() -> ModuleType:
+    """scripts/evaluate_teaching.py as a module."""
+    spec = importlib.util.spec_from_file_location("evaluate_teaching", ROOT / "scripts" / "evaluate_teaching.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# The floor of issue 16's target as scripts/evaluate_teaching.py measures it (the README gives the figures):
+# f5's pieces found with the category taught from f1's and f3's clusters labelled by the annotations.
+F5_FOUND_WITH_THE_TAUGHT_CATEGORY = 2
+
+
+@needs_reference(REAL / "nyu_diningroom_f5_depth.pgm")
+def test_the_target_f1_f3_labelled_by_the_annotations_then_f5(tmp_path: Path) -> None:
+    """What the issue's withheld check does, with our annotations: segment f1 and f3, label their clusters by
+    the annotated pieces (one to one within 0.5 m, else clutter) with the piece's name as a user would type it,
+    train with the bundled views, describe f5. The armchair, seen from behind, is found as the armchair it was
+    taught as and faces away (its views show a seat or a back in half of them: oriented); nothing is reported
+    where no furniture stands. (About 5 minutes: segmentation, features, training with the bundled views.)"""
+    module = evaluate_teaching()
+    report = module.evaluate(tmp_path / "teach", "name", "one-to-one", [], verbose=False)
+    print(module.text_report(report))
+    assert report["furniture"] == 5
+    assert report["found_taught"] >= F5_FOUND_WITH_THE_TAUGHT_CATEGORY, module.text_report(report)
+    assert report["false_reports"] == 0, module.text_report(report)
+    armchair = next(piece for piece in report["pieces"] if piece["expected"] == "armchair")
+    assert armchair["right"] and armchair["facing"] is not None and abs(armchair["facing"]) > 90.0, armchair

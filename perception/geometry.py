@@ -38,6 +38,8 @@ oriented.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Literal
 
@@ -78,13 +80,43 @@ class ObjectGeometry:
     back: Back | None
 
 
+_RECTANGLES: OrderedDict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
+_RECTANGLES_LOCK = threading.Lock()
+_RECTANGLES_KEPT = 32  # footprints: a frame's clusters, asked for by both merges and the geometry
+_RECTANGLES_MAX_POINTS = 100_000  # a larger footprint is not kept (its key alone would be 1.6 MB)
+
+
 def footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimum-area rectangle of a footprint (M,2): (axes (2,2) unit rows, extents (2,), centre (2,)).
 
     The orientation comes from the convex hull (rotating calipers over the hull's edge directions);
     the extents are the 1st–99th percentiles of all points along those axes, so that a few noisy
     points do not inflate them.  The first axis is the one closer to the x axis.
+
+    The answers for the last few footprints are kept, by their exact bytes: the segmentation asks for the
+    same cluster's three times (both merges of fragments, then its geometry), and gets copies.
     """
+    xz = np.asarray(xz)
+    # Kept by layout too (``points[:, [0, 2]]`` is Fortran-ordered): the same bytes laid out otherwise, or a
+    # strided view, might be multiplied by another kernel and round otherwise.
+    layout = b"C" if xz.flags.c_contiguous else b"F" if xz.flags.f_contiguous else None
+    if xz.dtype != np.float64 or xz.ndim != 2 or layout is None or not 3 <= len(xz) <= _RECTANGLES_MAX_POINTS:
+        return _footprint_rectangle(xz)
+    key = layout + xz.shape[1].to_bytes(2, "little") + xz.tobytes(order="A")
+    with _RECTANGLES_LOCK:
+        kept = _RECTANGLES.get(key)
+        if kept is not None:
+            _RECTANGLES.move_to_end(key)
+    if kept is None:
+        kept = _footprint_rectangle(xz)
+        with _RECTANGLES_LOCK:
+            _RECTANGLES[key] = kept
+            while len(_RECTANGLES) > _RECTANGLES_KEPT:
+                _RECTANGLES.popitem(last=False)
+    return kept[0].copy(), kept[1].copy(), kept[2].copy()
+
+
+def _footprint_rectangle(xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if len(xz) < 3:
         centre = xz.mean(axis=0) if len(xz) else np.zeros(2)
         return np.eye(2), np.zeros(2), centre

@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from qsn3d.perception import clusters as clusters_module
 from qsn3d.perception import features as features_module
+from qsn3d.perception import geometry as geometry_module
 from qsn3d.perception.classifier import (
     _BAND,
     _BANDS,
@@ -431,3 +432,18 @@ OUTCOMES: set[bool] = set()
 def test_hidden_base_cases_reach_both_answers() -> None:
     test_hidden_base_over_its_own_columns_is_the_plain_one()
     assert OUTCOMES == {True, False}
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.integers(0, 4))
+def test_kept_footprint_rectangles_are_computed_ones(seed: int, kind: int) -> None:
+    """The kept answer for a footprint is the one computed afresh, in C and Fortran order (the segmentation's
+    ``points[:, [0, 2]]``), and a caller changing its copy changes nothing kept."""
+    xz = np.ascontiguousarray(footprints(seed, kind))
+    for layout in (xz, np.asfortranarray(xz), cluster(seed, len(xz))[:, [0, 2]]):
+        fresh = geometry_module._footprint_rectangle(layout.copy(order="K"))
+        for _ in range(2):  # computed, then kept
+            answer = footprint_rectangle(layout)
+            assert all(same(a, b) for a, b in zip(answer, fresh, strict=True))
+            for array in answer:
+                array[...] = np.nan

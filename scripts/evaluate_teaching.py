@@ -201,18 +201,25 @@ def evaluate(directory: Path, names: str, labelling: str, train_options: list[st
             "seconds": {k: round(v, 1) for k, v in times.items()}}
 
 
-def evaluate_http(directory: Path, names: str, labelling: str, verbose: bool = True) -> dict[str, Any]:
-    """The same over HTTP, in this process (FastAPI's TestClient over a store in ``directory``): post f1 and
-    f3 (depth image, intrinsics, colour frame), label their clusters (``POST /scenes/{id}/clusters/{n}/label``,
-    pieces paired with ``GET /scenes/{id}/clusters``' centres as above), ``POST /models {"with_bundled":
-    true}``, follow it to ready, ``PUT /models/active``, post f5, score its objects."""
-    from fastapi.testclient import TestClient
-    from qsn3d.server.app import create_app
+def evaluate_http(directory: Path, names: str, labelling: str, verbose: bool = True,
+                  url: str | None = None) -> dict[str, Any]:
+    """The same over HTTP: post f1 and f3 (depth image, intrinsics, colour frame), label their clusters
+    (``POST /scenes/{id}/clusters/{n}/label``, pieces paired with ``GET /scenes/{id}/clusters``' centres as
+    above), ``POST /models {"with_bundled": true}``, follow it to ready, ``PUT /models/active``, post f5, score
+    its objects. To the service at ``url`` (its store must hold no labelled cluster: training takes them
+    all), else in this process (FastAPI's TestClient over a store in ``directory``)."""
+    import httpx
     from qsn3d.server.capture import camera_to_floor
+
+    def in_process() -> Any:
+        from fastapi.testclient import TestClient
+        from qsn3d.server.app import create_app
+
+        return TestClient(create_app(directory))
 
     intrinsics = REFERENCE / "nyu_diningroom_intrinsics.json"
 
-    def post(client: TestClient, capture: str) -> dict[str, Any]:
+    def post(client: Any, capture: str) -> dict[str, Any]:
         colour = REFERENCE / capture.replace("_depth.pgm", "_color.png")
         files = {"depth": (capture, (REFERENCE / capture).read_bytes()),
                  "intrinsics": (intrinsics.name, intrinsics.read_bytes()),
@@ -225,7 +232,7 @@ def evaluate_http(directory: Path, names: str, labelling: str, verbose: bool = T
     times: dict[str, float] = {}
     decided = []
     start = time.perf_counter()
-    with TestClient(create_app(directory)) as client:
+    with (httpx.Client(base_url=url, timeout=900) if url else in_process()) as client:
         for capture in TRAINING:
             scene = post(client, capture)["id"]
             clusters = client.get(f"/scenes/{scene}/clusters").json()["clusters"]

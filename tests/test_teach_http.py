@@ -20,7 +20,8 @@ import pytest
 from tests.support import SHARED_REFERENCE, Server, needs_reference
 
 REAL = SHARED_REFERENCE / "real"
-FIXTURES = Path(__file__).resolve().parent / "fixtures" / "teach"
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURES = ROOT / "tests" / "fixtures" / "teach"
 FRAMES = {frame: REAL / f"nyu_diningroom_{frame}_from_depth.pcd" for frame in ("f1", "f3", "f5")}
 MATCH = 0.4          # metres on the floor: a cluster takes the label of the annotated cluster nearest to it
 TRAINING_DEADLINE = 1500.0   # seconds: the whole training (two cores shared with others)
@@ -425,3 +426,31 @@ def test_a_depth_image_without_intrinsics_or_with_bad_parts_is_refused(server: S
             assert reason in response.json()["detail"], (reason, response.json())
             assert "/tmp" not in response.json()["detail"]          # no path of the service's own
     assert httpx.get(server.url + "/scenes", timeout=30).json()["count"] == before
+
+
+@needs_reference(FRAMES["f5"])
+def test_the_target_over_http_f1_f3_labelled_by_the_annotations_then_f5(tmp_path: Path) -> None:
+    """Issue 16's target over HTTP, with our annotations (scripts/evaluate_teaching.py --http, here against
+    `qsn3d serve` on loopback with a store of its own): post f1 and f3 as depth images with their intrinsics and
+    colour frames, label their clusters by the annotated pieces (one to one within 0.5 m, else clutter), train
+    with the bundled views, make the model active, post f5. At least what was measured is found with the taught
+    category, the armchair (from behind) facing away; nothing is reported where no furniture stands."""
+    import importlib.util
+
+    from tests.test_teach import F5_FOUND_WITH_THE_TAUGHT_CATEGORY
+
+    spec = importlib.util.spec_from_file_location("evaluate_teaching", ROOT / "scripts" / "evaluate_teaching.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    server = Server(tmp_path / "data")
+    try:
+        report = module.evaluate_http(tmp_path / "data", "name", "one-to-one", verbose=False, url=server.url)
+    finally:
+        server.stop()
+    print(module.text_report(report))
+    assert report["furniture"] == 5
+    assert report["found_taught"] >= F5_FOUND_WITH_THE_TAUGHT_CATEGORY, module.text_report(report)
+    assert report["false_reports"] == 0, module.text_report(report)
+    armchair = next(piece for piece in report["pieces"] if piece["expected"] == "armchair")
+    assert armchair["right"] and armchair["facing"] is not None and abs(armchair["facing"]) > 90.0, armchair

@@ -262,11 +262,12 @@ def split_oversized(
     np.maximum.at(top, azimuth, elevation)
     below_top = top[azimuth] - elevation
     for members in clusters:
-        cluster_points = points_floor[members]
+        cluster_points = np.take(points_floor, members, axis=0)
         heights = camera_height - cluster_points[:, 1]
         rising = (heights > settings.top_height) & (below_top[members] <= settings.view_margin_deg)
         high = (heights > settings.wall_height) | rising
-        if not _too_big(cluster_points, camera_height, settings) and not _long(cluster_points[high], settings):
+        if (not _too_big(cluster_points, camera_height, settings)
+                and not _long(np.compress(high, cluster_points, axis=0), settings)):
             kept.append(members)
             continue
         coords, shape = _floor_cells(cluster_points, settings.cell, 1)
@@ -283,8 +284,8 @@ def split_oversized(
         else:
             from_wall = np.full(len(members), 1e9)  # no wall: every point stands out
             rest = np.arange(len(members))
-        pieces = euclidean_clusters(cluster_points[rest], tolerance, max(min_size, settings.min_points),
-                                    range_knee=range_knee)
+        pieces = euclidean_clusters(np.take(cluster_points, rest, axis=0), tolerance,
+                                    max(min_size, settings.min_points), range_knee=range_knee)
         standing, floating = [], []
         for piece in pieces:
             piece = rest[piece]
@@ -299,10 +300,10 @@ def split_oversized(
             kept.append(members)
             continue
         for piece in standing:
-            if not _too_big(cluster_points[piece], camera_height, settings) or settings.opening <= 0:
+            if not _too_big(np.take(cluster_points, piece, axis=0), camera_height, settings) or settings.opening <= 0:
                 kept.append(members[piece])
                 continue
-            kept.extend(members[piece[part]] for part in _opened_parts(cluster_points[piece], settings,
+            kept.extend(members[piece[part]] for part in _opened_parts(np.take(cluster_points, piece, axis=0), settings,
                                                                           max(min_size, settings.min_points)))
     kept.sort(key=lambda members: (-len(members), int(members[0])))
     return kept
@@ -437,7 +438,7 @@ def split_weak_links(
     settings = settings or WeakLinkSettings()
     kept: list[np.ndarray] = []
     for members in clusters:
-        cluster_points = points_floor[members]
+        cluster_points = np.take(points_floor, members, axis=0)
         if len(members) < 2 * settings.min_points or len(members) > settings.max_points:
             kept.append(members)
             continue
@@ -451,10 +452,11 @@ def split_weak_links(
             within = slice(None) if tolerance == widest else squared <= tolerance * tolerance
             labels = _components(len(members), first_of[within], second_of[within])
             pieces = _grouped(labels, settings.min_points)
-            big = [piece for piece in pieces if _furniture_sized(cluster_points[piece], camera_height, settings)]
+            big = [piece for piece in pieces if _furniture_sized(np.take(cluster_points, piece, axis=0), camera_height,
+                                                                 settings)]
             if len(big) < 2:
                 continue
-            cells = [_footprint_cells(cluster_points[piece], settings.cell) for piece in big]
+            cells = [_footprint_cells(np.take(cluster_points, piece, axis=0), settings.cell) for piece in big]
             near = [_dilated(c) for c in cells]
             parent = list(range(len(big)))
 
@@ -477,7 +479,7 @@ def split_weak_links(
             kept.append(members)
             continue
         owner = np.concatenate([np.full(len(group), g) for g, group in enumerate(groups)])
-        tree = cKDTree(cluster_points[np.concatenate(groups)])
+        tree = cKDTree(np.take(cluster_points, np.concatenate(groups), axis=0))
         nearest = owner[tree.query(cluster_points)[1]]
         # What is left at the tighter tolerance goes to the nearest piece, but for a patch of floor skin
         # (nothing of it above skin_top): that is no part of either.

@@ -225,7 +225,7 @@ def merge_stacked_fragments(
     thin_reach = settings.thin_reach
     if len(clusters) < 2:
         return clusters
-    footprints = [points_floor[members][:, [0, 2]] for members in clusters]
+    footprints = [np.take(points_floor, members, axis=0)[:, [0, 2]] for members in clusters]
     rectangles = [footprint_rectangle(xz) for xz in footprints]
     spans = [camera_height - percentile(points_floor[members, 1], [95, 5]) for members in clusters]  # heights
     parent = list(range(len(clusters)))
@@ -256,8 +256,8 @@ def merge_stacked_fragments(
                     join(first, second)
                     break
     sparse = [xz[:: max(1, len(xz) // 300)] for xz in footprints]  # a few hundred points are enough
-    ranges = [float(np.median(np.linalg.norm(points_floor[members[:: max(1, len(members) // 300)]], axis=1)))
-              for members in clusters]
+    ranges = [float(np.median(np.linalg.norm(np.take(points_floor, members[:: max(1, len(members) // 300)], axis=0),
+                                             axis=1))) for members in clusters]
     trees = [cKDTree(xz) for xz in sparse]
     for index, members in enumerate(clusters):  # thin pieces: legs whose joint is hidden
         if min(rectangles[index][1]) > settings.thin_extent:
@@ -407,11 +407,11 @@ def _segment(
     with _timed(timings, "voxel"):
         if settings.voxel:
             points, _, one = voxel_grid(points, settings.voxel)
-            colours = None if colours is None else colours[one]
+            colours = None if colours is None else np.take(colours, one, axis=0)
     with _timed(timings, "floor"):
         floor = find_floor(points, settings.floor, seed=seed)
         above = np.flatnonzero(~floor.mask)
-        points_floor = to_frame(floor.camera_to_floor, points[above])
+        points_floor = to_frame(floor.camera_to_floor, np.take(points, above, axis=0))
     with _timed(timings, "walls"):
         if settings.remove_walls:
             walls = find_walls(
@@ -421,9 +421,10 @@ def _segment(
             walls = Walls([], np.zeros(len(points_floor), dtype=bool))
         objects = np.flatnonzero(~walls.mask)
         if settings.drop_debris:
-            objects = objects[~floor_debris(points_floor[objects], floor.camera_height, settings.debris)]
+            objects = objects[~floor_debris(np.take(points_floor, objects, axis=0), floor.camera_height,
+                                            settings.debris)]
     with _timed(timings, "clusters"):
-        objects_floor = points_floor[objects]  # gathered once for every step below
+        objects_floor = np.take(points_floor, objects, axis=0)  # gathered once for every step below
         found = euclidean_clusters(
             objects_floor,
             settings.cluster_tolerance,
@@ -453,11 +454,11 @@ def _segment(
         for index, members in enumerate(found):
             rows = objects[members]
             labels[above[rows]] = index
-            cluster_points = points_floor[rows]
+            cluster_points = np.take(points_floor, rows, axis=0)
             geometry = object_geometry(cluster_points, floor.camera_height, settings.geometry, seed=seed + index,
                                        background_facing=settings.background_facing)
-            clusters.append(Cluster(cluster_points, points[above[rows]], geometry,
-                                    None if colours is None else colours[above[rows]]))
+            clusters.append(Cluster(cluster_points, np.take(points, above[rows], axis=0), geometry,
+                                    None if colours is None else np.take(colours, above[rows], axis=0)))
     timings["total"] = sum(timings.values())
     return Segmentation(clusters, floor, walls, points, labels, timings)
 

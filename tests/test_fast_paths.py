@@ -447,3 +447,20 @@ def test_kept_footprint_rectangles_are_computed_ones(seed: int, kind: int) -> No
             assert all(same(a, b) for a, b in zip(answer, fresh, strict=True))
             for array in answer:
                 array[...] = np.nan
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.integers(0, 3000), st.sampled_from([np.float64, np.uint8]))
+def test_row_gathers_by_take_and_compress_are_fancy_indexing(seed: int, count: int, dtype: type) -> None:
+    """The segmentation gathers (N, 3) rows with np.take(axis=0) and np.compress (about four and three times
+    quicker): the same rows, dtype and memory layout as ``a[indices]`` and ``a[mask]``, empty ones included."""
+    rng = np.random.default_rng(seed)
+    rows = (rng.normal(size=(count, 3)) * 100).astype(dtype)
+    indices = rng.integers(0, max(count, 1), rng.integers(0, 2 * count + 1)) if count else np.zeros(0, np.int64)
+    mask = rng.random(count) < rng.random()
+    for fast, plain in ((np.take(rows, indices, axis=0), rows[indices]),
+                        (np.take(rows, indices, axis=0)[:, [0, 2]], rows[indices][:, [0, 2]]),
+                        (np.compress(mask, rows, axis=0), rows[mask])):
+        assert same(fast, plain) and fast.dtype == plain.dtype
+        assert fast.flags.c_contiguous == plain.flags.c_contiguous
+        assert fast.flags.f_contiguous == plain.flags.f_contiguous

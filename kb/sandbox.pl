@@ -2,6 +2,7 @@
           [ sandbox_query/7,        % +GoalText, +Scene, +Limits, -Status, -Answers, -Truncated, -Message
             sandbox_query/8,        % +GoalText, +Key, +Scene, +Limits, -Status, -Answers, -Truncated, -Message
             scene_predicate/1,      % ?Name/Arity
+            knowledge_predicate/1,  % ?Name/Arity
             allowed_builtin/1,      % ?Name/Arity
             check_goal/1            % +Goal
           ]).
@@ -11,6 +12,9 @@
 :- use_module(library(apply)).
 :- use_module(library(aggregate)).
 :- use_module(model).
+:- use_module(plausibility, []).
+:- use_module(categories, []).
+:- use_module(params, []).
 :- use_module(janus_terms, [python_none/1]).
 
 /** <module> Untrusted Prolog goals about one scene, checked and bounded
@@ -19,13 +23,20 @@ A goal that arrives from outside (HTTP, a file) is text.  It is read here, insid
 its variable names (never formatted into a goal by the caller), and runs only if
 
   1. every predicate it calls is on the whitelist: the scene's paper facts (Table 1 of the
-     paper, scene_predicate/1) and a list of read-only built-ins (allowed_builtin/1), reached
-     through a few control constructs; no module qualification, no variable as a goal; and
-  2. library(sandbox)'s safe_goal/1 agrees (a second, independent check).
+     paper, scene_predicate/1), the knowledge of the categories (knowledge_predicate/1: their
+     hierarchy and words, the size ranges of the model in use, the limits of furniture) and a
+     list of read-only built-ins (allowed_builtin/1), reached through a few control constructs;
+     no module qualification, no variable as a goal; and
+  2. library(sandbox)'s safe_goal/1 agrees (a second, independent check: it reads the clauses
+     of the knowledge predicates, which are imported, not wrapped, so it judges their own code).
 
 It then runs, as pengines do, in a fresh temporary module that holds nothing but the scene's
-facts (from qsn3d_model:scene_facts/2), which is destroyed afterwards, so it cannot reach or
-change anything else; in a worker thread with a small stack limit, under a time limit
+facts (from qsn3d_model:scene_facts/2) and imports of the knowledge predicates from the modules
+that define them, which is destroyed afterwards, so it cannot reach or change anything else.  The
+knowledge is no part of a scene: the facts remembered for a scene (sandbox_query/8) are the
+scene's only, and a goal reads the knowledge as it is stated when it runs (the size ranges are
+those of the model the service or command line uses, qsn3d_plausibility's).  It runs in a worker
+thread with a small stack limit, under a time limit
 (call_with_time_limit/2) and an inference limit (call_with_inference_limit/3); at most
 `answers` answers are kept, and answers larger than `cells` cells are refused.
 
@@ -44,6 +55,33 @@ scene_predicate(distance_wrt_observer/2).
 scene_predicate(close_object/2).
 scene_predicate(is_oriented/3).
 scene_predicate(location_wrt_close_object/3).
+
+%!  knowledge_predicate(?PI) is nondet.
+%
+%   What the knowledge base knows of the categories, which an untrusted goal may query
+%   (read-only; the goal cannot change it):
+%
+%     - category_size_range(?Category, ?Measure, ?Low, ?High): the sizes objects of Category
+%       have (Measure height, width, depth or top, metres), learnt by the first stage of the
+%       model in use; fallback_size_range/4 the same of its fallback stage (none without one);
+%       size_measure(?Measure) the four measures (qsn3d_plausibility);
+%     - plausibility_param(?Name, ?Value): the limits of furniture and of seats, e.g.
+%       furniture_max_top 2.2, seat_max_top 1.5 (qsn3d_params);
+%     - category(?Category), category_parent(?Category, ?Parent) (armChair, chair),
+%       category_is_a(?Category, ?Kind) (Kind is Category or an ancestor of it),
+%       category_oriented(?Category, ?Oriented) (`yes` when it has a front),
+%       category_noun(?Category, ?Words), category_plural(?Category, ?Words),
+%       seat_category(?Category) (a chair of any kind or a stool) (qsn3d_categories).
+
+knowledge_predicate(PI) :-
+    knowledge_module(_, PIs),
+    member(PI, PIs).
+
+%   knowledge_module(?Module, ?PIs): the knowledge predicates Module defines (and exports).
+knowledge_module(qsn3d_plausibility, [category_size_range/4, fallback_size_range/4, size_measure/1]).
+knowledge_module(qsn3d_params,       [plausibility_param/2]).
+knowledge_module(qsn3d_categories,   [category/1, category_parent/2, category_is_a/2, category_oriented/2,
+                                      category_noun/2, category_plural/2, seat_category/1]).
 
 %!  allowed_builtin(?PI) is nondet.
 %
@@ -70,7 +108,7 @@ allowed_builtins([ true/0, fail/0, false/0,
 %!  check_goal(+Goal) is det.
 %
 %   Throws error(permission_error(call, sandboxed, What), _) unless Goal calls only
-%   scene_predicate/1 and allowed_builtin/1 predicates through the control constructs
+%   scene_predicate/1, knowledge_predicate/1 and allowed_builtin/1 predicates through the control constructs
 %   `,`, `;`, `->`, `*->`, `\+`, once/1, ignore/1, forall/2, findall/3,4, aggregate_all/3,
 %   setof/3 and bagof/3 (with `^`).
 
@@ -83,7 +121,7 @@ check_goal(Goal) :-
     ->  throw(error(permission_error(call, sandboxed, Module:Inner), sandbox(module_qualified_goal)))
     ;   callable(Goal)
     ->  functor(Goal, Name, Arity),
-        (   ( scene_predicate(Name/Arity) ; allowed_builtin(Name/Arity) )
+        (   ( scene_predicate(Name/Arity) ; knowledge_predicate(Name/Arity) ; allowed_builtin(Name/Arity) )
         ->  true
         ;   throw(error(permission_error(call, sandboxed, Name/Arity), sandbox(not_on_the_whitelist)))
         )
@@ -243,8 +281,8 @@ take_worker(Stack, Queue) :-
         thread_create(serve_jobs(Queue), _, [stack_limit(Stack), detached(true)])
     ).
 
-%   serve_jobs(+Queue): a worker's life: each goal against its facts in a temporary module of
-%   its own, destroyed afterwards, then the stacks given back.  Nothing ends it: whatever is
+%   serve_jobs(+Queue): a worker's life: each goal against its facts (and the knowledge
+%   predicates, imported) in a temporary module of its own, destroyed afterwards, then the stacks given back.  Nothing ends it: whatever is
 %   raised (also a signal that arrives late, between goals) is caught.
 serve_jobs(Queue) :-
     repeat,
@@ -264,6 +302,8 @@ serve_job(Queue) :-
 prepare_module(Module, Facts) :-
     set_module(Module:base(system)),
     forall(scene_predicate(Name/Arity), dynamic(Module:Name/Arity)),
+    forall(( knowledge_module(Source, PIs), member(PI, PIs) ),
+           @(import(Source:PI), Module)),
     forall(member(Fact, Facts), assertz(Module:Fact)).
 
 answers(Module, Goal, Names, Limits, answers(Answers, Truncated)) :-

@@ -48,6 +48,13 @@ HOSTILE = [
     ("user:shell(ls)", {"refused"}),
     ("'$syspreds':shell(ls, _)", {"refused"}),
     ("M = qsn3d_model, M:scene_facts(_, _)", {"refused"}),
+    # the knowledge of the categories is read-only
+    ("assertz(category_size_range(sofa, height, 0.0, 9.0))", {"refused"}),
+    ("retract(category_size_range(_, _, _, _))", {"refused"}),
+    ("qsn3d_plausibility:set_size_ranges([], [])", {"refused"}),
+    ("set_size_ranges([], [])", {"refused"}),
+    ("use_taught_categories([])", {"refused"}),
+    ("call(seat_category, C)", {"refused"}),
     ("G = halt, call(G)", {"refused"}),
     ("G = halt, G", {"refused"}),
     ("findall(X, (X = 1, halt), _)", {"refused"}),

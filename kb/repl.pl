@@ -16,10 +16,15 @@
             scene_steps/3,                  % +Before, +After, -Steps
             ask/1,                          % +Question
             write_scene_file/2,             % +File, +SceneDicts
+            write_size_range_file/1,        % +File
             banner/0,
             batch/0
           ]).
 :- reexport(model).
+:- reexport(plausibility, [category_size_range/4, fallback_size_range/4, size_measure/1]).
+:- reexport(categories, [category/1, category_is_a/2, category_oriented/2, category_noun/2, category_plural/2,
+                         seat_category/1]).
+:- reexport(params, [plausibility_param/2]).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 
@@ -37,7 +42,15 @@ without their scene argument ask about it:
     ?- ask("what changed?").
 
 The three-argument predicates of qsn3d_model (location_wrt_observer(Scene, O, L), ...) are
-re-exported for scene terms of your own.
+re-exported for scene terms of your own, and so is the knowledge of the categories that an
+untrusted goal may read too (qsn3d_sandbox:knowledge_predicate/1): the size ranges of the
+store's active model (the bundled one unless another was made active), stated by the file
+write_size_range_file/1 wrote, the limits of furniture and the category table's relations:
+
+    ?- category_size_range(officeChair, height, Low, High).
+    ?- fallback_size_range(sofa, depth, Low, High).
+    ?- seat_category(C), category_noun(C, Words).
+    ?- plausibility_param(seat_max_top, Limit).
 */
 
 :- dynamic stored_scene/2, chosen_scene/1.
@@ -195,6 +208,22 @@ write_scene_file(File, Dicts) :-
                  )) ),
         close(Out)).
 
+%!  write_size_range_file(+File) is det.
+%
+%   Writes the size ranges stated now (category_size_range/4, fallback_size_range/4) to File as
+%   a directive that states them again (qsn3d_plausibility:set_size_ranges/2) when the file is
+%   loaded: `qsn3d repl` states its model's ranges, then hands this file to swipl.
+
+write_size_range_file(File) :-
+    findall([C, M, L, H], category_size_range(C, M, L, H), Ranges),
+    findall([C, M, L, H], fallback_size_range(C, M, L, H), FallbackRanges),
+    setup_call_cleanup(
+        open(File, write, Out, [encoding(utf8)]),
+        ( format(Out, "% The size ranges of the model qsn3d repl uses, written by qsn3d repl.~n", []),
+          format(Out, ":- encoding(utf8).~n", []),
+          format(Out, ":- ~q.~n", [qsn3d_plausibility:set_size_ranges(Ranges, FallbackRanges)]) ),
+        close(Out)).
+
 %!  banner is det.
 %
 %   Greets the user with the stored scenes and a few queries to try.
@@ -206,7 +235,8 @@ banner :-
                [N, Id])
     ;   format("qsn3d: no stored scenes yet (POST some to qsn3d serve).~n", [])
     ),
-    format("Try: location_wrt_observer(O, left).  close_object(O1, O2).  facts.  scene_diff(s1, s2, C).  ask(\"what changed?\").~n", []).
+    format("Try: location_wrt_observer(O, left).  close_object(O1, O2).  facts.  scene_diff(s1, s2, C).  ask(\"what changed?\").~n", []),
+    format("     category_size_range(officeChair, height, Low, High).  seat_category(C).~n", []).
 
 %!  batch is det.
 %

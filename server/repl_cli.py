@@ -50,12 +50,24 @@ def write_scenes(path: Path, data_dir: Path | str) -> list[str]:
     return [scene["id"] for scene in scenes]
 
 
+def write_size_ranges(path: Path, data_dir: Path | str) -> None:
+    """The size ranges of the store's active model (the bundled one unless another was made active, as the
+    service perceives with it) as a file that states them in the toplevel (qsn3d_repl:write_size_range_file/1)."""
+    from qsn3d.server.teaching import Models, models_directory
+
+    Models(models_directory(data_dir)).state_active_ranges()
+    prolog.query_once("ensure_loaded(File)", File=str(REPL_FILE))
+    prolog.query_once("qsn3d_repl:write_size_range_file(File)", File=str(path))
+
+
 def run(args: argparse.Namespace) -> int:
     swipl = swipl_executable()
     data_dir = args.data or default_data_dir()
     with tempfile.TemporaryDirectory(prefix="qsn3d-repl-") as directory:
         scenes_file = Path(directory) / "stored_scenes.pl"
         ids = write_scenes(scenes_file, data_dir)
+        ranges_file = Path(directory) / "size_ranges.pl"
+        write_size_ranges(ranges_file, data_dir)
         if args.scene is not None and args.scene not in ids:
             raise ValueError(f"no stored scene {args.scene!r} in {data_dir}")
         command = [swipl, "-q"]
@@ -65,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         if not sys.stdin.isatty():  # piped queries: print every answer, do not wait for ';'
             command += ["-g", "qsn3d_repl:batch", "-t", "halt"]
         # Options before the files: swipl passes whatever follows its first file to the program.
-        command += [str(REPL_FILE), str(scenes_file)]
+        command += [str(REPL_FILE), str(scenes_file), str(ranges_file)]
         return subprocess.run(command).returncode
 
 

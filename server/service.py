@@ -239,6 +239,11 @@ class SceneService:
         return self.latest() if identifier is None else self.scene(identifier)
 
     def ask(self, request: AskRequest) -> Answer | QueryAnswer:
+        if request.query is not None:
+            # A goal may read the categories' knowledge (kb/sandbox.pl): the active model's size ranges first.
+            self.models.state_active_ranges()
+            if request.scene is None and self.store.latest() is None:   # no scene yet: the knowledge only
+                return QueryAnswer(**query.run_query(request.query, {"objects": []}, self.query_limits))
         target = self._target(request.scene)
         if request.query is not None:
             key = f"{self._service_key}.{self._forgotten}:{target.id}"

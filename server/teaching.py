@@ -352,6 +352,17 @@ class Models:
 
             use_model_categories(path)
 
+    def state_active_ranges(self) -> None:
+        """The size ranges the active model's stages learnt become the knowledge base's ``category_size_range/4``
+        and ``fallback_size_range/4`` facts (kb/plausibility.pl), as perceiving with it states them, so that a goal
+        can query them (kb/sandbox.pl, knowledge_predicate/1) before anything was perceived, after the active model
+        changed (here or in another worker) and after a scene was perceived with another model; nothing is done
+        when they are stated already. The first call imports perception."""
+        from qsn3d.server.capture import choose, load_model
+
+        model = load_model(self.active_path()[1])
+        choose((), model.threshold, model)      # no cluster to choose for: only the ranges are stated
+
     def activate(self, name: str) -> None:
         self.path(name)         # ready, or refused
         self.directory.mkdir(parents=True, exist_ok=True)

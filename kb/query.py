@@ -2,8 +2,11 @@
 
 The goal is text; it travels to Prolog as a query input and is read there (with its variable
 names), checked against a whitelist and by library(sandbox), and run in a temporary module that
-holds only the scene's paper facts, under time, inference, stack, answer-count and answer-size
-limits.  Nothing here formats user text into a goal.
+holds only the scene's paper facts and the categories' knowledge, read-only (knowledge_predicate/1:
+the size ranges stated for the model in use, the limits of furniture, the category table's
+hierarchy and words), under time, inference, stack, answer-count and answer-size limits.  Nothing
+here formats user text into a goal.  The caller states the ranges first (the service does:
+server/teaching.py, ``Models.state_active_ranges``); a scene of no objects asks the knowledge only.
 """
 
 from __future__ import annotations

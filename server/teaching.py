@@ -193,7 +193,7 @@ def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, sce
     a cloud's clusters are (server/capture.py): the model's candidates, the knowledge base's choice
     (``choose``), no facing for categories without a front, the taught categories' words made known.
     Returns the scene (with ``rejected``) and the cluster records with the new model's guesses."""
-    from qsn3d.perception.capture import ClusterReading, load_model
+    from qsn3d.perception.capture import ClusterReading, load_model, ranked
     from qsn3d.perception.classifier import FEATURE_LENGTH, GEOMETRY_LENGTH
     from qsn3d.perception.numeric import one_blas_thread
     from qsn3d.server.capture import choose, non_oriented_categories, use_model_categories
@@ -212,10 +212,12 @@ def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, sce
             if vector is not None and not np.isfinite(vector[:GEOMETRY_LENGTH]).all():
                 vector = None
             candidates: tuple[tuple[str, float], ...] = ()
+            fallback_candidates: tuple[tuple[str, float], ...] = ()
             if vector is not None:
-                row = classifier.predict_proba(vector[None, :])[0]
-                order = np.argsort(-row, kind="stable")
-                candidates = tuple((str(classifier.classes_[i]), float(row[i])) for i in order)
+                candidates = ranked(classifier.classes_, classifier.predict_proba(vector[None, :])[0])
+                if classifier.fallback is not None:  # the model's second stage, as perceiving a cloud asks it
+                    fallback_candidates = ranked(classifier.fallback.classes_,
+                                                 classifier.fallback.predict_proba(vector[None, :])[0])
                 shape = vector[FEATURE_LENGTH:FEATURE_LENGTH + 3]
             else:
                 from qsn3d.perception.classifier import shape_descriptor
@@ -224,7 +226,7 @@ def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, sce
             size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]),
                     "top": float(record["size"][1])}
             readings.append(ClusterReading(candidates, size, list(record["centre"]), list(record["size"]),
-                                           int(record["points"])))
+                                           int(record["points"]), fallback_candidates))
     choices = choose(readings, classifier.threshold, classifier)
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []

@@ -318,8 +318,15 @@ def test_the_target_f1_f3_labelled_by_the_annotations_then_f5(tmp_path: Path) ->
     module = evaluate_teaching()
     report = module.evaluate(tmp_path / "teach", "name", "one-to-one", [], verbose=False)
     print(module.text_report(report))
+    assert_f5_floor(report, module)
+
+
+def assert_f5_floor(report: dict, module: object) -> None:
+    """The floor of issue 16's target on f5 (scripts/evaluate_teaching.py's report): the pieces found with the
+    taught category, no false report, the armchair seen from behind facing away."""
+    text = module.text_report(report)  # type: ignore[attr-defined]
     assert report["furniture"] == 5
-    assert report["found_taught"] >= F5_FOUND_WITH_THE_TAUGHT_CATEGORY, module.text_report(report)
-    assert report["false_reports"] == 0, module.text_report(report)
+    assert report["found_taught"] >= F5_FOUND_WITH_THE_TAUGHT_CATEGORY, text
+    assert report["false_reports"] == 0, text
     armchair = next(piece for piece in report["pieces"] if piece["expected"] == "armchair")
     assert armchair["right"] and armchair["facing"] is not None and abs(armchair["facing"]) > 90.0, armchair

@@ -437,7 +437,7 @@ def test_the_target_over_http_f1_f3_labelled_by_the_annotations_then_f5(tmp_path
     category, the armchair (from behind) facing away; nothing is reported where no furniture stands."""
     import importlib.util
 
-    from tests.test_teach import F5_FOUND_WITH_THE_TAUGHT_CATEGORY
+    from tests.test_teach import assert_f5_floor
 
     spec = importlib.util.spec_from_file_location("evaluate_teaching", ROOT / "scripts" / "evaluate_teaching.py")
     assert spec is not None and spec.loader is not None
@@ -449,8 +449,4 @@ def test_the_target_over_http_f1_f3_labelled_by_the_annotations_then_f5(tmp_path
     finally:
         server.stop()
     print(module.text_report(report))
-    assert report["furniture"] == 5
-    assert report["found_taught"] >= F5_FOUND_WITH_THE_TAUGHT_CATEGORY, module.text_report(report)
-    assert report["false_reports"] == 0, module.text_report(report)
-    armchair = next(piece for piece in report["pieces"] if piece["expected"] == "armchair")
-    assert armchair["right"] and armchair["facing"] is not None and abs(armchair["facing"]) > 90.0, armchair
+    assert_f5_floor(report, module)

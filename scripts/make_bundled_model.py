@@ -5,14 +5,14 @@ machine rendering took about 35 minutes, training 5-16):
    --per-category 150``, seed 20180701) and the segmented clusters of 2 x 200 random rooms of them (seeds
    20180701 and 20180702; clusters that match no object are "clutter"), the same files as the model of
    the paper's figures was trained on;
-2. more of the paper's seven: 60 views each of instances with shape variety (``variety=True``: wing-back
+2. more of the paper's seven: 30 views each (VARIETY_VIEWS) of instances with shape variety (``variety=True``: wing-back
    armchairs, office chairs with arms and high backs, footstools and bar stools, square bins), rendered
    through the realistic sensor profiles (missing depth on dark and shiny surfaces and at edges, flying
    pixels, quantisation, floor clutter, a hand-held camera 0.8-1.8 m high pitched 0-35 degrees down;
    Kinect v1, Kinect v2, RealSense D435);
-3. the furniture of ordinary rooms (sofa, diningChair, diningTable, coffeeTable, desk, cabinet, bed): 150
-   views each, 90 through the default sensor and 60 through the realistic profiles;
-4. the segmented clusters of 300 rooms of all fourteen categories (:func:`random_room`: big pieces
+3. the furniture of ordinary rooms (sofa, diningChair, diningTable, coffeeTable, desk, cabinet, bed): 70
+   views each, 40 through the default sensor and 30 through the realistic profiles (ROOM_CATEGORY_VIEWS);
+4. the segmented clusters of 250 rooms (MIXED_ROOMS) of all fourteen categories (:func:`random_room`: big pieces
    square to the walls and against them), two in three through a realistic profile with its clutter on
    the floor; each cluster labelled by the rendered pixels it is made of (at least 60 % of one object:
    that object's category, its biggest cluster and fragments at least 40 % as big; of clutter, walls or

@@ -86,7 +86,9 @@ def test_train_convert_rewrites_an_old_model_file(tmp_path: Path, capsys: pytest
     status, old_out, err = run(capsys, "describe", str(LAYOUT), "--model", str(old), "--format", "json")
     assert status == 0 and "qsn3d train --convert" in err
     status, out, err = run(capsys, "train", "--convert", str(old), "-o", str(new))
-    assert status == 0 and "format version 3" in out, err
+    from qsn3d.perception.classifier import FORMAT_VERSION
+
+    assert status == 0 and f"format version {FORMAT_VERSION}" in out, err  # the present one
     status, new_out, err = run(capsys, "describe", str(LAYOUT), "--model", str(new), "--format", "json")
     assert status == 0 and "convert" not in err
     assert json.loads(new_out) == json.loads(old_out)

@@ -3,16 +3,23 @@
 What a user (and the withheld check) does, on the command line:
 
 1. ``qsn3d segment f1 f3 -o DIR`` cuts the two training frames into clusters (``DIR/unlabelled/``);
-2. each cluster is labelled from OUR annotations (``tests/fixtures/real/nyu_diningroom_f{1,3}_depth.pgm.json``):
-   the annotated piece (counted or not: a user labels a chair seen only in part too) whose point (or a part's
-   point) is nearest the cluster's centre on the floor plane, within :data:`real_evaluation.MATCH_DISTANCE`
-   (0.5 m), gives it its category; a cluster near no piece is ``clutter``. The category is the piece's name as a
-   user would type it: ``--names name`` (default: "dining chair" -> ``dining-chair``, "chest of drawers" ->
-   ``chest-of-drawers``) or ``--names category`` (the annotation's coarse key: ``chair``, ``cabinet``, ...).
-   Clusters and pieces are paired one to one (default, ``--labelling one-to-one``: ``real_evaluation.match``, as
-   evaluate-real pairs reports and pieces; a piece cut into two clusters teaches one of them, the other is
-   clutter) or each cluster takes its nearest piece (``--labelling nearest``: a small piece seen in part, the
-   table's corner, takes the cluster of the chair in front of it);
+2. each cluster is labelled from OUR annotations (``tests/fixtures/real/nyu_diningroom_f{1,3}_depth.pgm.json``),
+   as a user who looks at its picture would (counted or not: a user labels a chair seen only in part too). By
+   default (``--labelling box``) a cluster is the piece that holds at least half of its points, a piece's
+   points being, as the annotation defines them (``scripts/annotate_real.py``), those in its pixel box whose
+   range lies in its range gate; of two such pieces (a chair in front of the table) the one of the smaller
+   box; a cluster no piece holds is ``clutter``. A piece cut into two clusters teaches both. (Chosen on f1/f3
+   alone, by looking at their clusters' pictures: the pairing by centres below gave f3's sideboard, whose
+   centre lies 0.51 m from its annotated point, to ``clutter`` and a strip of the wall beside it to
+   ``sideboard``.) The other two rules pair by the floor-plane distance of the cluster's centre to the
+   piece's point (or a part's point), within :data:`real_evaluation.MATCH_DISTANCE` (0.5 m): one to one
+   (``--labelling one-to-one``: ``real_evaluation.match``, as evaluate-real pairs reports and pieces; a piece
+   cut into two clusters teaches one of them, the other is clutter) or each cluster its nearest piece
+   (``--labelling nearest``: a small piece seen in part, the table's corner, takes the cluster of the chair
+   in front of it). The category is the piece's name as a user would type it: ``--names name`` (default:
+   "dining chair" -> ``dining-chair``, "chest of drawers" -> ``chest-of-drawers``) or ``--names category``
+   (the annotation's coarse key: ``chair``, ``cabinet``, ...). Over HTTP the stored clusters' points are
+   those of ``qsn3d segment``'s cluster at the same centre;
 3. ``qsn3d train DIR -o MODEL --with-bundled`` (its defaults: what the user gets);
 4. ``qsn3d describe f5 --model MODEL``, scored against ``nyu_diningroom_f5_depth.pgm.json``: the pieces at least
    half visible (``real_evaluation.counted``) found within 0.5 m by a reported object (one to one,
@@ -22,7 +29,7 @@ What a user (and the withheld check) does, on the command line:
 
 Usage::
 
-    .venv/bin/python scripts/evaluate_teaching.py [--names name|category] [--labelling one-to-one|nearest]
+    .venv/bin/python scripts/evaluate_teaching.py [--names name|category] [--labelling box|one-to-one|nearest]
         [--http] [--keep DIR] [--json] [--train-option=--augment=0 ...]
 
 The target: found with the taught category >= 80 % of f5's counted furniture (4 of 5), no false report.
@@ -47,6 +54,8 @@ FIXTURES = ROOT / "tests" / "fixtures" / "real"
 REFERENCE = ROOT.parent / "shared" / "reference" / "real"
 TRAINING = ("nyu_diningroom_f1_depth.pgm", "nyu_diningroom_f3_depth.pgm")
 TEST = "nyu_diningroom_f5_depth.pgm"
+TWIN_DISTANCE = 0.02  # metres: a stored scene's cluster and qsn3d segment's of the same capture
+BOX_SHARE = 0.5  # box labelling: a cluster is a piece's when at least this share of its points are the piece's
 SECTOR = 45.0  # degrees: "within one sector"
 
 
@@ -73,13 +82,45 @@ def floor_pieces(doc: dict[str, Any], transform: Any) -> list[dict[str, Any]]:
             for piece in doc["furniture"]]
 
 
+def box_owner(points: Any, pieces: list[dict[str, Any]], projection: dict[str, Any]) -> int | None:
+    """The annotated piece (its index in ``pieces``) a cluster's camera-frame ``points`` belong to, as the
+    annotation defines a piece: its points are those in its pixel ``box`` whose range from the camera lies
+    in its ``range_gate`` (scripts/annotate_real.py). Of the pieces holding at least :data:`BOX_SHARE` of
+    the cluster's points, the one of the smallest box (a chair in front of the table: both boxes hold it,
+    the chair's is the tighter); None (clutter) when no piece holds that share."""
+    import numpy as np
+
+    points = np.asarray(points, dtype=np.float64)
+    points = points[np.isfinite(points).all(axis=1) & (points[:, 2] > 1e-3)]
+    if not len(points):
+        return None
+    u = projection["fx"] * points[:, 0] / points[:, 2] + projection["cx"]
+    v = projection["fy"] * points[:, 1] / points[:, 2] + projection["cy"]
+    distance = np.linalg.norm(points, axis=1)
+    held = []
+    for index, piece in enumerate(pieces):
+        (u0, v0, u1, v1), (near, far) = piece["box"], piece["range_gate"]
+        share = float(np.mean((u >= u0) & (u <= u1) & (v >= v0) & (v <= v1) & (distance >= near)
+                              & (distance <= far)))
+        if share >= BOX_SHARE:
+            held.append(((u1 - u0) * (v1 - v0), -share, index))
+    return min(held)[2] if held else None
+
+
 def labels_for(capture: str, clusters: list[dict[str, Any]], transform: Any, names: str,
-               labelling: str) -> list[dict[str, Any] | None]:
+               labelling: str, points: list[Any] | None = None) -> list[dict[str, Any] | None]:
     """The annotated piece (or None: clutter) of each of a training capture's clusters (``centre`` in the floor
-    frame ``transform`` puts the capture's points in), as the module docstring says."""
+    frame ``transform`` puts the capture's points in; ``points``, camera frame, for ``box``), as the module
+    docstring says."""
     from qsn3d.server.real_evaluation import MATCH_DISTANCE, _piece_distance, match
 
-    pieces = floor_pieces(annotation(capture), transform)
+    doc = annotation(capture)
+    pieces = floor_pieces(doc, transform)
+    if labelling == "box":
+        if points is None or doc["projection"].get("kind") != "pinhole":
+            raise ValueError("box labelling needs the clusters' points and a pinhole projection")
+        owners = [box_owner(p, pieces, doc["projection"]) for p in points]
+        return [None if i is None else pieces[i] for i in owners]
     if labelling == "one-to-one":
         owner = {j: i for i, j in match(pieces, [c["centre"] for c in clusters], MATCH_DISTANCE).items()}
     else:
@@ -94,14 +135,17 @@ def labels_for(capture: str, clusters: list[dict[str, Any]], transform: Any, nam
 def label_clusters(directory: Path, names: str, labelling: str) -> list[dict[str, Any]]:
     """Move every cluster of ``directory/unlabelled/`` into ``directory/<category>/`` (see the module
     docstring); what was decided, one dict per cluster."""
+    from qsn3d.perception.cloud_io import read_cloud
+
     entries = json.loads((directory / "clusters.json").read_text(encoding="utf-8"))
     decided = []
     for capture in TRAINING:
         mine = [e for e in entries if Path(e["capture"]).name == capture]
         if not mine:
             continue
-        for entry, piece in zip(mine, labels_for(capture, mine, mine[0]["camera_to_floor"], names, labelling),
-                                strict=True):
+        points = [read_cloud(directory / e["file"]).points for e in mine] if labelling == "box" else None
+        for entry, piece in zip(mine, labels_for(capture, mine, mine[0]["camera_to_floor"], names, labelling,
+                                                 points), strict=True):
             label = category_name(piece, names) if piece is not None else "clutter"
             source = directory / entry["file"]
             (directory / label).mkdir(exist_ok=True)
@@ -201,6 +245,25 @@ def evaluate(directory: Path, names: str, labelling: str, train_options: list[st
             "seconds": {k: round(v, 1) for k, v in times.items()}}
 
 
+def twin_points(capture: str, clusters: list[dict[str, Any]]) -> list[Any]:
+    """The camera-frame points of a stored scene's clusters (``GET /scenes/{id}/clusters`` gives their centres,
+    not their points): those of the cluster that ``qsn3d segment`` cuts out of the same capture at the same
+    place (the same pipeline: the same centre, within :data:`TWIN_DISTANCE`)."""
+    import numpy as np
+    from qsn3d.perception.segment import cut_capture
+
+    cut = cut_capture(REFERENCE / capture)
+    centres = np.asarray([c.centre for c in cut.clusters], dtype=np.float64).reshape(-1, 3)
+    points = []
+    for cluster in clusters:
+        gaps = np.linalg.norm(centres - np.asarray(cluster["centre"], dtype=np.float64), axis=1)
+        if not len(gaps) or gaps.min() > TWIN_DISTANCE:
+            raise RuntimeError(f"{capture}: cluster {cluster['n']} at {cluster['centre']}: no cluster of qsn3d "
+                               f"segment there")
+        points.append(cut.clusters[int(gaps.argmin())].points)
+    return points
+
+
 def evaluate_http(directory: Path, names: str, labelling: str, verbose: bool = True,
                   url: str | None = None) -> dict[str, Any]:
     """The same over HTTP: post f1 and f3 (depth image, intrinsics, colour frame), label their clusters
@@ -237,7 +300,8 @@ def evaluate_http(directory: Path, names: str, labelling: str, verbose: bool = T
             scene = post(client, capture)["id"]
             clusters = client.get(f"/scenes/{scene}/clusters").json()["clusters"]
             transform = camera_to_floor(REFERENCE / capture)
-            for cluster, piece in zip(clusters, labels_for(capture, clusters, transform, names, labelling),
+            points = twin_points(capture, clusters) if labelling == "box" else None
+            for cluster, piece in zip(clusters, labels_for(capture, clusters, transform, names, labelling, points),
                                       strict=True):
                 label = category_name(piece, names) if piece is not None else "clutter"
                 response = client.post(f"/scenes/{scene}/clusters/{cluster['n']}/label", json={"category": label})
@@ -296,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--names", choices=("name", "category"), default="name",
                         help="label with the annotation's 'name' (default) or its coarse 'category' key")
-    parser.add_argument("--labelling", choices=("one-to-one", "nearest"), default="one-to-one")
+    parser.add_argument("--labelling", choices=("box", "one-to-one", "nearest"), default="box")
     parser.add_argument("--keep", metavar="DIR", help="work in DIR (kept) instead of a temporary directory")
     parser.add_argument("--train-option", action="append", default=[], metavar="OPT",
                         help="an extra option for qsn3d train (repeatable), e.g. --train-option=--augment=0")

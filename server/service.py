@@ -33,7 +33,7 @@ from qsn3d.server.schemas import (
     StoredSceneOut,
 )
 from qsn3d.server.store import SceneClusters, SceneStore, StoredScene, StoreError
-from qsn3d.server.teaching import Models, cluster_records, models_directory
+from qsn3d.server.teaching import Models, cluster_records, models_directory, stating_size_ranges
 
 PICTURE_CACHE_SIZE = 256  # pictures are 50-300 kB each: far fewer than the facts and narratives
 _services = itertools.count(1)   # each service's keys for the sandbox's remembered facts are its own
@@ -134,8 +134,9 @@ class SceneService:
             if colour is not None:
                 (Path(directory) / "upload_colour.png").write_bytes(colour)
             try:
-                perceived = perceive_file(str(path), model_path, details=True,  # with the clusters set aside
-                                          options=options)
+                with stating_size_ranges():     # the active model's, stated again before the next goal
+                    perceived = perceive_file(str(path), model_path, details=True,  # the clusters set aside too
+                                              options=options)
                 scene = perceived.scene
                 kept = SceneClusters(model, cluster_records(perceived, (options or {}).get("intrinsics")))
             except (ValueError, OSError) as error:
@@ -240,7 +241,8 @@ class SceneService:
 
     def ask(self, request: AskRequest) -> Answer | QueryAnswer:
         if request.query is not None:
-            # A goal may read the categories' knowledge (kb/sandbox.pl): the active model's size ranges first.
+            # A goal may read the categories' knowledge (kb/sandbox.pl): the active model's size ranges first
+            # (stated again only when the active model changed or a scene was perceived meanwhile).
             self.models.state_active_ranges()
             if request.scene is None and self.store.latest() is None:   # no scene yet: the knowledge only
                 return QueryAnswer(**query.run_query(request.query, {"objects": []}, self.query_limits))

@@ -30,6 +30,8 @@ import os
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -227,7 +229,8 @@ def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, sce
                     "top": float(record["size"][1])}
             readings.append(ClusterReading(candidates, size, list(record["centre"]), list(record["size"]),
                                            int(record["points"]), fallback_candidates))
-    choices = choose(readings, classifier.threshold, classifier)
+    with stating_size_ranges():
+        choices = choose(readings, classifier.threshold, classifier)
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
     for record, reading, (category, confidence, reason) in zip(kept.clusters, readings, choices, strict=True):
@@ -269,6 +272,39 @@ def _write_json(path: Path, value: Any) -> None:
     os.replace(temporary, path)
 
 
+# Which model's size ranges the knowledge base states (a process's, as janus's Prolog is): the key of the active
+# model that Models.state_active_ranges stated last, and how many times perceiving may have stated others since
+# the process started (stating_size_ranges): the key holds while that count is the one it was stated at.
+_stated: tuple[tuple[Any, ...], int] | None = None
+_restated = 0
+_stated_lock = threading.Lock()
+
+
+@contextmanager
+def stating_size_ranges() -> Iterator[None]:
+    """Around perceiving in the service's process (server/capture.py ``choose`` states the size ranges of the
+    model it is given, each time it is called): the next goal states the active model's again
+    (:meth:`Models.state_active_ranges`), whatever was stated while it ran."""
+    global _restated
+    with _stated_lock:
+        _restated += 1
+    try:
+        yield
+    finally:
+        with _stated_lock:
+            _restated += 1     # also after: a goal's state_active_ranges may have run meanwhile
+
+
+def _file_stamp(path: str | Path) -> tuple[int, int, int] | None:
+    """``(inode, size, modification ns)`` of a file, None when there is none: a file written again (as
+    :func:`_write_json` does, a new file renamed over it) has another."""
+    try:
+        status = os.stat(path)
+    except OSError:
+        return None
+    return status.st_ino, status.st_size, status.st_mtime_ns
+
+
 class Models:
     """The models trained here, their status and the active one, in ``directory``."""
 
@@ -276,6 +312,10 @@ class Models:
         self.directory = Path(directory)
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
+        # The active name as last read, and the active file's stamp then (_active_model_key).
+        self._active_file = str(self.directory / ACTIVE_FILE)
+        self._active_name: str | None = None
+        self._active_stamp: tuple[int, int, int] | None = None
 
     def _status_path(self, name: str) -> Path:
         return self.directory / f"{name}.json"
@@ -354,16 +394,36 @@ class Models:
 
             use_model_categories(path)
 
+    def _active_model_key(self) -> tuple[Any, ...]:
+        """What names the active model's ranges: the active file (this directory's), its stamp, the active name
+        (re-read only when that stamp changed: :func:`_file_stamp`) and the model file's stamp."""
+        stamp = _file_stamp(self._active_file)
+        if self._active_name is None or stamp != self._active_stamp:
+            self._active_name, self._active_stamp = self.active(), stamp
+        name = self._active_name
+        model = None if name == BUNDLED else _file_stamp(self.directory / f"{name}.npz")
+        return self._active_file, stamp, name, model
+
     def state_active_ranges(self) -> None:
         """The size ranges the active model's stages learnt become the knowledge base's ``category_size_range/4``
         and ``fallback_size_range/4`` facts (kb/plausibility.pl), as perceiving with it states them, so that a goal
         can query them (kb/sandbox.pl, knowledge_predicate/1) before anything was perceived, after the active model
-        changed (here or in another worker) and after a scene was perceived with another model; nothing is done
-        when they are stated already. The first call imports perception."""
+        changed (here or in another worker) and after a scene was perceived with another model (inside
+        :func:`stating_size_ranges`); nothing is done when the same model's are stated already (two file stamps,
+        about 10 us). The first call imports perception."""
+        global _stated
+        key = self._active_model_key()
+        with _stated_lock:
+            if _stated == (key, _restated):
+                return
+            seen = _restated
         from qsn3d.server.capture import choose, load_model
 
         model = load_model(self.active_path()[1])
         choose((), model.threshold, model)      # no cluster to choose for: only the ranges are stated
+        with _stated_lock:
+            if seen == _restated:   # nothing perceived meanwhile (it may have stated another model's)
+                _stated = (key, seen)
 
     def activate(self, name: str) -> None:
         self.path(name)         # ready, or refused

@@ -90,24 +90,67 @@ def test_knowledge_joined_with_a_stored_scenes_facts(client: httpx.Client) -> No
         assert response.json()["bindings"] == [{"O": "office_chair", "L": low, "H": high}]
 
 
-def test_the_active_models_ranges_once_it_is_made_active(client: httpx.Client, server: Server) -> None:
-    # A model of the store's own (the bundled one with a taller office chair), made active over HTTP.
+def save_model(server: Server, name: str, height: list[float]) -> None:
+    """A model of the store's own: the bundled one with another office chair's height range, ready."""
     model = copy.deepcopy(load_model(None))
     sizes = copy.deepcopy(model.category_info)
-    sizes["officeChair"]["size"]["height"] = [0.25, 1.45]
+    sizes["officeChair"]["size"]["height"] = height
     model.category_info = sizes
     directory = server.data / "models"
     directory.mkdir(parents=True, exist_ok=True)
-    model.save(directory / "taller.npz")
-    (directory / "taller.json").write_text(json.dumps({
-        "name": "taller", "status": "ready", "progress": 1.0, "accuracy": None,
+    model.save(directory / f"{name}.npz")
+    (directory / f"{name}.json").write_text(json.dumps({
+        "name": name, "status": "ready", "progress": 1.0, "accuracy": None,
         "categories": [str(c) for c in model.classes_], "error": None}))
+
+
+def test_the_active_models_ranges_once_it_is_made_active(client: httpx.Client, server: Server) -> None:
+    # A model of the store's own (the bundled one with a taller office chair), made active over HTTP.
+    save_model(server, "taller", [0.25, 1.45])
     try:
         assert client.put("/models/active", json={"name": "taller"}).status_code == 200
         assert ask(client, GOAL).json()["bindings"] == [{"L": 0.25, "H": 1.45}]
     finally:
         assert client.put("/models/active", json={"name": "bundled"}).status_code == 200
     low, high = bundled_sizes()["officeChair"]["height"]
+    assert ask(client, GOAL).json()["bindings"] == [{"L": low, "H": high}]
+
+
+def test_the_ranges_follow_the_active_file_another_worker_writes(client: httpx.Client, server: Server) -> None:
+    # Another worker's PUT /models/active writes the store's active file: this one's next goal reads it.
+    save_model(server, "shorter", [0.25, 0.95])
+    active = server.data / "models" / "active.json"
+    low, high = bundled_sizes()["officeChair"]["height"]
+    assert ask(client, GOAL).json()["bindings"] == [{"L": low, "H": high}]
+    try:
+        active.write_text(json.dumps({"name": "shorter"}))
+        assert ask(client, GOAL).json()["bindings"] == [{"L": 0.25, "H": 0.95}]
+        assert ask(client, GOAL).json()["bindings"] == [{"L": 0.25, "H": 0.95}]
+    finally:
+        active.write_text(json.dumps({"name": "bundled"}))
+    assert ask(client, GOAL).json()["bindings"] == [{"L": low, "H": high}]
+
+
+def test_the_active_models_ranges_after_perceiving_with_another_model(client: httpx.Client, server: Server) -> None:
+    # Perceiving a stored scene again with a model that is not the active one states that model's ranges
+    # (server/capture.py choose): the next goal has the active model's again, whichever is active.
+    save_model(server, "tallest", [0.25, 1.65])
+    with open(ROOT / "scenes" / "living-room.pcd", "rb") as cloud:
+        created = client.post("/scenes", files={"file": ("living-room.pcd", cloud)})
+    assert created.status_code == 201, created.text
+    identifier = created.json()["id"]
+    low, high = bundled_sizes()["officeChair"]["height"]
+    assert ask(client, GOAL).json()["bindings"] == [{"L": low, "H": high}]
+    again = client.post(f"/scenes/{identifier}/perceive", json={"model": "tallest"})
+    assert again.status_code == 201, again.text
+    assert ask(client, GOAL).json()["bindings"] == [{"L": low, "H": high}]
+    try:
+        assert client.put("/models/active", json={"name": "tallest"}).status_code == 200
+        assert ask(client, GOAL).json()["bindings"] == [{"L": 0.25, "H": 1.65}]
+        assert client.post(f"/scenes/{identifier}/perceive", json={"model": "bundled"}).status_code == 201
+        assert ask(client, GOAL).json()["bindings"] == [{"L": 0.25, "H": 1.65}]
+    finally:
+        assert client.put("/models/active", json={"name": "bundled"}).status_code == 200
     assert ask(client, GOAL).json()["bindings"] == [{"L": low, "H": high}]
 
 

@@ -51,7 +51,8 @@ Two stages
 ----------
 A category model may have a fallback stage (`perception/classifier.py`, "A fallback stage"): a
 second classifier, with categories, probabilities and size ranges of its own, for the clusters the
-first one sets aside because no category's size fits.  The size ranges of each stage are facts of
+first one sets aside because no category's size fits, and for those it calls background that may be
+furniture it never learnt.  The size ranges of each stage are facts of
 their own: category_size_range/4 are the first stage's, fallback_size_range/4 the fallback's
 (stage_size_range/5 reads either, Stage `first` or `fallback`); set_size_ranges/2 states both.
 
@@ -73,10 +74,17 @@ probability:
 With a fallback stage (cascade_choice/6): the first stage decides as above; a cluster it sets
 aside by rule 4 (no category's size fits) is what the fallback stage's choice over its own
 candidates and ranges makes it, by the same rules, if that is an object; else the first stage's
-reason stands.  Clusters the first stage sets aside as clutter or unsure are not asked again
-(measured on the annotated real captures: asking them again finds 3 more pieces of furniture but
-reports 2 more objects where none stands), nor those that are no furniture at all (rule 1 is the
-same for both stages).
+reason stands.
+
+A cluster the first stage calls background (rule 2: its most probable class is `clutter`) is what
+the fallback stage's choice makes it only when that is a category the first stage does not know
+(none of its candidates): a sofa or a bed is background to a stage that never saw one, but a chair
+it did see and still calls background stays so.  Measured (issue 17): on the nine annotated real
+captures 3 more pieces found and no more objects where none stands (asking the fallback about
+every background cluster instead: the same 3 and 2 more false reports); on 40 synthetic rooms with
+seeds no model saw, 101 -> 107 of 122 visible objects found, 56 -> 61 named rightly, 3 more
+reports that match no object.  Unsure clusters are not asked again (no difference on the real
+captures), nor those that are no furniture at all (rule 1 is the same for both stages).
 
 A category without size ranges (a taught category before it has them) contradicts no size.
 */
@@ -335,7 +343,10 @@ add_probability(_-Probability, Sum0, Sum) :-
 %   the cluster aside because no category's size fits; then, if the fallback stage's choice
 %   (stage_choice/5 with its ranges) over FallbackCandidates with FallbackThreshold is an object,
 %   Choice is fallback(Category, Probability, Reason), Reason the first stage's; else the first
-%   stage's rejected(Reason).  FallbackCandidates `[]` (no fallback stage) gives cluster_choice/4's
+%   stage's rejected(Reason).  A cluster the first stage calls background is
+%   fallback(Category, Probability, "clutter") when the fallback stage's choice is an object of a
+%   Category that is not among Candidates (the first stage does not know it), else
+%   rejected("clutter").  FallbackCandidates `[]` (no fallback stage) gives cluster_choice/4's
 %   choice.
 
 cascade_choice(Candidates, Threshold, FallbackCandidates, FallbackThreshold, Size, Choice) :-
@@ -346,6 +357,12 @@ cascade_choice(Candidates, Threshold, FallbackCandidates, FallbackThreshold, Siz
         ->  Choice = fallback(Category, Probability, Reason)
         ;   Choice = rejected(Reason)
         )
+    ;   First = rejected("clutter"),
+        Candidates = [Best-_|_],
+        background_category(Best),
+        stage_decision(fallback, FallbackCandidates, Size, FallbackThreshold, object(Category, Probability)),
+        \+ memberchk(Category-_, Candidates)
+    ->  Choice = fallback(Category, Probability, "clutter")
     ;   Choice = First
     ).
 

@@ -12,7 +12,9 @@ The application layer over both halves of the system. The data's path:
    scene (the format of :mod:`kb.scene_format`, observer floor frame), objects of the categories that the
    knowledge base says have no front (``oriented`` false in :func:`kb.api.category_table`) left without a
    facing; a model with a fallback stage (its ranges as ``fallback_size_range/4``) names what the first
-   stage sets aside because no category's size fits, when the fallback's choice is an object;
+   stage sets aside because no category's size fits, when the fallback's choice is an object, and what
+   the first stage calls background when the fallback's choice is an object of a category the first stage
+   does not know (a sofa, a bed);
 4. :func:`kb.api.derive`: the scene -> qualitative facts (Prolog clauses);
 5. :func:`kb.narrative.narratives`: the scene -> narratives A and B.
 
@@ -116,8 +118,10 @@ def choose(readings: list[ClusterReading] | tuple[ClusterReading, ...], threshol
     when it has a fallback stage, the fallback's as ``fallback_size_range/4``: a cluster the first stage
     sets aside because no category's size fits is the fallback stage's choice (over its candidates, with
     its ranges and threshold) when that is an object, ``(category, confidence, reason)`` with the first
-    stage's reason; an object of the first stage is ``(category, confidence, None)``, a cluster set aside
-    ``(None, 0.0, reason)``. Readings' fallback candidates are ignored when ``model`` has no fallback stage.
+    stage's reason; one it calls background (``clutter``) likewise when that object's category is not
+    one of the first stage's (``(category, confidence, "clutter")``); an object of the first stage is
+    ``(category, confidence, None)``, a cluster set aside ``(None, 0.0, reason)``. Readings' fallback
+    candidates are ignored when ``model`` has no fallback stage.
     The rule of seats reads the longer horizontal side of each reading's box."""
     fallback = getattr(model, "fallback", None)
     clusters = [{"candidates": list(r.candidates),

@@ -136,10 +136,26 @@ def _floor_distance(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(a[0] - b[0], a[2] - b[2])
 
 
+def _segment_distance(a: Sequence[float], b: Sequence[float], centre: Sequence[float]) -> float:
+    """Floor-plane distance from ``centre`` to the segment from ``a`` to ``b``."""
+    ax, az, bx, bz = a[0], a[2], b[0], b[2]
+    dx, dz = bx - ax, bz - az
+    length = dx * dx + dz * dz
+    t = 0.0 if length == 0.0 else min(1.0, max(0.0, ((centre[0] - ax) * dx + (centre[2] - az) * dz) / length))
+    return math.hypot(centre[0] - (ax + t * dx), centre[2] - (az + t * dz))
+
+
 def _piece_distance(piece: dict[str, Any], centre: Sequence[float]) -> float:
     """Floor-plane distance from a reported centre to an annotated piece: to its point or, for a big piece
-    annotated in parts (a corner sofa's wings, a bed's head and foot), to the nearest of its parts."""
-    return min(_floor_distance(point, centre) for point in [piece["floor"], *piece.get("floor_parts", [])])
+    annotated in parts (a corner sofa's wings, a bed's head and foot, a long table's ends), to the nearest
+    of the segments that join its point to its parts: a report between a bed's foot and its head stands on
+    the bed. (Segments from the point, not the parts' hull: the hull of a corner sofa's wings would take in
+    the floor inside the corner.)"""
+    point = piece["floor"]
+    parts = piece.get("floor_parts", [])
+    if not parts:
+        return _floor_distance(point, centre)
+    return min(_segment_distance(point, part, centre) for part in parts)
 
 
 def is_seat(category: str, parents: dict[str, str | None] | None = None) -> bool:

@@ -254,9 +254,7 @@ test(what_the_first_stage_decides_otherwise_stands) :-
     % an object of the first stage
     cascade_choice([officeChair-0.8, armChair-0.19], 0.5, Fallback, 0.5, size(0.93, 0.72, 0.56, 0.95), Object),
     assertion(Object == object(officeChair, 0.8)),
-    % clutter and unsure are not asked again
-    cascade_choice([clutter-0.9, stool-0.1], 0.5, Fallback, 0.5, size(0.5, 0.4, 0.3, 0.5), Clutter),
-    assertion(Clutter == rejected("clutter")),
+    % unsure is not asked again
     cascade_choice([stool-0.45, officeChair-0.35, clutter-0.2], 0.5, Fallback, 0.5, size(0.5, 0.4, 0.3, 0.5),
                    Unsure),
     assertion(Unsure == rejected("unsure")),
@@ -264,6 +262,30 @@ test(what_the_first_stage_decides_otherwise_stands) :-
     cascade_choice([armChair-0.9], 0.5, Fallback, 0.5, size(1.63, 0.31, 0.06, 2.2), Slab),
     assertion(Slab = rejected(_)), Slab = rejected(Why),
     assertion(sub_string(Why, 0, _, _, "wall piece")).
+
+test(background_to_the_first_stage_is_the_fallbacks_object_of_a_category_it_does_not_know) :-
+    % esanet's corner sofa: background to a first stage that never saw a sofa.
+    First = [clutter-0.97, 'white-table'-0.02, armChair-0.01],
+    cascade_choice(First, 0.5, [sofa-0.9, clutter-0.1], 0.5, size(0.7, 1.97, 1.29, 0.72), Sofa),
+    assertion(Sofa == fallback(sofa, 0.9, "clutter")),
+    % A category the first stage knows (armChair is among its candidates) stays background.
+    cascade_choice(First, 0.5, [armChair-0.8, clutter-0.2], 0.5, size(0.7, 0.9, 0.6, 0.72), Known),
+    assertion(Known == rejected("clutter")),
+    % The fallback's own background, its unsure, and its size ranges are its own rules as for rule 4.
+    cascade_choice(First, 0.5, [clutter-0.6, sofa-0.4], 0.5, size(0.7, 1.97, 1.29, 0.72), Clutter),
+    assertion(Clutter == rejected("clutter")),
+    cascade_choice(First, 0.5, [sofa-0.45, bed-0.3, desk-0.25], 0.5, size(0.7, 1.97, 1.29, 0.72), Unsure),
+    assertion(Unsure == rejected("clutter")),
+    % ... and no fallback stage: background.
+    cascade_choice(First, 0.5, [], 0.5, size(0.7, 1.97, 1.29, 0.72), None),
+    assertion(None == rejected("clutter")).
+
+test(background_asks_the_fallback_within_its_size_ranges) :-
+    % with_both_stages: the fallback's sofas are at most 2.70 m wide.
+    cascade_choice([clutter-0.9, stool-0.1], 0.5, [sofa-0.9, clutter-0.1], 0.5, size(0.7, 1.9, 0.9, 0.72), Sofa),
+    assertion(Sofa == fallback(sofa, 0.9, "clutter")),
+    cascade_choice([clutter-0.9, stool-0.1], 0.5, [sofa-0.9, clutter-0.1], 0.5, size(0.7, 2.9, 0.9, 0.72), Wide),
+    assertion(Wide == rejected("clutter")).
 
 test(the_fallback_stage_has_its_own_threshold) :-
     Size = size(0.9, 1.69, 0.45, 0.9),     % both a cabinet and a sofa by the fallback's ranges

@@ -143,7 +143,25 @@ def test_a_big_piece_is_matched_at_any_of_its_parts() -> None:
     sofa = _piece("sofa", 0.0, 2.0, parts=[(-1.2, 2.5), (0.8, 3.0)])
     result = ev.score([sofa], [], [_obj("o1", -1.1, 2.8)])
     assert (result["found"], result["false_reports"]) == (1, 0)
+    # Beyond the part's end of the segment from the piece's point (0, 2) to it: measured to the part itself.
     assert result["pieces"][0]["distance"] == pytest.approx(math.hypot(0.1, 0.3), abs=1e-3)
+
+
+def test_a_report_between_a_piece_and_its_part_stands_on_it() -> None:
+    # A bed annotated at its foot (0, 2) with its head as a part (0, 4): a report in the middle, 1 m from both,
+    # is on the bed; one 0.6 m to the side of the middle is not; one beyond the head is measured to the head.
+    bed = _piece("bed", 0.0, 2.0, parts=[(0.0, 4.0)])
+    middle = ev.score([bed], [], [_obj("o1", 0.3, 3.0)])
+    assert (middle["found"], middle["false_reports"]) == (1, 0)
+    assert middle["pieces"][0]["distance"] == pytest.approx(0.3, abs=1e-9)
+    beside = ev.score([bed], [], [_obj("o1", 0.6, 3.0)])
+    assert (beside["found"], beside["false_reports"]) == (0, 1)
+    beyond = ev.score([bed], [], [_obj("o1", 0.0, 4.45)])
+    assert beyond["found"] == 1 and beyond["pieces"][0]["distance"] == pytest.approx(0.45, abs=1e-9)
+    # A corner sofa's wings are joined to its point, not to each other: the floor inside the corner is not sofa.
+    corner = _piece("sofa", 0.0, 3.0, parts=[(2.0, 3.0), (0.0, 1.0)])
+    inside = ev.score([corner], [], [_obj("o1", 1.0, 2.0)])
+    assert (inside["found"], inside["false_reports"]) == (0, 1)
 
 
 @pytest.mark.parametrize("category, key", [
@@ -227,11 +245,17 @@ def test_real_captures_do_not_get_worse(measured: dict[str, Any]) -> None:
     #   sensibly 7, false reports 3, impossible 0 (doilab 3/3, nyu f3 5/6 with 1 false, nyu f5 3/5,
     #   pcl_office1 2/3, pcl_kinect 1/2 with 1 false: a "bed" 1.68 x 0.36 x 0.76 m 3.6 m away; the rest as
     #   above); segmented 31.
+    # - with a big piece's distance measured to the segments joining its point to its parts (a report between
+    #   a bed's foot and head stands on the bed): the same figures.
+    # - then with background clusters asked again when the fallback names a category the first stage does
+    #   not know (kb/plausibility.pl, cascade_choice/6): found 26 of 35 (74 %), named sensibly 10, false
+    #   reports 3, impossible 0 (esanet 2/2: the corner sofa; nyu f1 6/7: the table as a "bed"; sunrgbd 1/3:
+    #   the bed; the rest as above); segmented 31.
     # The floor is a little below the last: improvements pass, a regression fails. Raise it as they improve.
     total = measured["total"]
     assert total["captures"] == len(TARGET) and total["furniture"] == 35
-    assert total["found"] >= 21, total
-    assert total["named"] >= 6, total
+    assert total["found"] >= 25, total
+    assert total["named"] >= 9, total
     assert total["segmented"] >= 29, total
     # The target is at most 2 across the nine frames; the fallback stage's six more pieces found cost
     # one more (pcl_kinect's "bed" above): 3 is allowed until that one goes, no more.

@@ -70,6 +70,7 @@ __all__ = [
     "DEPTH_SUFFIXES",
     "LAYOUT_SUFFIX",
     "Choice",
+    "ClusterCloud",
     "ClusterReading",
     "Decide",
     "DescribeError",
@@ -79,6 +80,7 @@ __all__ = [
     "perceive_capture",
     "perceive_points",
     "read_capture",
+    "read_clusters",
     "scene_id_of",
     "timed",
 ]
@@ -311,45 +313,32 @@ def ranked(classes: np.ndarray, probabilities: np.ndarray | None) -> tuple[tuple
     return tuple((str(classes[i]), float(probabilities[i])) for i in order)
 
 
-def _reading(cluster: Any, vector: np.ndarray | None, classes: np.ndarray, probabilities: np.ndarray | None,
-             fallback_classes: np.ndarray | None = None, fallback_probabilities: np.ndarray | None = None,
-             ) -> ClusterReading:
-    """The :class:`ClusterReading` of a segmented cluster, its descriptor (None: undescribed) and its rows
-    of class probabilities (the model's, and its fallback stage's when it has one)."""
-    geometry = cluster.geometry
-    shape = vector[FEATURE_LENGTH:FEATURE_LENGTH + 3] if vector is not None else shape_descriptor(cluster.points)[:3]
-    box = [float(value) for value in geometry.size]
-    size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]), "top": box[1]}
-    fallback = ranked(fallback_classes, fallback_probabilities) if fallback_classes is not None else ()
-    return ClusterReading(ranked(classes, probabilities), size, [float(v) for v in geometry.centre], box,
-                          len(cluster.points), fallback)
+@dataclass(frozen=True)
+class ClusterCloud:
+    """A cluster as the classifier reads it: a segmented cluster (:func:`perceive_points`), or one the service
+    kept of an uploaded cloud (server/teaching.py, ``perceive_kept``)."""
+
+    points: np.ndarray  # (N, 3) observer floor frame
+    colours: np.ndarray | None  # (N, 3) uint8 RGB, or None: geometry alone
+    centre: Sequence[float]  # the centre of its box, observer floor frame
+    box: Sequence[float]  # [width (x), height, depth (z)]: the size it is reported with
+    count: int  # its number of points
 
 
-def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
-                    options: dict[str, Any] | None = None, scene_id: str = "scene",
-                    colours: np.ndarray | None = None, *, non_oriented: Collection[str] = frozenset(),
-                    decide: Decide | None = None) -> Perceived:
-    """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, the
-    classifier's candidates for each cluster (:class:`ClusterReading`), then what each cluster is, chosen by
-    ``decide(readings, threshold, model)`` (default :func:`paper_choices`). An object of a category in
-    ``non_oriented`` (categories without a front; :mod:`server.capture` passes the knowledge base's) gets no
-    facing when the option ``orientation_by_category`` is on."""
+def read_clusters(classifier: CategoryClassifier, clusters: Sequence[ClusterCloud]) -> list[ClusterReading]:
+    """The :class:`ClusterReading` of each cluster: its descriptor (:meth:`CategoryClassifier.cluster_descriptor`;
+    undescribed when too few of its points have a normal or its geometry columns are not finite: no candidates),
+    the candidates of the model and of its fallback stage, when it has one, for all described clusters in one
+    batched SVM call each, and its size (the shape descriptor's height, width and depth; the box's height as
+    ``top``). BLAS runs on one thread meanwhile (:func:`perception.numeric.one_blas_thread`)."""
     from qsn3d.perception.numeric import one_blas_thread
-    from qsn3d.perception.pipeline import SegmentSettings, perceived_object, segment
 
-    options = {**DEFAULT_OPTIONS, **(options or {})}
-    timings: dict[str, float] = {}
-    settings = replace(options["segment"] or SegmentSettings(), background_facing=options["background_facing"])
-    segmentation = segment(points, settings, seed=int(options["seed"]), colours=colours)
-    classifier = load_model(model)  # after the segmentation: bad input fails before a model is loaded
-    timings.update({stage: value for stage, value in segmentation.timings.items() if stage != "total"})
-    threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
     # The SVM's kernel is a small product ((clusters, 374) by (374, support vectors)): BLAS threads only
     # contend for the cores, as in the segmentation (5 clusters by 1207 support vectors on the busy 2-core
     # machine: 8 ms with OpenBLAS's 2 threads, 1.5-2.6 ms with one).
-    with timed(timings, "classify"), one_blas_thread():
+    with one_blas_thread():
         vectors: list[np.ndarray | None] = []
-        for cluster in segmentation.clusters:
+        for cluster in clusters:
             try:
                 vector = classifier.cluster_descriptor(cluster.points, colours=cluster.colours)
             except ValueError:  # too few points with a normal to describe
@@ -366,10 +355,40 @@ def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.Pat
             if fallback is not None:  # the same descriptors: the stages describe clusters alike
                 for i, row in zip(described, fallback.predict_proba(stacked), strict=True):
                     fallback_rows[i] = row
-        fallback_classes = None if fallback is None else fallback.classes_
-        readings = [_reading(cluster, vector, classifier.classes_, row, fallback_classes, fallback_row)
-                    for cluster, vector, row, fallback_row in zip(segmentation.clusters, vectors, rows,
-                                                                  fallback_rows, strict=True)]
+        readings = []
+        for cluster, vector, row, fallback_row in zip(clusters, vectors, rows, fallback_rows, strict=True):
+            shape = (vector[FEATURE_LENGTH:FEATURE_LENGTH + 3] if vector is not None
+                     else shape_descriptor(cluster.points)[:3])
+            box = [float(value) for value in cluster.box]
+            size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]), "top": box[1]}
+            readings.append(ClusterReading(
+                ranked(classifier.classes_, row), size, [float(value) for value in cluster.centre], box,
+                int(cluster.count), ranked(fallback.classes_, fallback_row) if fallback is not None else ()))
+    return readings
+
+
+def perceive_points(points: np.ndarray, model: CategoryClassifier | str | os.PathLike[str] | None = None,
+                    options: dict[str, Any] | None = None, scene_id: str = "scene",
+                    colours: np.ndarray | None = None, *, non_oriented: Collection[str] = frozenset(),
+                    decide: Decide | None = None) -> Perceived:
+    """Perceive a camera-frame cloud (N, 3), with its colours (N, 3) when it has them: segmentation, the
+    classifier's candidates for each cluster (:class:`ClusterReading`), then what each cluster is, chosen by
+    ``decide(readings, threshold, model)`` (default :func:`paper_choices`). An object of a category in
+    ``non_oriented`` (categories without a front; :mod:`server.capture` passes the knowledge base's) gets no
+    facing when the option ``orientation_by_category`` is on."""
+    from qsn3d.perception.pipeline import SegmentSettings, perceived_object, segment
+
+    options = {**DEFAULT_OPTIONS, **(options or {})}
+    timings: dict[str, float] = {}
+    settings = replace(options["segment"] or SegmentSettings(), background_facing=options["background_facing"])
+    segmentation = segment(points, settings, seed=int(options["seed"]), colours=colours)
+    classifier = load_model(model)  # after the segmentation: bad input fails before a model is loaded
+    timings.update({stage: value for stage, value in segmentation.timings.items() if stage != "total"})
+    threshold = classifier.threshold if options["threshold"] is None else float(options["threshold"])
+    with timed(timings, "classify"):
+        readings = read_clusters(classifier, [
+            ClusterCloud(cluster.points, cluster.colours, cluster.geometry.centre, cluster.geometry.size,
+                         len(cluster.points)) for cluster in segmentation.clusters])
     with timed(timings, "choose"):
         choices = (decide or paper_choices)(readings, threshold, classifier)
     objects: list[dict[str, Any]] = []

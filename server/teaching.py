@@ -192,45 +192,21 @@ def public_clusters(kept: SceneClusters, cells: bool = False) -> list[dict[str, 
 def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, scene_id: str
                   ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """A stored scene's kept clusters perceived again with ``model`` (a model file; None: the bundled one), as
-    a cloud's clusters are (server/capture.py): the model's candidates, the knowledge base's choice
+    a cloud's clusters are (server/capture.py): the candidates of the model's stages
+    (:func:`perception.capture.read_clusters`, from the kept points and colours), the knowledge base's choice
     (``choose``), no facing for categories without a front, the taught categories' words made known.
     Returns the scene (with ``rejected``) and the cluster records with the new model's guesses."""
-    from qsn3d.perception.capture import ClusterReading, load_model, ranked
-    from qsn3d.perception.classifier import FEATURE_LENGTH, GEOMETRY_LENGTH
-    from qsn3d.perception.numeric import one_blas_thread
+    from qsn3d.perception.capture import ClusterCloud, load_model, read_clusters
     from qsn3d.server.capture import choose, non_oriented_categories, use_model_categories
 
     classifier = load_model(model)
     taught = use_model_categories(model)
     without_front = non_oriented_categories() | {name for name, words in taught.items() if not words["oriented"]}
-    readings, records = [], []
-    with one_blas_thread():
-        for record in kept.clusters:
-            points, colours = cluster_cloud(record)
-            try:
-                vector = classifier.cluster_descriptor(points, colours=colours)
-            except ValueError:
-                vector = None
-            if vector is not None and not np.isfinite(vector[:GEOMETRY_LENGTH]).all():
-                vector = None
-            candidates: tuple[tuple[str, float], ...] = ()
-            fallback_candidates: tuple[tuple[str, float], ...] = ()
-            if vector is not None:
-                candidates = ranked(classifier.classes_, classifier.predict_proba(vector[None, :])[0])
-                if classifier.fallback is not None:  # the model's second stage, as perceiving a cloud asks it
-                    fallback_candidates = ranked(classifier.fallback.classes_,
-                                                 classifier.fallback.predict_proba(vector[None, :])[0])
-                shape = vector[FEATURE_LENGTH:FEATURE_LENGTH + 3]
-            else:
-                from qsn3d.perception.classifier import shape_descriptor
-
-                shape = shape_descriptor(points)[:3]
-            size = {"height": float(shape[0]), "width": float(shape[1]), "depth": float(shape[2]),
-                    "top": float(record["size"][1])}
-            readings.append(ClusterReading(candidates, size, list(record["centre"]), list(record["size"]),
-                                           int(record["points"]), fallback_candidates))
+    readings = read_clusters(classifier, [ClusterCloud(*cluster_cloud(record), record["centre"], record["size"],
+                                                       record["points"]) for record in kept.clusters])
     with stating_size_ranges():
         choices = choose(readings, classifier.threshold, classifier)
+    records: list[dict[str, Any]] = []
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
     for record, reading, (category, confidence, reason) in zip(kept.clusters, readings, choices, strict=True):

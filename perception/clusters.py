@@ -30,9 +30,6 @@ from typing import Literal
 import numpy as np
 from qsn3d.perception.floor import DEPTH_NOISE_PER_M2
 from qsn3d.perception.numeric import percentile, percentile_columns
-from scipy import ndimage
-from scipy.sparse import coo_matrix, csr_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 
@@ -63,26 +60,34 @@ def range_compressed(points: np.ndarray, knee: float) -> np.ndarray:
 
 
 def _components(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """(n,) the connected component of each of ``n`` nodes joined by the edges ``sources[i]``-``targets[i]``
-    (numbered as scipy numbers them; which nodes share a component is all the callers use)."""
-    if n > _RADIX_NODES or len(sources) >= 2**31:
-        return _components_coo(n, sources, targets)
-    # The graph as CSR directly: its rows grouped by a stable radix sort of 16-bit node numbers, about twice
-    # as quick as coo_matrix's conversion, which also sorts every row's columns and sums duplicates (the
-    # components need neither).
-    order = np.argsort(sources.astype(np.uint16), kind="stable")
-    indptr = np.zeros(n + 1, dtype=np.int32)
-    np.cumsum(np.bincount(sources, minlength=n), out=indptr[1:])
-    graph = csr_matrix((np.ones(len(sources)), targets[order].astype(np.int32), indptr), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
+    """(n,) int32: the connected component of each of ``n`` nodes joined by the edges ``sources[i]``-``targets[i]``,
+    numbered as scipy's ``connected_components`` numbers them (by their smallest node: the component of node
+    0 is 0, the next smallest node's 1, ...).
 
-
-_RADIX_NODES = 2**16  # node numbers that fit in 16 bits: numpy's stable sort of them is a radix sort
-
-
-def _components_coo(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    graph = coo_matrix((np.ones(len(sources), dtype=np.int8), (sources, targets)), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
+    A union-find in whole-array steps, without scipy.sparse.csgraph (whose import cost the command line a tenth
+    of a second to a second): every edge between two trees hooks the root of the larger number under the
+    other's (so that a node's parent never has a larger number: no cycles), then every node points straight at
+    its root; the edges still between trees are taken again. Three or four rounds join the graphs of a frame,
+    as quick as scipy's CSR building and search."""
+    parent = np.arange(n, dtype=np.intp)
+    low, high = np.minimum(sources, targets), np.maximum(sources, targets)
+    while True:
+        between = low != high
+        if not between.all():
+            low, high = low[between], high[between]
+        if len(low) == 0:
+            break
+        parent[high] = low  # roots both; of repeated highs one low wins, any will do
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+        first, second = parent[low], parent[high]
+        low, high = np.minimum(first, second), np.maximum(first, second)
+    roots = parent == np.arange(n)
+    number = np.cumsum(roots, dtype=np.int32) - 1  # a component's number: its root's rank among the roots
+    return number[parent]
 
 
 def _grid_labels(points: np.ndarray, tolerance: float) -> np.ndarray:
@@ -215,6 +220,75 @@ def _floor_cells(points_floor: np.ndarray, cell: float, margin: int) -> tuple[np
     return coords, coords.max(axis=0) + 1 + margin
 
 
+def _distance_to(cells: np.ndarray) -> np.ndarray:
+    """(H, W) float64: the Euclidean distance (in cells) from each cell of a 2-D grid to the nearest True cell
+    of ``cells`` (which must have one), as ``scipy.ndimage.distance_transform_edt(~cells)`` gives it: the
+    square root of the smallest di² + dj², exact. Down each column, the rows to the nearest True cell; then
+    along each row the smallest sum of those squared and the squared column offsets, offset by offset, until
+    no farther offset can be nearer."""
+    height, width = cells.shape
+    far = height + width  # farther than any cell of the grid (a column with no True cell)
+    rows = np.arange(height)[:, None]
+    above = np.maximum.accumulate(np.where(cells, rows, -far), axis=0)
+    below = np.minimum.accumulate(np.where(cells, rows, height + far)[::-1], axis=0)[::-1]
+    column_squared = np.minimum(rows - above, below - rows).astype(np.int64) ** 2
+    squared = column_squared.copy()
+    for offset in range(1, width):
+        step = offset * offset
+        if step >= squared.max():
+            break
+        np.minimum(squared[:, offset:], column_squared[:, :-offset] + step, out=squared[:, offset:])
+        np.minimum(squared[:, :-offset], column_squared[:, offset:] + step, out=squared[:, :-offset])
+    return np.sqrt(squared.astype(np.float64))
+
+
+def _shifted_any(cells: np.ndarray, radius: int) -> np.ndarray:
+    """``cells`` (2-D bool) dilated by the square of side 2·radius + 1, cells outside the grid False (as
+    ``scipy.ndimage.binary_dilation`` with a square of ones)."""
+    height, width = cells.shape
+    padded = np.zeros((height + 2 * radius, width + 2 * radius), dtype=bool)
+    padded[radius:radius + height, radius:radius + width] = cells
+    out = np.zeros_like(cells)
+    for di in range(2 * radius + 1):
+        for dj in range(2 * radius + 1):
+            out |= padded[di:di + height, dj:dj + width]
+    return out
+
+
+def _shifted_all(cells: np.ndarray, radius: int) -> np.ndarray:
+    """``cells`` (2-D bool) eroded by the square of side 2·radius + 1, cells outside the grid False (as
+    ``scipy.ndimage.binary_erosion`` with a square of ones and its default border)."""
+    height, width = cells.shape
+    padded = np.zeros((height + 2 * radius, width + 2 * radius), dtype=bool)
+    padded[radius:radius + height, radius:radius + width] = cells
+    out = cells.copy()
+    for di in range(2 * radius + 1):
+        for dj in range(2 * radius + 1):
+            out &= padded[di:di + height, dj:dj + width]
+    return out
+
+
+def _label_8(cells: np.ndarray) -> tuple[np.ndarray, int]:
+    """(labels (H, W) int32, count): the 8-connected patches of ``cells`` (2-D bool) numbered 1, 2, ... in the
+    order their first cell comes row by row, 0 elsewhere, as ``scipy.ndimage.label(cells, np.ones((3, 3)))``."""
+    height, width = cells.shape
+    padded = np.zeros((height + 2, width + 2), dtype=bool)
+    padded[1:-1, 1:-1] = cells
+    flat = padded.ravel()
+    where = np.flatnonzero(flat)  # row by row
+    node = np.full(len(flat), -1, dtype=np.int64)
+    node[where] = np.arange(len(where))
+    sources, targets = [], []
+    for offset in (1, width + 1, width + 2, width + 3):  # right, and the three below: each pair once
+        linked = flat[where + offset]
+        sources.append(np.flatnonzero(linked))
+        targets.append(node[where[linked] + offset])
+    patch = _components(len(where), np.concatenate(sources), np.concatenate(targets))  # by first cell already
+    labels = np.zeros(len(flat), dtype=np.int32)
+    labels[where] = patch + 1
+    return labels.reshape(height + 2, width + 2)[1:-1, 1:-1].copy(), int(patch.max()) + 1 if len(where) else 0
+
+
 def split_oversized(
     points_floor: np.ndarray,
     clusters: list[np.ndarray],
@@ -276,7 +350,7 @@ def split_oversized(
         wall = counts >= settings.wall_points
         if wall.any():
             # Distance of each cell's centre to the nearest wall cell's centre, in metres.
-            distance = ndimage.distance_transform_edt(~wall) * settings.cell
+            distance = _distance_to(wall) * settings.cell
             ranges = np.hypot(cluster_points[:, 0], cluster_points[:, 2])
             margin = np.maximum(settings.wall_margin, settings.wall_noise_sigmas * DEPTH_NOISE_PER_M2 * ranges**2)
             from_wall = distance[coords[:, 0], coords[:, 1]]
@@ -320,7 +394,7 @@ def _with_floating(coords: np.ndarray, shape: np.ndarray, standing: list[np.ndar
     for index, piece in enumerate(standing):
         cells = np.zeros(tuple(shape), dtype=bool)
         cells[coords[piece, 0], coords[piece, 1]] = True
-        owner[ndimage.binary_dilation(cells, np.ones((3, 3), dtype=bool))] = index
+        owner[_shifted_any(cells, 1)] = index
     joined = [[piece] for piece in standing]
     for piece in floating:
         under = owner[coords[piece, 0], coords[piece, 1]]
@@ -334,9 +408,8 @@ def _opened_parts(points_floor: np.ndarray, settings: SplitSettings, min_size: i
     coords, shape = _floor_cells(points_floor, settings.cell, settings.opening + 1)
     occupied = np.zeros(shape, dtype=bool)
     occupied[coords[:, 0], coords[:, 1]] = True
-    square = np.ones((2 * settings.opening + 1,) * 2, dtype=bool)
-    opened = ndimage.binary_opening(occupied, square)
-    labels, _ = ndimage.label(opened, np.ones((3, 3), dtype=bool))
+    opened = _shifted_any(_shifted_all(occupied, settings.opening), settings.opening)
+    labels, _ = _label_8(opened)
     point_labels = labels[coords[:, 0], coords[:, 1]]
     order = np.argsort(point_labels, kind="stable")
     sizes = np.bincount(point_labels)
@@ -382,13 +455,14 @@ def floor_debris(points_floor: np.ndarray, camera_height: float, settings: Debri
     standing = occupied & ~low & (highest >= settings.height + settings.rise)
     if not standing.any():
         return low[coords[:, 0], coords[:, 1]]
-    distance = ndimage.distance_transform_edt(~standing) * settings.cell
-    patches, count = ndimage.label(low, np.ones((3, 3), dtype=bool))
+    distance = _distance_to(standing) * settings.cell
+    patches, count = _label_8(low)
     if count == 0:
         return np.zeros(len(points_floor), dtype=bool)
-    reach = ndimage.maximum(distance, patches, index=np.arange(1, count + 1))
+    reach = np.full(count + 1, -np.inf)  # the farthest cell of each patch
+    np.maximum.at(reach, patches.ravel(), distance.ravel())
     debris = np.zeros(count + 1, dtype=bool)
-    debris[1:] = np.asarray(reach) > settings.reach
+    debris[1:] = reach[1:] > settings.reach
     return debris[patches[coords[:, 0], coords[:, 1]]]
 
 

@@ -34,6 +34,9 @@ from qsn3d.perception.normals import (
 )
 from qsn3d.perception.numeric import percentile_columns
 from qsn3d.perception.pipeline import HiddenBase
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, cKDTree
 
 seeds = st.integers(0, 2**32 - 1)
@@ -355,11 +358,18 @@ def same_partition(first: np.ndarray, second: np.ndarray) -> bool:
     return pairs.shape[1] == len(np.unique(first)) == len(np.unique(second))
 
 
+def plain_components(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """The components as scipy's csgraph finds them (what clusters._components replaces)."""
+    graph = coo_matrix((np.ones(len(sources), dtype=np.int8), (sources, targets)), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
 @settings(max_examples=40, deadline=None)
 @given(seeds, st.sampled_from([1, 7, 300, 5000, 2**16, 2**16 + 3, 70_000]), st.floats(0.0, 3.0))
-def test_components_from_csr_are_coo_matrix_ones(seed: int, n: int, density: float) -> None:
-    """The radix-sorted CSR graph has the components of scipy's coo_matrix conversion (duplicate edges,
-    self-loops, either order of the two ends, isolated nodes), and so euclidean_clusters' groups."""
+def test_components_by_union_find_are_csgraph_ones(seed: int, n: int, density: float) -> None:
+    """The whole-array union-find numbers the components as scipy's connected_components does, dtype
+    included (duplicate edges, self-loops, either order of the two ends, isolated nodes, long links), and so
+    euclidean_clusters' groups."""
     rng = np.random.default_rng(seed)
     count = int(density * n)
     sources = rng.integers(0, n, count)
@@ -368,11 +378,122 @@ def test_components_from_csr_are_coo_matrix_ones(seed: int, n: int, density: flo
     if count:
         sources[: count // 10] = sources[count // 10: 2 * (count // 10)]  # duplicates
     fast = clusters_module._components(n, sources, targets)
-    plain = clusters_module._components_coo(n, sources, targets)
-    assert len(fast) == n and same_partition(fast, plain)
+    plain = plain_components(n, sources, targets)
+    assert same(fast, plain) and fast.dtype == plain.dtype
     for grouped, plain_grouped in zip(clusters_module._grouped(fast, 2), clusters_module._grouped(plain, 2),
                                       strict=True):
         assert same(grouped, plain_grouped)
+
+
+def test_components_of_a_long_chain_numbered_backwards() -> None:
+    """A path whose nodes are numbered against its order (the worst case for hooking to the smaller root)
+    and a star: one component each."""
+    n = 5000
+    order = np.random.default_rng(1).permutation(n)
+    chain = clusters_module._components(n, order[:-1], order[1:])
+    star = clusters_module._components(n, np.full(n - 1, n - 1), np.arange(n - 1))
+    assert not chain.any() and not star.any()
+    assert same(clusters_module._components(0, np.zeros(0, np.int64), np.zeros(0, np.int64)),
+                plain_components(0, np.zeros(0, np.int64), np.zeros(0, np.int64)))
+
+
+def grid_cells(seed: int, kind: int) -> np.ndarray:
+    """A 2-D bool grid as the floor-plane cells of the segmentation: sparse, dense, a wall's line, a single
+    cell, a full grid, or blobs."""
+    rng = np.random.default_rng(seed)
+    height, width = (int(v) for v in rng.integers(1, 60, 2))
+    if kind == 0:
+        return rng.random((height, width)) < rng.uniform(0.005, 0.1)
+    if kind == 1:
+        return rng.random((height, width)) < rng.uniform(0.3, 0.95)
+    cells = np.zeros((height, width), dtype=bool)
+    if kind == 2:
+        cells[rng.integers(0, height), :] = True  # a wall along a row, and one along a column
+        cells[:, rng.integers(0, width)] = rng.random(height) < 0.7
+    elif kind == 3:
+        cells[rng.integers(0, height), rng.integers(0, width)] = True
+    elif kind == 4:
+        cells[...] = True
+    else:
+        for _ in range(int(rng.integers(1, 6))):
+            i, j, r = rng.integers(0, height), rng.integers(0, width), rng.integers(1, 8)
+            cells[max(i - r, 0):i + r, max(j - r, 0):j + r] = True
+    return cells
+
+
+@settings(max_examples=150, deadline=None)
+@given(seeds, st.integers(0, 5), st.integers(1, 2))
+def test_floor_cell_operations_are_scipy_ndimage_ones(seed: int, kind: int, radius: int) -> None:
+    """split_oversized's and floor_debris' grid operations without scipy.ndimage (whose import cost the command
+    line up to a second): the distance to the nearest wall cell (distance_transform_edt, exact), the square
+    dilation, erosion and opening, and the 8-connected patches numbered in scipy's order (label), bit for bit
+    and dtype for dtype; the farthest cell of each patch (ndimage.maximum)."""
+    cells = grid_cells(seed, kind)
+    square = np.ones((2 * radius + 1,) * 2, dtype=bool)
+    if cells.any():
+        fast, plain = clusters_module._distance_to(cells), ndimage.distance_transform_edt(~cells)
+        assert same(fast, plain) and fast.dtype == plain.dtype
+    assert same(clusters_module._shifted_any(cells, radius), ndimage.binary_dilation(cells, square))
+    assert same(clusters_module._shifted_all(cells, radius), ndimage.binary_erosion(cells, square))
+    assert same(clusters_module._shifted_any(clusters_module._shifted_all(cells, radius), radius),
+                ndimage.binary_opening(cells, square))
+    labels, count = clusters_module._label_8(cells)
+    plain_labels, plain_count = ndimage.label(cells, np.ones((3, 3), dtype=bool))
+    assert count == plain_count and same(labels, plain_labels) and labels.dtype == plain_labels.dtype
+    if count and (~cells).any():
+        distance = clusters_module._distance_to(~cells)
+        reach = np.full(count + 1, -np.inf)
+        np.maximum.at(reach, labels.ravel(), distance.ravel())
+        assert same(reach[1:], np.asarray(ndimage.maximum(distance, plain_labels, index=np.arange(1, count + 1))))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seeds)
+def test_floor_debris_and_cuts_are_those_of_scipy_ndimage(seed: int) -> None:
+    """floor_debris and split_oversized with the grid operations of scipy.ndimage put back (as they were):
+    the same debris, the same pieces."""
+    rng = np.random.default_rng(seed)
+    camera_height = 1.2
+    floor = np.column_stack([rng.uniform(-2, 2, 3000), camera_height - rng.uniform(0, 0.05, 3000),
+                             rng.uniform(1, 5, 3000)])
+    wall = np.column_stack([rng.uniform(-2, 2, 4000), camera_height - rng.uniform(0, 2.6, 4000),
+                            np.full(4000, 4.0) + rng.normal(0, 0.01, 4000)])
+    chair = cluster(seed, 1500)
+    chair[:, 1] += camera_height - 1.2 - 0.05
+    chair[:, 2] = np.minimum(chair[:, 2], 3.9)
+    points = np.vstack([floor, wall, chair])
+
+    class Ndimage:  # scipy.ndimage as the plain code called it, in the helpers' place
+        @staticmethod
+        def distance(cells: np.ndarray) -> np.ndarray:
+            return ndimage.distance_transform_edt(~cells)
+
+        @staticmethod
+        def dilated(cells: np.ndarray, radius: int) -> np.ndarray:
+            return ndimage.binary_dilation(cells, np.ones((2 * radius + 1,) * 2, dtype=bool))
+
+        @staticmethod
+        def eroded(cells: np.ndarray, radius: int) -> np.ndarray:
+            return ndimage.binary_erosion(cells, np.ones((2 * radius + 1,) * 2, dtype=bool))
+
+        @staticmethod
+        def label(cells: np.ndarray) -> tuple[np.ndarray, int]:
+            return ndimage.label(cells, np.ones((3, 3), dtype=bool))
+
+    def run() -> tuple[np.ndarray, list[np.ndarray]]:
+        debris = clusters_module.floor_debris(points, camera_height)
+        found = clusters_module.euclidean_clusters(points[~debris], 0.03, 50)
+        return debris, clusters_module.split_oversized(points[~debris], found, camera_height)
+
+    fast = run()
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(clusters_module, "_distance_to", Ndimage.distance)
+        patch.setattr(clusters_module, "_shifted_any", Ndimage.dilated)
+        patch.setattr(clusters_module, "_shifted_all", Ndimage.eroded)
+        patch.setattr(clusters_module, "_label_8", Ndimage.label)
+        plain = run()
+    assert same(fast[0], plain[0])
+    assert len(fast[1]) == len(plain[1]) and all(same(a, b) for a, b in zip(fast[1], plain[1], strict=True))
 
 
 def plain_hidden_base(hidden: HiddenBase, members: np.ndarray) -> bool:

@@ -12,7 +12,9 @@ process tree, so that both columns see the same machine:
     .venv/bin/python bench/bench_perception.py --baseline /tmp/basepath
 
 ``--this DIR`` measures the code under DIR (laid out the same way) as the new column instead of the working
-tree, e.g. a commit without the uncommitted changes of others in a shared tree.
+tree, e.g. a commit without the uncommitted changes of others in a shared tree. Either may also be a checkout
+itself (DIR/{kb,perception,server}, e.g. ``--this .`` or ``--baseline /tmp/base``): the bench links its folders
+as ``qsn3d/...`` in a temporary directory. Each column's code is checked to be imported from where it was asked.
 """
 
 from __future__ import annotations
@@ -31,6 +33,44 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 LAYOUT = ROOT / "scenes" / "layouts" / "living-room.layout.json"  # four objects, back and left walls
 SCENE = ROOT / "scenes" / "living-room.json"
+
+
+PACKAGES = ("kb", "perception", "server")   # qsn3d.kb, qsn3d.perception, qsn3d.server
+
+
+def _code_path(directory: str | None, links: Path) -> str | None:
+    """What to put on PYTHONPATH for the code under ``directory`` (None: the working tree, as installed):
+    ``directory`` itself when it holds ``qsn3d/{kb,perception,server}``; for a checkout (``kb/``, ... at its
+    top) ``links``, made a directory of ``qsn3d/...`` links to its folders (None for this repository, which the
+    installed package maps already). SystemExit(2) for anything else."""
+    if directory is None:
+        return None
+    path = Path(directory).resolve()        # relative to where the bench was started (its runs cd to ROOT)
+    if all((path / "qsn3d" / package).is_dir() for package in PACKAGES):
+        return str(path)
+    if all((path / package).is_dir() for package in PACKAGES):
+        if path == ROOT:
+            return None
+        (links / "qsn3d").mkdir(parents=True)
+        for package in PACKAGES:
+            (links / "qsn3d" / package).symlink_to(path / package, target_is_directory=True)
+        return str(links)
+    print(f"bench_perception: {directory}: neither qsn3d/{{kb,perception,server}} nor kb/, perception/ and "
+          f"server/ are there", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def _check_code(path: str | None, directory: str | None) -> None:
+    """SystemExit(2) unless the code on ``path`` (PYTHONPATH) is imported from ``directory`` (None: ROOT)."""
+    imported = subprocess.run([sys.executable, "-c", "import qsn3d.perception as p; print(p.__path__[0])"],
+                              capture_output=True, text=True, env=_environment(path), cwd=ROOT, check=True)
+    where = Path(imported.stdout.strip()).resolve()
+    top = Path(directory) if directory is not None else ROOT
+    expected = (top / "qsn3d" / "perception" if (top / "qsn3d" / "perception").is_dir() else top / "perception")
+    if where != expected.resolve():
+        print(f"bench_perception: {directory or 'the working tree'}: the code imported is {where}'s",
+              file=sys.stderr)
+        raise SystemExit(2)
 
 
 def _environment(baseline: str | None) -> dict[str, str]:
@@ -65,8 +105,11 @@ def main() -> int:
     parser.add_argument("--this", metavar="DIR", help="measure the code under DIR/qsn3d as the new column "
                                                        "(default: the working tree)")
     args = parser.parse_args()
-    versions = {"this": args.this} | ({"baseline": args.baseline} if args.baseline else {})
+    asked = {"this": args.this} | ({"baseline": args.baseline} if args.baseline else {})
     with tempfile.TemporaryDirectory() as directory:
+        versions = {name: _code_path(code, Path(directory) / f"{name}-code") for name, code in asked.items()}
+        for name, path in versions.items():
+            _check_code(path, asked[name])
         frame = Path(directory) / "frame.pcd"
         _qsn3d(["synth", str(LAYOUT), "-o", str(frame)], None)
         rounds: dict[str, list[dict[str, object]]] = {name: [] for name in versions}
@@ -75,7 +118,8 @@ def main() -> int:
                 rounds[name].append(json.loads(_qsn3d(["bench", str(frame), "--repeat", str(args.repeat), "--json"],
                                                       path)[1]))
         frames = {name: _median_round(runs) for name, runs in rounds.items()}
-        loops = {name: json.loads(_qsn3d(["bench", "--frames", str(frame), "--repeat", "20", "--json"], args.this)[1])
+        loops = {name: json.loads(_qsn3d(["bench", "--frames", str(frame), "--repeat", "20", "--json"],
+                                         versions["this"])[1])
                  for name in ("this",)}  # --frames is new: no baseline
         startup: dict[str, dict[str, list[float]]] = {name: {} for name in versions}
         commands = {"describe": ["describe", str(frame)], "facts": ["facts", str(SCENE)],

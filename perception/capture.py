@@ -22,23 +22,23 @@ the categories the knowledge base says have no front, and adds facts and narrati
   frame (seed ``options["seed"]``, default 0), then perceived like a capture. This is how ``make demo``
   describes a bundled scene without a multi-megabyte cloud in the repository.
 
-Each cluster of the segmentation is classified on its floor-frame points and, when the capture has them,
-its colours (geometry alone otherwise): a :class:`ClusterReading` holds its candidates (every class of the
-model with its probability, most probable first), its measured size and top above the floor, its centre and
-its number of points. What each cluster is, an object of a category or set aside with a reason, is then
-chosen by ``decide`` (:mod:`server.capture` hands in the knowledge base's choice, ``kb/plausibility.pl``,
-which also weighs the categories' sizes); without one, by the paper's rule (:func:`paper_choices`): a
-cluster the classifier rejects (confidence below its threshold, or its background class) is not further
-processed (section 4.1). A model with a fallback stage (:attr:`~perception.classifier.CategoryClassifier.fallback`)
-gives each reading the fallback's candidates as well (``fallback_candidates``, from the same descriptors
-in one more batched SVM call), for ``decide`` to weigh; the paper's rule ignores them. Set-aside clusters
-are kept in :attr:`Perceived.rejected` with their reason. Facing
-comes from the geometry
-(section 4.3: seat and back planes), with two documented refinements (options ``background_facing`` and
-``orientation_by_category``, see DEFAULT_OPTIONS): an object whose back alone was found faces along that
-back's normal, away from the observer, and an object of a category without a front (``non_oriented``: the
-knowledge base's stool, bin and table) is never oriented. On the evaluation scenes they raise the
-facing-sector agreement from about 78 % to about 86 %.
+Each cluster of the segmentation is classified on its floor-frame points and, when the capture has them, its
+colours (geometry alone otherwise), by :func:`read_clusters` (which also reads the clusters the service kept of
+an uploaded cloud, server/teaching.py, a :class:`ClusterCloud` each): a :class:`ClusterReading` holds its
+candidates (every class of the model with its probability, most probable first), its measured size and top above
+the floor, its centre and its number of points. What each cluster is, an object of a category or set aside with
+a reason, is then chosen by ``decide`` (:mod:`server.capture` hands in the knowledge base's choice,
+``kb/plausibility.pl``, which also weighs the categories' sizes); without one, by the paper's rule
+(:func:`paper_choices`): a cluster the classifier rejects (confidence below its threshold, or its background
+class) is not further processed (section 4.1). A model with a fallback stage
+(:attr:`~perception.classifier.CategoryClassifier.fallback`) gives each reading the fallback's candidates as
+well (``fallback_candidates``, from the same descriptors in one more batched SVM call), for ``decide`` to weigh;
+the paper's rule ignores them. Set-aside clusters are kept in :attr:`Perceived.rejected` with their reason.
+Facing comes from the geometry (section 4.3: seat and back planes), with two documented refinements (options
+``background_facing`` and ``orientation_by_category``, see DEFAULT_OPTIONS): an object whose back alone was
+found faces along that back's normal, away from the observer, and an object of a category without a front
+(``non_oriented``: the knowledge base's stool, bin and table) is never oriented. On the evaluation scenes they
+raise the facing-sector agreement from about 78 % to about 86 %.
 """
 
 from __future__ import annotations

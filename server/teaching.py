@@ -14,7 +14,8 @@ true``).
 Models (:class:`Models`) live in a directory of their own, ``<data dir>/models`` for a SQLite store; for a
 PostgreSQL store ``$QSN3D_MODELS``, else the default data directory's ``models`` (server/store.py
 ``default_data_dir``); never the bundled model's ``models/``. ``NAME.npz`` is a model, ``NAME.json`` its
-status, ``active.json`` names the active one (read at every upload, so every worker process follows it).
+status, ``active.json`` names the active one (read at every upload, its stamp checked before every goal: every
+worker process follows it).
 Training (:meth:`Models.start`) runs in a background thread at lower priority, one at a time (a lock file),
 with :func:`perception.training.train_directory` on a training directory written from the labelled clusters
 (as ``qsn3d train DIR --with-bundled`` trains: the bundled model's C/gamma grid, views brought to 40 by

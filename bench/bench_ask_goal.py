@@ -1,7 +1,8 @@
 """Benchmark: what a Prolog goal costs on the ``POST /ask`` path, in process (no HTTP, no network): the
 service's :meth:`SceneService.ask` of a goal about a stored scene (its facts remembered by the sandbox), and
 of that the part that makes sure the active model's size ranges are the knowledge base's
-(``Models.state_active_ranges``, server/teaching.py), each the median over rounds of the mean per call.
+(``Models.state_active_ranges``, server/teaching.py), each the median over rounds of the mean per call, wall
+and CPU time.
 
     .venv/bin/python bench/bench_ask_goal.py [--calls 2000] [--rounds 5]
     PYTHONPATH=DIR .venv/bin/python bench/bench_ask_goal.py     # the code under DIR/qsn3d (an older commit)
@@ -27,15 +28,17 @@ SCENE = ROOT / "scenes" / "living-room.json"
 GOAL = "is_categorized(O, officeChair)"
 
 
-def per_call_us(work: Callable[[], object], calls: int, rounds: int) -> float:
-    """Microseconds a call of ``work``: the median over ``rounds`` of each round's mean of ``calls`` calls."""
-    means = []
+def per_call_us(work: Callable[[], object], calls: int, rounds: int) -> tuple[float, float]:
+    """Microseconds a call of ``work``, wall and CPU (this process's: less disturbed by others' load on a
+    shared machine): the median over ``rounds`` of each round's mean of ``calls`` calls."""
+    walls, cpus = [], []
     for _ in range(rounds):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         for _ in range(calls):
             work()
-        means.append(1e6 * (time.perf_counter() - start) / calls)
-    return statistics.median(means)
+        walls.append(1e6 * (time.perf_counter() - start) / calls)
+        cpus.append(1e6 * (time.process_time() - start_cpu) / calls)
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def main() -> int:
@@ -67,9 +70,10 @@ def main() -> int:
             store.close()
     print(f"bench_ask_goal: {Path(service_module.__file__).resolve().parent.parent}, {args.rounds} rounds of "
           f"{args.calls} calls; load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    print(f"  first goal (imports, ranges stated)   {first_ms:9.1f} ms")
-    print(f"  state_active_ranges, a call           {ranges_us:9.1f} us")
-    print(f"  ask, a goal about a stored scene      {ask_us:9.1f} us   ({GOAL})")
+    print(f"  first goal (imports, ranges stated)   {first_ms:9.1f} ms wall")
+    print(f"  {'a call (us)':<36} {'wall':>9} {'CPU':>9}")
+    print(f"  {'state_active_ranges':<36} {ranges_us[0]:9.1f} {ranges_us[1]:9.1f}")
+    print(f"  {'ask, a goal about a stored scene':<36} {ask_us[0]:9.1f} {ask_us[1]:9.1f}   ({GOAL})")
     return 0
 
 

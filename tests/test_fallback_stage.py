@@ -215,7 +215,10 @@ def test_the_knowledge_base_chooses_with_both_stages_ranges() -> None:
     sofa = [("sofa", 0.6), ("bed", 0.3), ("clutter", 0.1)]
     readings = [
         reading([("armChair", 0.8), ("clutter", 0.2)], sofa, 0.8, 1.9, 0.9, 0.85),  # too wide an armchair
-        reading([("clutter", 0.7), ("armChair", 0.3)], sofa, 0.8, 1.9, 0.9, 0.85),  # clutter: not asked again
+        # background to the first stage, a sofa to the fallback: a category the first stage does not know
+        reading([("clutter", 0.7), ("armChair", 0.3)], sofa, 0.8, 1.9, 0.9, 0.85),
+        # background to the first stage, an armchair to the fallback: the first stage knows armchairs
+        reading([("clutter", 0.7), ("armChair", 0.3)], [("armChair", 0.8), ("clutter", 0.2)], 0.8, 0.9, 0.8, 0.85),
         reading([("officeChair", 0.9), ("clutter", 0.1)], sofa, 0.9, 0.6, 0.5, 0.95),  # the first stage's object
         # 1.36 m long: no seat by either stage, whatever their ranges
         reading([("armChair", 0.83), ("clutter", 0.17)], [("armChair", 0.6), ("clutter", 0.4)],
@@ -223,8 +226,8 @@ def test_the_knowledge_base_chooses_with_both_stages_ranges() -> None:
         reading([("armChair", 0.8), ("clutter", 0.2)], [], 0.8, 1.9, 0.9, 0.85),  # no fallback candidates
     ]
     choices = choose(readings, model.threshold, model)
-    assert choices == [("sofa", 0.6, "implausible size for armChair: 1.90 m wide"), (None, 0.0, "clutter"),
-                       ("officeChair", 0.9, None),
+    assert choices == [("sofa", 0.6, "implausible size for armChair: 1.90 m wide"), ("sofa", 0.6, "clutter"),
+                       (None, 0.0, "clutter"), ("officeChair", 0.9, None),
                        (None, 0.0, "implausible size for armChair: 1.36 m long (no seat is longer than 1.30 m)"),
                        (None, 0.0, "implausible size for armChair: 1.90 m wide")]
     assert api.category_size_ranges() == {c: info["size"] for c, info in model.category_info.items()}
@@ -258,3 +261,26 @@ def test_a_model_taught_with_the_bundled_views_carries_the_bundled_fallback_stag
     rows = bundled.fallback.training_features_[::50]
     np.testing.assert_array_equal(taught.fallback.predict_proba(rows), bundled.fallback.predict_proba(rows))
     assert "fallback stage (the bundled model's" in out
+
+
+REAL = ROOT.parent / "shared" / "reference" / "real"
+ESANET = "esanet_kinect2_sofa_coffeetable_depth.png"
+
+
+@pytest.mark.skipif(not (REAL / ESANET).exists(), reason="the real captures of ../shared/reference/real")
+def test_a_sofa_the_first_stage_calls_background_is_described_as_a_sofa() -> None:
+    # ESANet's corner sofa: the first stage (the paper's seven) calls it background; the fallback stage knows
+    # sofas. Described end to end: a sofa where the annotation puts one, said to come from the fallback.
+    from qsn3d.server.capture import camera_to_floor, describe
+
+    annotation = json.loads((ROOT / "tests" / "fixtures" / "real" / f"{ESANET}.json").read_text())
+    sofa = next(piece for piece in annotation["furniture"] if piece["category"] == "sofa")
+    transform = camera_to_floor(REAL / ESANET)
+    where = transform @ np.array([*sofa["point"], 1.0])
+    described = describe(REAL / ESANET, details=True)
+    sofas = [o for o in described["objects"] if o["category"] == "sofa"]
+    assert len(sofas) == 1, described["objects"]
+    assert np.hypot(sofas[0]["centre"][0] - where[0], sofas[0]["centre"][2] - where[2]) < 0.5
+    said = f"{sofas[0]['id']}: sofa ({sofas[0]['confidence']:.2f}) by the model's fallback stage; " \
+           "the first stage set it aside: clutter"
+    assert said in described["notes"], described["notes"]

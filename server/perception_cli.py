@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -133,11 +134,40 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 # --- describe -------------------------------------------------------------------------------------------
 
 
-def run_describe(args: argparse.Namespace) -> int:
-    from qsn3d.server.capture import describe
+# The knowledge base's modules that describing a capture queries (the categories' words and table, the size
+# checks, the facts, the narratives): naming them loads them and what they use (kb/prolog.py), nothing more.
+_DESCRIBE_MODULES_GOAL = "qsn3d_categories:true, qsn3d_plausibility:true, qsn3d_model:true, qsn3d_grammar:true"
 
-    params = parameters(args.set)
-    result = describe(args.scene, args.model, params, options=_options(args), details=True)
+
+def _start_knowledge_base() -> threading.Thread:
+    """Start SWI-Prolog and load the modules describe queries, in a thread of their own, while this one imports
+    the perception (scipy) and loads the model: Prolog loads its files without holding Python's lock, so the
+    two overlap on two cores (issue 14, start-up). The first query of describe waits for the loading (under
+    kb/prolog.py's lock) as it would for its own. A failure here is left for that query to report."""
+
+    def load() -> None:
+        try:
+            from qsn3d.kb import prolog
+
+            prolog.query_once(_DESCRIBE_MODULES_GOAL)
+        except Exception:  # describe's own first query meets and reports the same problem
+            pass
+
+    thread = threading.Thread(target=load, name="qsn3d-knowledge-base", daemon=True)
+    thread.start()
+    return thread
+
+
+def run_describe(args: argparse.Namespace) -> int:
+    loading = _start_knowledge_base()
+    try:
+        import qsn3d.perception.pipeline  # noqa: F401 - imported now, while Prolog loads (perceiving needs it)
+        from qsn3d.server.capture import describe
+
+        params = parameters(args.set)
+        result = describe(args.scene, args.model, params, options=_options(args), details=True)
+    finally:
+        loading.join()  # never leave Prolog loading in a thread at exit (a bad capture fails before it is done)
     for note in result["notes"]:
         print(f"qsn3d: note: {note}", file=sys.stderr)
     if args.format == "json":

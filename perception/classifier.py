@@ -109,7 +109,7 @@ import copy
 import json
 import os
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -360,6 +360,7 @@ def _hellinger(matrix: np.ndarray) -> np.ndarray:
 
 
 _LAZY_FIT = threading.Lock()  # guards the first fit of a model's geometry-only SVC
+_LAZY_SUPPORT = threading.Lock()  # guards the first computing of a loaded SVC's support vectors
 
 # The background class: clusters that are no piece of furniture (wall remnants, fragments, clutter). A model
 # trained with views labelled so rejects such clusters like unsure ones.
@@ -404,7 +405,10 @@ class FittedSVC:
       class's decision f.
     """
 
-    def __init__(self, arrays: dict[str, np.ndarray], support_vectors: np.ndarray) -> None:
+    def __init__(self, arrays: dict[str, np.ndarray], support_vectors: np.ndarray | Callable[[], np.ndarray]) -> None:
+        """``support_vectors`` (s, d), or a function that computes them, called the first time prediction
+        needs them (a model file's SVCs rebuild theirs from the training set: loading a model does not
+        spend that on an SVC the captures at hand never ask, the geometry-only one of a frame with colour)."""
         self.mean = np.asarray(arrays["mean"], dtype=np.float64)
         self.scale = np.asarray(arrays["scale"], dtype=np.float64)
         self.weights = np.asarray(arrays["weights"], dtype=np.float64)
@@ -415,18 +419,39 @@ class FittedSVC:
         self.gamma = float(arrays["gamma"])
         self.sigmoid_a = np.asarray(arrays["sigmoid_a"], dtype=np.float64)
         self.sigmoid_b = np.asarray(arrays["sigmoid_b"], dtype=np.float64)
-        self.support_vectors = np.ascontiguousarray(support_vectors, dtype=np.float64)
-        self._squares = np.einsum("ij,ij->i", self.support_vectors, self.support_vectors)
+        self._support_vectors: np.ndarray | None = None
+        self._compute_support_vectors: Callable[[], np.ndarray] | None = None
+        if callable(support_vectors):
+            self._compute_support_vectors = support_vectors
+            shape = (len(self.support), len(self.mean))  # what the function makes (from_arrays)
+        else:
+            self._keep_support_vectors(support_vectors)
+            shape = self.support_vectors.shape
         classes = len(self.n_support)
         width = len(self.mean)
         if (classes < 2 or self.scale.shape != (width,) or self.weights.shape != (width,)
-                or self.support_vectors.shape != (len(self.support), width)
+                or shape != (len(self.support), width)
                 or int(self.n_support.sum()) != len(self.support)
                 or self.dual_coef.shape != (classes - 1, len(self.support))
                 or self.intercept.shape != (classes * (classes - 1) // 2,)
                 or self.sigmoid_a.shape != ((1,) if classes == 2 else (classes,))
                 or self.sigmoid_b.shape != self.sigmoid_a.shape or not self.gamma > 0.0):
             raise ValueError("the arrays of a fitted SVC do not fit together")
+
+    def _keep_support_vectors(self, support_vectors: np.ndarray) -> None:
+        self._support_vectors = np.ascontiguousarray(support_vectors, dtype=np.float64)
+        self._squares = np.einsum("ij,ij->i", self._support_vectors, self._support_vectors)
+
+    @property
+    def support_vectors(self) -> np.ndarray:
+        """(s, d) the support vectors as the SVC sees them (computed on first use when loaded from a file)."""
+        if self._support_vectors is None:
+            with _LAZY_SUPPORT:  # once, when the service's threads ask together
+                if self._support_vectors is None and self._compute_support_vectors is not None:
+                    self._keep_support_vectors(self._compute_support_vectors())
+                    self._compute_support_vectors = None
+        assert self._support_vectors is not None
+        return self._support_vectors
 
     @classmethod
     def from_pipeline(cls, pipeline: Any, rows: np.ndarray, training_features: np.ndarray) -> FittedSVC:
@@ -457,7 +482,7 @@ class FittedSVC:
         width = len(mean)
         if width not in (GEOMETRY_LENGTH, DESCRIPTOR_LENGTH) or scale.shape != (width,) or weights.shape != (width,):
             raise ValueError("the standardisation of a fitted SVC has the wrong width")
-        return cls(arrays, _svc_input(training_features[support, :width], mean, scale, weights))
+        return cls(arrays, lambda: _svc_input(training_features[support, :width], mean, scale, weights))
 
     def arrays(self) -> dict[str, np.ndarray]:
         """What the model file stores of this SVC (see :data:`_SVC_ARRAYS`)."""
@@ -475,8 +500,9 @@ class FittedSVC:
         """(n, k) one-vs-rest decisions of scikit-learn's SVC (votes of the one-vs-one pairs, ties broken by
         their summed confidences); (n,) for two classes."""
         transformed = self.transform(features_matrix)
+        support_vectors = self.support_vectors
         squared = (np.einsum("ij,ij->i", transformed, transformed)[:, None] + self._squares[None, :]
-                   - 2.0 * (transformed @ self.support_vectors.T))  # (n, s) squared distances
+                   - 2.0 * (transformed @ support_vectors.T))  # (n, s) squared distances
         kernel = np.exp(-self.gamma * np.maximum(squared, 0.0))
         classes = len(self.n_support)
         if classes == 2:
@@ -966,10 +992,16 @@ def _stage_entries(archive: Any, prefix: str) -> dict[str, Any]:
                    if f"{prefix}{name}.{key}" in archive.files}
             for name in ("colour_svc", "geometry_svc")}
     return {"settings": json.loads(str(archive[f"{prefix}settings"][()])),
-            "features": np.asarray(archive[f"{prefix}features"], dtype=np.float64),
+            "features": _stored_features(archive[f"{prefix}features"]),
             "labels": np.asarray(archive[f"{prefix}labels"], dtype=str), "svcs": svcs,
             "categories": (json.loads(str(archive[f"{prefix}categories"][()]))
                            if f"{prefix}categories" in archive.files else {})}
+
+
+def _stored_features(stored: np.ndarray) -> np.ndarray:
+    """A model file's training rows: float32 ones as they are (the training set is rounded to float32 anyway,
+    :meth:`CategoryClassifier._checked_training_set`: no float64 copy to round back), others as float64."""
+    return stored if stored.dtype == np.float32 else np.asarray(stored, dtype=np.float64)
 
 
 def _shared_rows(rows: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

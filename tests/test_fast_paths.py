@@ -585,3 +585,36 @@ def test_row_gathers_by_take_and_compress_are_fancy_indexing(seed: int, count: i
         assert same(fast, plain) and fast.dtype == plain.dtype
         assert fast.flags.c_contiguous == plain.flags.c_contiguous
         assert fast.flags.f_contiguous == plain.flags.f_contiguous
+
+
+# --- the model file ----------------------------------------------------------------------------------------
+
+def test_loaded_svcs_compute_their_support_vectors_when_first_asked() -> None:
+    """A model file's SVCs rebuild their support vectors on first use, not at load: the same arrays bit for bit
+    as those computed at once (the plain code: _svc_input of the support rows), the same probabilities; a
+    coloured prediction leaves the geometry-only SVCs unbuilt. The training rows read as float32 are the
+    float64 rows the plain code made of them."""
+    from qsn3d.perception.classifier import CategoryClassifier, FittedSVC, _svc_input
+    from qsn3d.perception.training import default_model_path
+
+    path = default_model_path()
+    model = CategoryClassifier.load(path)
+    with np.load(path, allow_pickle=False) as archive:
+        plain_rows = np.asarray(archive["features"], dtype=np.float64)
+    assert same(model.training_features_, np.asarray(plain_rows, dtype=np.float32).astype(np.float64))
+    stages = [model, model.fallback]
+    svcs = [svc for stage in stages for svc in (stage.svc_, stage.geometry_svc())]
+    assert all(svc._support_vectors is None for svc in svcs)
+    coloured = model.training_features_[np.isfinite(model.training_features_[:, -1])][:7]
+    probabilities = [stage.predict_proba(coloured) for stage in stages]
+    assert all(stage.svc_._support_vectors is not None for stage in stages)
+    assert all(stage.geometry_svc()._support_vectors is None for stage in stages)
+    for stage, answer in zip(stages, probabilities, strict=True):
+        for svc in (stage.svc_, stage.geometry_svc()):
+            width = len(svc.mean)
+            plain = _svc_input(stage.training_features_[svc.support, :width], svc.mean, svc.scale, svc.weights)
+            eager = FittedSVC(svc.arrays(), plain)
+            assert same(svc.support_vectors, plain) and same(svc._squares, eager._squares)
+            rows = stage.training_features_[:9, :width]
+            assert same(svc.predict_proba(rows), eager.predict_proba(rows))
+        assert same(answer, stage.predict_proba(coloured))

@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 from qsn3d.perception.classifier import CLUTTER, CategoryClassifier, format_confusion
 from qsn3d.perception.cloud_io import read_cloud, write_pcd
+from qsn3d.perception.features import FEATURE_LENGTH
 from qsn3d.perception.ground_truth import TRAINING_SEED_LIMIT, match, random_layout
 from qsn3d.perception.progress import ProgressBar
 
@@ -59,12 +60,15 @@ __all__ = [
     "CLUSTERS_FILE",
     "DEFAULT_TRAINING_SEED",
     "FEW_VIEWS",
+    "FEW_VIEW_HEIGHT_MARGIN",
+    "FEW_VIEW_WIDTH_MARGIN",
     "UNLABELLED",
     "DEFAULT_VIEWS_PER_CATEGORY",
     "default_model",
     "bundled_grid",
     "default_model_path",
     "derived_words",
+    "few_view_ranges",
     "perturbed_view",
     "load_training_directory",
     "read_categories_file",
@@ -92,6 +96,14 @@ UNLABELLED = "unlabelled"  # DIR/unlabelled/: what `qsn3d segment` wrote and the
 CLUSTERS_FILE = "clusters.json"  # DIR/clusters.json: the clusters `qsn3d segment` wrote, with their frames
 CATEGORIES_FILE = "categories.json"  # DIR/categories.json: the words and knowledge of the user's categories
 FEW_VIEWS = 10  # the report warns about categories with fewer views
+# A category taught from fewer than FEW_VIEWS views of the user's captures: the high ends of its size ranges
+# (few_view_ranges). Chosen on the NYU dining room's f1 and f3 alone, each frame's labelled clusters against
+# the other's: a piece's cluster in one frame was up to 1.33 times as tall as in the other (the chest, the
+# sideboard: cut by the frame's edge or hidden in one), and its larger horizontal extent up to 1.4 times
+# (the armchair: seen from behind in one, from three quarters in the other); the other frame's depth was up
+# to 1.26 times the first's larger extent (a view from the side shows the width as depth).
+FEW_VIEW_HEIGHT_MARGIN = 0.35
+FEW_VIEW_WIDTH_MARGIN = 0.5
 # A category name: letters and digits, words joined by single hyphens or underscores, a letter first
 # (``dining-chair``, ``sideTable``, ``chest_of_drawers``); it becomes a Prolog atom and a directory name.
 CATEGORY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]*(?:[-_][A-Za-z0-9]+)*")
@@ -420,9 +432,13 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
     # ordinary rooms, perception/classifier.py); without them, none.
     model.with_fallback(_bundled(None).fallback if with_bundled else None)
     info = dict(getattr(model, "category_info", None) or {})
+    shapes = features_matrix[:len(files), FEATURE_LENGTH:FEATURE_LENGTH + 3]
     for name in taught:
         votes = [bool(v) for v, label in zip(fronts, labels, strict=False) if label == name]
         info[name] = {**info.get(name, {}), **derived_words(name, given.get(name), votes)}
+        if own[name] < FEW_VIEWS and "size" in info[name]:
+            info[name]["size"] = few_view_ranges(shapes[labels[:len(files)] == name], info[name]["size"],
+                                                 model.size_settings.absolute_margin)
     # A category of categories.json with no views of its own is a parent only ("seat" of "bench-seat"): its
     # words go with the model too, unless the knowledge base has it already.
     parents = {entry.get("parent") for name, entry in given.items() if name in taught}
@@ -442,6 +458,31 @@ def train_directory(directory: str | os.PathLike[str], output: str | os.PathLike
         finally:
             temporary.unlink(missing_ok=True)
     return model
+
+
+def few_view_ranges(shapes: np.ndarray, learnt: dict[str, list[float]] | None,
+                    absolute_margin: float = 0.03) -> dict[str, list[float]]:
+    """The size ranges of a category taught from a few views of real captures (``shapes``: their (n, 3)
+    height, width and depth, the shape descriptor's), as the knowledge base reads them (``kb/plausibility.pl``):
+    ``learnt`` (the classifier's, :func:`perception.classifier.size_ranges`, from the views and their
+    perturbed copies) with its high ends raised to what the views allow of another view of the same piece.
+
+    A few real views are seldom its whole extent: a piece cut by the frame's edge, hidden in part by a nearer
+    one, seen from another side in the next frame. So the height may reach :data:`FEW_VIEW_HEIGHT_MARGIN`
+    more than the tallest view's, and both horizontal extents (width, the larger, and depth) the largest
+    view width and :data:`FEW_VIEW_WIDTH_MARGIN` more (seen from the side, a sideboard's length is its
+    depth); ``top`` follows ``height``. The low ends stay the classifier's (already halved for occlusion)."""
+    shapes = np.asarray(shapes, dtype=np.float64).reshape(-1, 3)
+    shapes = shapes[np.isfinite(shapes).all(axis=1)]
+    out = {key: list(value) for key, value in (learnt or {}).items()}
+    if not len(shapes):
+        return out
+    height = float(shapes[:, 0].max()) * (1.0 + FEW_VIEW_HEIGHT_MARGIN) + absolute_margin
+    across = float(shapes[:, 1:3].max()) * (1.0 + FEW_VIEW_WIDTH_MARGIN) + absolute_margin
+    for measure, high in (("height", height), ("top", height), ("width", across), ("depth", across)):
+        low, old = out.get(measure, [0.0, 0.0])
+        out[measure] = [round(float(low), 3), round(max(float(old), high), 3)]
+    return out
 
 
 def training_report(model: CategoryClassifier) -> str:

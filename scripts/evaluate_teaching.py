@@ -164,15 +164,15 @@ def facing_angle(vector: Any) -> float | None:
 
 
 def score_test(described: dict[str, Any], expected_category: Callable[[dict[str, Any]], str],
-               taught: set[str]) -> dict[str, Any]:
-    """f5's figures: found with the taught category (``expected_category(piece)``, the category the user
-    taught for an annotated piece), facing within one sector where the annotation gives a ``facing``
-    (a vector in the annotation's frame), false reports."""
+               taught: set[str], capture: str = TEST) -> dict[str, Any]:
+    """f5's figures (or another annotated ``capture``'s): found with the taught category
+    (``expected_category(piece)``, the category the user taught for an annotated piece), facing within one
+    sector where the annotation gives a ``facing`` (a vector in the annotation's frame), false reports."""
     from qsn3d.server.capture import camera_to_floor
     from qsn3d.server.real_evaluation import _floor_distance, counted, score
 
-    doc = annotation(TEST)
-    transform = camera_to_floor(REFERENCE / TEST)
+    doc = annotation(capture)
+    transform = camera_to_floor(REFERENCE / capture)
     pieces = floor_pieces(doc, transform)
     things = [{**t, "floor": [float(v) for v in (transform[:3, :3] @ t["point"] + transform[:3, 3])]}
               for t in doc.get("not_furniture", [])]

@@ -1,6 +1,8 @@
 """The categories' knowledge asked as Prolog goals (kb/sandbox.pl, knowledge_predicate/1): over HTTP from a
 real `qsn3d serve` (uvicorn, a subprocess) that has perceived nothing, from `qsn3d ask --query` and in
-`qsn3d repl`, each with the size ranges of the model in use (the bundled one, or the active one)."""
+`qsn3d repl`, each with the size ranges of the model in use (the bundled one, or the active one), also after
+another worker wrote the active file and after a scene was perceived with another model (the service states the
+ranges again only then: server/teaching.py, Models.state_active_ranges)."""
 
 from __future__ import annotations
 

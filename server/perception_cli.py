@@ -139,11 +139,14 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 _DESCRIBE_MODULES_GOAL = "qsn3d_categories:true, qsn3d_plausibility:true, qsn3d_model:true, qsn3d_grammar:true"
 
 
-def _start_knowledge_base() -> threading.Thread:
-    """Start SWI-Prolog and load the modules describe queries, in a thread of their own, while this one imports
-    the perception (scipy) and loads the model: Prolog loads its files without holding Python's lock, so the
-    two overlap on two cores (issue 14, start-up). The first query of describe waits for the loading (under
-    kb/prolog.py's lock) as it would for its own. A failure here is left for that query to report."""
+def _start_loading(model: str | None, perception_imported: threading.Event) -> threading.Thread:
+    """Start SWI-Prolog and load the modules describe queries, then load the model, in a thread of their own,
+    while this one imports the perception (scipy) (issue 14, start-up): Prolog loads its files without holding
+    Python's lock, and most of a model's loading is zlib and numpy, which release it too, so the two overlap
+    on two cores. The model waits until this thread has imported the modules that load it (``perception_imported``:
+    no module is imported by both threads at once). The first query of describe waits for Prolog's loading
+    (under kb/prolog.py's lock) as it would for its own; describe finds the model loaded (the process's cache
+    of model files). A failure here is left for describe to meet and report."""
 
     def load() -> None:
         try:
@@ -152,22 +155,33 @@ def _start_knowledge_base() -> threading.Thread:
             prolog.query_once(_DESCRIBE_MODULES_GOAL)
         except Exception:  # describe's own first query meets and reports the same problem
             pass
+        perception_imported.wait()
+        try:
+            from qsn3d.server.capture import load_model
 
-    thread = threading.Thread(target=load, name="qsn3d-knowledge-base", daemon=True)
+            load_model(model)
+        except Exception:  # describe loads it again and reports why it cannot
+            pass
+
+    thread = threading.Thread(target=load, name="qsn3d-loading", daemon=True)
     thread.start()
     return thread
 
 
 def run_describe(args: argparse.Namespace) -> int:
-    loading = _start_knowledge_base()
+    imported = threading.Event()
+    loading = _start_loading(args.model, imported)
     try:
-        import qsn3d.perception.pipeline  # noqa: F401 - imported now, while Prolog loads (perceiving needs it)
         from qsn3d.server.capture import describe
 
+        imported.set()
+        import qsn3d.perception.pipeline  # noqa: F401 - imported now, while Prolog and the model load
+
         params = parameters(args.set)
-        result = describe(args.scene, args.model, params, options=_options(args), details=True)
     finally:
-        loading.join()  # never leave Prolog loading in a thread at exit (a bad capture fails before it is done)
+        imported.set()
+        loading.join()  # the model loaded once; never Prolog left loading in a thread at exit
+    result = describe(args.scene, args.model, params, options=_options(args), details=True)
     for note in result["notes"]:
         print(f"qsn3d: note: {note}", file=sys.stderr)
     if args.format == "json":

@@ -618,3 +618,29 @@ def test_loaded_svcs_compute_their_support_vectors_when_first_asked() -> None:
             rows = stage.training_features_[:9, :width]
             assert same(svc.predict_proba(rows), eager.predict_proba(rows))
         assert same(answer, stage.predict_proba(coloured))
+
+
+# --- the command line's start ------------------------------------------------------------------------------
+
+def test_describe_with_prolog_and_the_model_loading_in_a_thread_answers_as_describe() -> None:
+    """`qsn3d describe` starts Prolog and loads the model in a thread while it imports the perception: its JSON
+    is what describe() answers in a process that did neither (the plain order), and a capture it cannot read
+    still ends with one line and status 2 (the thread joined, nothing left loading at exit)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from qsn3d.server.capture import describe
+
+    root = Path(__file__).resolve().parent.parent
+    scene = root / "scenes" / "living-room.pcd"
+    run = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "describe", str(scene), "--format", "json"],
+                         capture_output=True, text=True, cwd=root, timeout=300)
+    assert run.returncode == 0, run.stderr
+    plain = describe(scene, None, details=True)
+    assert json.loads(run.stdout) == {key: plain[key] for key in ("objects", "facts", "narratives", "rejected")}
+    assert plain["objects"] and all(plain["narratives"].values())
+    bad = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "describe", str(root / "README.md")],
+                         capture_output=True, text=True, cwd=root, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and bad.stderr.startswith("qsn3d: error: ")

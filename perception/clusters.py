@@ -74,7 +74,7 @@ def _components(n: int, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
     while True:
         between = low != high
         if not between.all():
-            low, high = low[between], high[between]
+            low, high = np.compress(between, low), np.compress(between, high)
         if len(low) == 0:
             break
         parent[high] = low  # roots both; of repeated highs one low wins, any will do
@@ -173,7 +173,7 @@ def _pairs_within(points: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.
     query_pairs finds them, and their squared distances."""
     pairs = cKDTree(points).query_pairs(tolerance, output_type="ndarray")
     first, second = pairs[:, 0], pairs[:, 1]
-    offsets = points[first] - points[second]
+    offsets = np.take(points, first, axis=0) - np.take(points, second, axis=0)  # np.take: quicker, the same rows
     return first, second, np.einsum("ij,ij->i", offsets, offsets)
 
 
@@ -481,8 +481,15 @@ class WeakLinkSettings:
 
 
 def _footprint_cells(points_floor: np.ndarray, cell: float) -> set[tuple[int, int]]:
+    """The floor cells (i, j) holding points. The distinct cells by one integer key per cell (np.unique over
+    (N, 2) rows sorts them as records, several times slower)."""
     coords = np.floor(points_floor[:, [0, 2]] / cell).astype(np.int64)
-    return set(map(tuple, np.unique(coords, axis=0).tolist()))
+    if len(coords) == 0:
+        return set()
+    low_i, low_j = int(coords[:, 0].min()), int(coords[:, 1].min())
+    width = int(coords[:, 1].max()) - low_j + 1
+    keys = np.unique((coords[:, 0] - low_i) * width + (coords[:, 1] - low_j))
+    return set(zip((keys // width + low_i).tolist(), (keys % width + low_j).tolist(), strict=True))
 
 
 def _dilated(cells: set[tuple[int, int]]) -> set[tuple[int, int]]:
@@ -523,8 +530,11 @@ def split_weak_links(
         widest = max(settings.tolerances)
         first_of, second_of, squared = _pairs_within(space, widest)
         for tolerance in settings.tolerances:
-            within = slice(None) if tolerance == widest else squared <= tolerance * tolerance
-            labels = _components(len(members), first_of[within], second_of[within])
+            if tolerance == widest:
+                labels = _components(len(members), first_of, second_of)
+            else:
+                within = squared <= tolerance * tolerance  # np.compress: the pairs kept, quicker than a[mask]
+                labels = _components(len(members), np.compress(within, first_of), np.compress(within, second_of))
             pieces = _grouped(labels, settings.min_points)
             big = [piece for piece in pieces if _furniture_sized(np.take(cluster_points, piece, axis=0), camera_height,
                                                                  settings)]

@@ -397,6 +397,24 @@ def test_components_of_a_long_chain_numbered_backwards() -> None:
                 plain_components(0, np.zeros(0, np.int64), np.zeros(0, np.int64)))
 
 
+def plain_footprint_cells(points_floor: np.ndarray, cell: float) -> set[tuple[int, int]]:
+    """clusters._footprint_cells as it was: the distinct rows of the (N, 2) cell coordinates."""
+    coords = np.floor(points_floor[:, [0, 2]] / cell).astype(np.int64)
+    return set(map(tuple, np.unique(coords, axis=0).tolist()))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seeds, st.integers(0, 3000), st.sampled_from([0.05, 0.02, 0.3]))
+def test_footprint_cells_by_one_key_are_the_distinct_rows(seed: int, count: int, cell: float) -> None:
+    """The weak links' footprint cells from one integer key per cell: the same set of (i, j) Python ints as
+    np.unique(axis=0) gives, negative cells, one cell and no point included."""
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(count, 3)) * rng.uniform(0.001, 4.0) + rng.uniform(-6, 6, 3)
+    fast = clusters_module._footprint_cells(points, cell)
+    assert fast == plain_footprint_cells(points, cell)
+    assert all(type(index) is int for pair in fast for index in pair)
+
+
 def grid_cells(seed: int, kind: int) -> np.ndarray:
     """A 2-D bool grid as the floor-plane cells of the segmentation: sparse, dense, a wall's line, a single
     cell, a full grid, or blobs."""

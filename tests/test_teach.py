@@ -304,19 +304,28 @@ def evaluate_teaching() -> ModuleType:
 
 
 # The floor of issue 16's target as scripts/evaluate_teaching.py measures it (the README gives the figures):
-# f5's pieces found with the category taught from f1's and f3's clusters labelled by the annotations.
+# f5's pieces found with the category taught from f1's and f3's clusters labelled by the annotations. Still 2
+# (the armchair, the sofa) since the box labelling and the few-view size ranges (session 7): the chest of
+# drawers is more like the two armchair views than like the one chest view in the classifier's own feature
+# space, the sideboard's cluster (with its tea set and a strip of the wall, 1.46 m tall) is taken for
+# clutter, and the side table has no cluster of its own in f3 or f5 (the segmentation joins it to the sofa).
 F5_FOUND_WITH_THE_TAUGHT_CATEGORY = 2
 
 
 @needs_reference(REAL / "nyu_diningroom_f5_depth.pgm")
 def test_the_target_f1_f3_labelled_by_the_annotations_then_f5(tmp_path: Path) -> None:
     """What the issue's withheld check does, with our annotations: segment f1 and f3, label their clusters by
-    the annotated pieces (one to one within 0.5 m, else clutter) with the piece's name as a user would type it,
+    the annotated pieces (the piece whose box and range gate hold half a cluster's points, else clutter:
+    evaluate_teaching's box labelling) with the piece's name as a user would type it,
     train with the bundled views, describe f5. The armchair, seen from behind, is found as the armchair it was
     taught as and faces away (its views show a seat or a back in half of them: oriented); nothing is reported
     where no furniture stands. (About 5 minutes: segmentation, features, training with the bundled views.)"""
     module = evaluate_teaching()
-    report = module.evaluate(tmp_path / "teach", "name", "one-to-one", [], verbose=False)
+    report = module.evaluate(tmp_path / "teach", "name", "box", [], verbose=False)
+    # The box labelling teaches f3's sideboard cluster as the sideboard (the pairing by centres gave it to
+    # clutter, its centre being 0.51 m from the annotated point, and a strip of the wall to the sideboard).
+    labels = {d["file"]: d["label"] for d in report["labels"]}
+    assert labels["nyu_diningroom_f3_depth-1.pcd"] == "sideboard", labels
     print(module.text_report(report))
     assert_f5_floor(report, module)
 

@@ -432,7 +432,8 @@ def test_a_depth_image_without_intrinsics_or_with_bad_parts_is_refused(server: S
 def test_the_target_over_http_f1_f3_labelled_by_the_annotations_then_f5(tmp_path: Path) -> None:
     """Issue 16's target over HTTP, with our annotations (scripts/evaluate_teaching.py --http, here against
     `qsn3d serve` on loopback with a store of its own): post f1 and f3 as depth images with their intrinsics and
-    colour frames, label their clusters by the annotated pieces (one to one within 0.5 m, else clutter), train
+    colour frames, label their clusters by the annotated pieces (box labelling: the piece whose box and range
+    gate hold half a cluster's points, else clutter), train
     with the bundled views, make the model active, post f5. At least what was measured is found with the taught
     category, the armchair (from behind) facing away; nothing is reported where no furniture stands."""
     import importlib.util
@@ -445,7 +446,7 @@ def test_the_target_over_http_f1_f3_labelled_by_the_annotations_then_f5(tmp_path
     spec.loader.exec_module(module)
     server = Server(tmp_path / "data")
     try:
-        report = module.evaluate_http(tmp_path / "data", "name", "one-to-one", verbose=False, url=server.url)
+        report = module.evaluate_http(tmp_path / "data", "name", "box", verbose=False, url=server.url)
     finally:
         server.stop()
     print(module.text_report(report))

@@ -723,6 +723,17 @@ class CategoryClassifier:
                 features_matrix[~coloured, :GEOMETRY_LENGTH])
         return probabilities
 
+    def prepare(self, colour: bool = True) -> CategoryClassifier:
+        """Compute now what predicting will need, for captures with colour (``colour``) or without: the support
+        vectors of the SVCs they ask, of this stage and of its fallback stage (a loaded model computes them at
+        the first prediction otherwise: ``qsn3d describe`` prepares the model in a thread while it imports
+        the perception). Returns self."""
+        self._check_fitted()
+        for stage in (self, self.fallback):
+            if stage is not None:
+                _ = (stage.svc_ if colour and stage.colour_ else stage.geometry_svc()).support_vectors
+        return self
+
     def predict_with_confidence(self, X: np.ndarray, reject: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Labels (n,) object array and confidences (n,) float; with ``reject`` a label whose confidence is
         below ``threshold`` is ``None`` (the cluster is not further processed, paper section 4.1)."""

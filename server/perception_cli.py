@@ -139,14 +139,15 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 _DESCRIBE_MODULES_GOAL = "qsn3d_categories:true, qsn3d_plausibility:true, qsn3d_model:true, qsn3d_grammar:true"
 
 
-def _start_loading(model: str | None, perception_imported: threading.Event) -> threading.Thread:
+def _start_loading(model: str | None, perception_imported: threading.Event, colour: bool = True) -> threading.Thread:
     """Start SWI-Prolog and load the modules describe queries, then load the model, in a thread of their own,
     while this one imports the perception (scipy) (issue 14, start-up): Prolog loads its files without holding
     Python's lock, and most of a model's loading is zlib and numpy, which release it too, so the two overlap
     on two cores. The model waits until this thread has imported the modules that load it (``perception_imported``:
     no module is imported by both threads at once). The first query of describe waits for Prolog's loading
     (under kb/prolog.py's lock) as it would for its own; describe finds the model loaded (the process's cache
-    of model files). A failure here is left for describe to meet and report."""
+    of model files), prepared for captures with ``colour`` or without. A failure here is left for describe to
+    meet and report."""
 
     def load() -> None:
         try:
@@ -159,7 +160,7 @@ def _start_loading(model: str | None, perception_imported: threading.Event) -> t
         try:
             from qsn3d.server.capture import load_model
 
-            load_model(model)
+            load_model(model).prepare(colour)
         except Exception:  # describe loads it again and reports why it cannot
             pass
 
@@ -170,7 +171,7 @@ def _start_loading(model: str | None, perception_imported: threading.Event) -> t
 
 def run_describe(args: argparse.Namespace) -> int:
     imported = threading.Event()
-    loading = _start_loading(args.model, imported)
+    loading = _start_loading(args.model, imported, colour=args.colour)
     try:
         from qsn3d.server.capture import describe
 

@@ -662,3 +662,22 @@ def test_describe_with_prolog_and_the_model_loading_in_a_thread_answers_as_descr
     bad = subprocess.run([sys.executable, "-m", "qsn3d.server.cli", "describe", str(root / "README.md")],
                          capture_output=True, text=True, cwd=root, timeout=300)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and bad.stderr.startswith("qsn3d: error: ")
+
+
+def test_a_prepared_model_predicts_as_an_unprepared_one() -> None:
+    """prepare() computes the support vectors a capture with colour (or without) will ask, of both stages; the
+    probabilities are those of a model left to compute them at its first prediction."""
+    from qsn3d.perception.classifier import GEOMETRY_LENGTH, CategoryClassifier
+    from qsn3d.perception.training import default_model_path
+
+    rows = None
+    for colour in (True, False):
+        prepared = CategoryClassifier.load(default_model_path()).prepare(colour)
+        lazy = CategoryClassifier.load(default_model_path())
+        for stage in (prepared, prepared.fallback):
+            asked, other = (stage.svc_, stage.geometry_svc()) if colour else (stage.geometry_svc(), stage.svc_)
+            assert asked._support_vectors is not None and other._support_vectors is None
+        rows = prepared.training_features_[::97] if colour else prepared.training_features_[::97, :GEOMETRY_LENGTH]
+        for first, second in ((prepared, lazy), (prepared.fallback, lazy.fallback)):
+            assert same(first.predict_proba(rows), second.predict_proba(rows))
+    assert rows is not None

@@ -34,6 +34,10 @@ A category the user names gets words and knowledge, written into the model file
   has both; of the NYU dining room's labelled clusters, f1 and f3, a seat and a back were found together in
   2 of 4 dining chairs' views and in neither of the armchair's, one of them in 3 of 4 and 1 of 2).
 
+A category taught from fewer than :data:`FEW_VIEWS` views gets wider size ranges than the classifier learns
+from them (:func:`few_view_ranges`): a few clusters of real captures are seldom a piece's whole extent, so
+another frame's cluster of it may be taller, and seen from another side, deeper.
+
 ``train_directory(..., with_bundled=True)`` adds the bundled model's stored training descriptors and
 labels to the user's views, so that a user who teaches only dining chairs keeps the other categories.
 """

@@ -30,7 +30,12 @@ What a user (and the withheld check) does, on the command line:
 Usage::
 
     .venv/bin/python scripts/evaluate_teaching.py [--names name|category] [--labelling box|one-to-one|nearest]
-        [--http] [--keep DIR] [--json] [--train-option=--augment=0 ...]
+        [--http] [--keep DIR] [--json] [--train-option=--augment=0 ...] [--frame-against-frame]
+
+``--frame-against-frame`` teaches one of f1 and f3 and describes the other, both ways: what the teaching
+rules (perception/training.py) were chosen on, f5 being held out. ``scripts/diagnose_teaching.py MODEL
+CAPTURE`` (with ``--keep DIR``: ``DIR/taught.npz``) prints, per cluster, the taught model's candidates, which
+of them the size fits, the fallback stage's and the choice.
 
 The target: found with the taught category >= 80 % of f5's counted furniture (4 of 5), no false report.
 """
@@ -132,14 +137,15 @@ def labels_for(capture: str, clusters: list[dict[str, Any]], transform: Any, nam
     return [pieces[owner[j]] if j in owner else None for j in range(len(clusters))]
 
 
-def label_clusters(directory: Path, names: str, labelling: str) -> list[dict[str, Any]]:
+def label_clusters(directory: Path, names: str, labelling: str,
+                   training: tuple[str, ...] = TRAINING) -> list[dict[str, Any]]:
     """Move every cluster of ``directory/unlabelled/`` into ``directory/<category>/`` (see the module
     docstring); what was decided, one dict per cluster."""
     from qsn3d.perception.cloud_io import read_cloud
 
     entries = json.loads((directory / "clusters.json").read_text(encoding="utf-8"))
     decided = []
-    for capture in TRAINING:
+    for capture in training:
         mine = [e for e in entries if Path(e["capture"]).name == capture]
         if not mine:
             continue
@@ -210,8 +216,9 @@ def score_test(described: dict[str, Any], expected_category: Callable[[dict[str,
 
 
 def evaluate(directory: Path, names: str, labelling: str, train_options: list[str],
-             verbose: bool = True) -> dict[str, Any]:
-    """Segment, label, train, describe, score (see the module docstring)."""
+             verbose: bool = True, training: tuple[str, ...] = TRAINING, test: str = TEST) -> dict[str, Any]:
+    """Segment, label, train, describe, score (see the module docstring); ``training`` and ``test`` other
+    annotated frames (``--frame-against-frame``: f1 against f3 and back)."""
     from qsn3d.server.capture import describe
     from qsn3d.server.cli import main
 
@@ -222,11 +229,11 @@ def evaluate(directory: Path, names: str, labelling: str, train_options: list[st
     times = {}
     start = time.perf_counter()
     with contextlib.redirect_stdout(sys.stderr):   # the commands' own output: stdout is the figures
-        status = main(["segment", *(str(REFERENCE / c) for c in TRAINING), "-o", str(directory)])
+        status = main(["segment", *(str(REFERENCE / c) for c in training), "-o", str(directory)])
     if status != 0:
         raise RuntimeError("qsn3d segment failed")
     times["segment"] = time.perf_counter() - start
-    labels = label_clusters(directory, names, labelling)
+    labels = label_clusters(directory, names, labelling, training)
     say("labels: " + ", ".join(f"{d['file']} {d['label']}" for d in labels))
     model = directory / "taught.npz"
     start = time.perf_counter()
@@ -237,10 +244,11 @@ def evaluate(directory: Path, names: str, labelling: str, train_options: list[st
     times["train"] = time.perf_counter() - start
     taught = {d["label"] for d in labels} - {"clutter"}
     start = time.perf_counter()
-    described = describe(REFERENCE / TEST, str(model), details=True)
+    described = describe(REFERENCE / test, str(model), details=True)
     times["describe"] = time.perf_counter() - start
-    result = score_test(described, lambda piece: category_name(piece, names), taught)
+    result = score_test(described, lambda piece: category_name(piece, names), taught, test)
     return {"names": names, "labelling": labelling, "train_options": train_options, "labels": labels,
+            "training": list(training), "test": test,
             **result, "rejected": described.get("rejected", []), "narrative": described["narratives"]["A"],
             "seconds": {k: round(v, 1) for k, v in times.items()}}
 
@@ -366,11 +374,28 @@ def main(argv: list[str] | None = None) -> int:
                         help="an extra option for qsn3d train (repeatable), e.g. --train-option=--augment=0")
     parser.add_argument("--http", action="store_true", help="over HTTP: post the frames, label, train and "
                         "post f5 through the service (in this process)")
+    parser.add_argument("--frame-against-frame", action="store_true", help="instead of f1 + f3 -> f5: teach "
+                        "f1 and describe f3, then teach f3 and describe f1 (the data the teaching rules were "
+                        "chosen on; f5 is held out)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if not (REFERENCE / TEST).exists():
         print(f"evaluate_teaching: {REFERENCE / TEST}: no such capture", file=sys.stderr)
         return 2
+    if args.frame_against_frame:
+        reports = []
+        for taught_on, described_on in ((TRAINING[0], TRAINING[1]), (TRAINING[1], TRAINING[0])):
+            with tempfile.TemporaryDirectory(prefix="teach-") as temporary:
+                reports.append(evaluate(Path(temporary) / "teach", args.names, args.labelling, args.train_option,
+                                        training=(taught_on,), test=described_on))
+        if args.json:
+            json.dump(reports, sys.stdout, indent=1)
+            sys.stdout.write("\n")
+        else:
+            for report in reports:
+                print(f"taught on {report['training'][0]}, described {report['test']}:")
+                print(text_report(report).replace("f5:", f"{report['test'][15:17]}:"))
+        return 0
     with tempfile.TemporaryDirectory(prefix="teach-") as temporary:
         directory = Path(args.keep) if args.keep else Path(temporary) / "teach"
         if directory.exists() and any(directory.iterdir()):

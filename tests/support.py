@@ -27,7 +27,9 @@ def needs_reference(path: Path) -> pytest.MarkDecorator:
     """
     missing = not path.exists()
     if os.environ.get("CI", "").lower() == "true":
-        return pytest.mark.usefixtures()  # no skip: the test reads the file and fails saying which
+        # no skip: the test reads the file and fails saying which (a mark that never skips; an empty
+        # usefixtures() would do the same with a warning per test)
+        return pytest.mark.skipif(False, reason=f"CI: the reference data at {path} must be there")
     return pytest.mark.skipif(missing, reason=f"no reference data at {path}")
 
 CATEGORIES = ["armChair", "officeChair", "stool", "rubbishBin", "white-table", "wooden-chair", "white-chair"]

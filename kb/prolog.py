@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import re
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -91,10 +92,11 @@ def _modules_of(goal: str | None) -> tuple[str, ...]:
     return tuple(KB_MODULES)
 
 
-def _engine(goal: str | None = None) -> Any:
-    """janus_swi, imported once with the right home, with the modules ``goal`` needs loaded."""
+def _engine(goal: str | None = None, modules: Sequence[str] | None = None) -> Any:
+    """janus_swi, imported once with the right home, with the modules ``goal`` needs (or ``modules``, names of
+    ``kb/<name>.pl`` files) loaded."""
     global _janus
-    needed = _modules_of(goal)
+    needed = tuple(modules) if modules is not None else _modules_of(goal)
     if _janus is not None and _loaded.issuperset(needed):
         return _janus
     with _import_lock:
@@ -112,9 +114,14 @@ def _engine(goal: str | None = None) -> Any:
     return _janus
 
 
-def load() -> None:
-    """Load the whole knowledge base (idempotent; a query loads what it names)."""
-    _engine()
+def load(modules: Sequence[str] | None = None) -> None:
+    """Load the knowledge base (idempotent; a query loads what it names): the files ``kb/<name>.pl`` of
+    ``modules`` (and what they use), or all of it."""
+    if modules is not None:
+        unknown = [name for name in modules if not (KB_DIR / f"{name}.pl").is_file()]
+        if unknown:
+            raise ValueError(f"{unknown[0]}: no such knowledge-base module in {KB_DIR}")
+    _engine(modules=modules)
 
 
 def _message(error: Exception) -> str:

@@ -135,8 +135,8 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 # The knowledge base's modules that describing a capture queries (the categories' words and table, the size
-# checks, the facts, the narratives): naming them loads them and what they use (kb/prolog.py), nothing more.
-_DESCRIBE_MODULES_GOAL = "qsn3d_categories:true, qsn3d_plausibility:true, qsn3d_model:true, qsn3d_grammar:true"
+# checks, the facts, the narratives): loading them loads what they use (kb/prolog.py), nothing more.
+_DESCRIBE_MODULES = ("categories", "plausibility", "model", "grammar")
 
 
 def _start_loading(model: str | None, perception_imported: threading.Event, colour: bool = True) -> threading.Thread:
@@ -153,7 +153,7 @@ def _start_loading(model: str | None, perception_imported: threading.Event, colo
         try:
             from qsn3d.kb import prolog
 
-            prolog.query_once(_DESCRIBE_MODULES_GOAL)
+            prolog.load(_DESCRIBE_MODULES)
         except Exception:  # describe's own first query meets and reports the same problem
             pass
         perception_imported.wait()

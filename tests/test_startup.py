@@ -86,3 +86,18 @@ def test_each_prolog_module_loads_what_it_calls(module: str) -> None:
     completed = subprocess.run([swipl, "-q", "-g", f"ensure_loaded('{ROOT / 'kb' / module}'), check:list_undefined",
                                 "-t", "halt"], capture_output=True, text=True, timeout=120, env=env)
     assert completed.returncode == 0 and "undefined" not in completed.stderr.lower(), completed.stderr
+
+
+def test_loading_named_modules_loads_them_and_what_they_use_only() -> None:
+    # A fresh process: prolog.load(names) loads those files (describe's loading thread uses it), not the rest.
+    # (The probe's goal names qsn3d_categories, so that it loads nothing more itself.)
+    code = ("from qsn3d.kb import prolog; prolog.load(['categories']); "
+            "print([m for m in ('qsn3d_categories', 'qsn3d_grammar', 'qsn3d_diff') "
+            "if prolog.query_once('qsn3d_categories:true, atom_string(A, M), current_module(A)', M=m)])")
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert completed.stdout.strip() == "['qsn3d_categories']", completed.stdout
+    from qsn3d.kb import prolog
+
+    with pytest.raises(ValueError, match="no such knowledge-base module"):
+        prolog.load(["categories", "no_such_module"])

@@ -81,9 +81,40 @@ def use_category_words(categories: dict[str, dict[str, Any]] | None) -> list[str
 
 
 # The size ranges last stated in the knowledge base (category_size_range/4 and fallback_size_range/4 facts),
-# and the lock that keeps another thread's ranges from replacing them between stating them and choosing.
+# how many times ranges other than those before were stated, and the lock that keeps another thread's ranges
+# from replacing them between stating them and choosing.
 _size_lock = threading.Lock()
 _stated_ranges: tuple[list[list[Any]], list[list[Any]]] | None = None
+_statements = 0
+
+
+def _state_rows(rows: tuple[list[list[Any]], list[list[Any]]]) -> None:
+    """The size-range facts become ``rows`` (first stage's, fallback's) unless they are those already; under
+    ``_size_lock``."""
+    global _stated_ranges, _statements
+    if rows != _stated_ranges:
+        prolog.query_once("qsn3d_plausibility:set_size_ranges(Rows, FallbackRows)", Rows=rows[0],
+                          FallbackRows=rows[1])
+        _stated_ranges = rows
+        _statements += 1
+
+
+def state_size_ranges(category_sizes: dict[str, dict[str, Any]],
+                      fallback_sizes: dict[str, dict[str, Any]] | None = None) -> int:
+    """State a model's learnt ranges (as :func:`choose_categories` does before choosing) and return the number
+    of that statement (:func:`size_range_statements`): they stay in force while that number is the present
+    one."""
+    rows = (size_range_rows(category_sizes), size_range_rows(fallback_sizes or {}))
+    with _size_lock:
+        _state_rows(rows)
+        return _statements
+
+
+def size_range_statements() -> int:
+    """How many times size ranges other than those in force were stated in this process (by
+    :func:`choose_categories` or :func:`state_size_ranges`): a number that changes when the ranges do."""
+    with _size_lock:
+        return _statements
 
 
 def size_range_rows(category_sizes: dict[str, dict[str, Any]]) -> list[list[Any]]:
@@ -124,14 +155,10 @@ def choose_categories(category_sizes: dict[str, dict[str, Any]], clusters: list[
     ``category_size_range/4`` and ``fallback_size_range/4`` facts first, when they are not those stated
     already; ``threshold`` and ``fallback_threshold`` are the stages' rejection thresholds (the fallback's
     ``threshold`` without it)."""
-    global _stated_ranges
     rows = (size_range_rows(category_sizes), size_range_rows(fallback_sizes or {}))
     checked = [_checked_cluster(c) for c in clusters]
     with _size_lock:
-        if rows != _stated_ranges:
-            prolog.query_once("qsn3d_plausibility:set_size_ranges(Rows, FallbackRows)", Rows=rows[0],
-                              FallbackRows=rows[1])
-            _stated_ranges = rows
+        _state_rows(rows)
         if not checked:
             return []
         answer = prolog.query_once(

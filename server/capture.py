@@ -111,6 +111,13 @@ def _sizes(model: CategoryClassifier) -> dict[str, dict[str, Any]]:
             if isinstance(info.get("size"), dict)}
 
 
+def state_ranges(model: CategoryClassifier) -> int:
+    """State ``model``'s size ranges (its stages') as the knowledge base's facts, as :func:`choose` does before
+    choosing; the number of that statement (:func:`kb.api.size_range_statements`)."""
+    fallback = getattr(model, "fallback", None)
+    return api.state_size_ranges(_sizes(model), None if fallback is None else _sizes(fallback))
+
+
 def choose(readings: list[ClusterReading] | tuple[ClusterReading, ...], threshold: float,
            model: CategoryClassifier) -> list[Choice]:
     """What each cluster of a frame is, as the knowledge base decides (``kb/plausibility.pl``,

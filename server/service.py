@@ -33,7 +33,7 @@ from qsn3d.server.schemas import (
     StoredSceneOut,
 )
 from qsn3d.server.store import SceneClusters, SceneStore, StoredScene, StoreError
-from qsn3d.server.teaching import Models, cluster_records, models_directory, stating_size_ranges
+from qsn3d.server.teaching import Models, cluster_records, models_directory
 
 PICTURE_CACHE_SIZE = 256  # pictures are 50-300 kB each: far fewer than the facts and narratives
 _services = itertools.count(1)   # each service's keys for the sandbox's remembered facts are its own
@@ -134,9 +134,8 @@ class SceneService:
             if colour is not None:
                 (Path(directory) / "upload_colour.png").write_bytes(colour)
             try:
-                with stating_size_ranges():     # the active model's, stated again before the next goal
-                    perceived = perceive_file(str(path), model_path, details=True,  # the clusters set aside too
-                                              options=options)
+                perceived = perceive_file(str(path), model_path, details=True,  # with the clusters set aside
+                                          options=options)
                 scene = perceived.scene
                 kept = SceneClusters(model, cluster_records(perceived, (options or {}).get("intrinsics")))
             except (ValueError, OSError) as error:

@@ -31,8 +31,6 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -205,8 +203,7 @@ def perceive_kept(kept: SceneClusters, model: str | os.PathLike[str] | None, sce
     without_front = non_oriented_categories() | {name for name, words in taught.items() if not words["oriented"]}
     readings = read_clusters(classifier, [ClusterCloud(*cluster_cloud(record), record["centre"], record["size"],
                                                        record["points"]) for record in kept.clusters])
-    with stating_size_ranges():
-        choices = choose(readings, classifier.threshold, classifier)
+    choices = choose(readings, classifier.threshold, classifier)
     records: list[dict[str, Any]] = []
     objects: list[dict[str, Any]] = []
     rejected: list[dict[str, Any]] = []
@@ -250,26 +247,11 @@ def _write_json(path: Path, value: Any) -> None:
 
 
 # Which model's size ranges the knowledge base states (a process's, as janus's Prolog is): the key of the active
-# model that Models.state_active_ranges stated last, and how many times perceiving may have stated others since
-# the process started (stating_size_ranges): the key holds while that count is the one it was stated at.
+# model that Models.state_active_ranges stated last and the number of that statement
+# (kb/api.py size_range_statements): the key holds while no other ranges were stated since (perceiving with
+# another model states that model's).
 _stated: tuple[tuple[Any, ...], int] | None = None
-_restated = 0
 _stated_lock = threading.Lock()
-
-
-@contextmanager
-def stating_size_ranges() -> Iterator[None]:
-    """Around perceiving in the service's process (server/capture.py ``choose`` states the size ranges of the
-    model it is given, each time it is called): the next goal states the active model's again
-    (:meth:`Models.state_active_ranges`), whatever was stated while it ran."""
-    global _restated
-    with _stated_lock:
-        _restated += 1
-    try:
-        yield
-    finally:
-        with _stated_lock:
-            _restated += 1     # also after: a goal's state_active_ranges may have run meanwhile
 
 
 def _file_stamp(path: str | Path) -> tuple[int, int, int] | None:
@@ -385,22 +367,21 @@ class Models:
         """The size ranges the active model's stages learnt become the knowledge base's ``category_size_range/4``
         and ``fallback_size_range/4`` facts (kb/plausibility.pl), as perceiving with it states them, so that a goal
         can query them (kb/sandbox.pl, knowledge_predicate/1) before anything was perceived, after the active model
-        changed (here or in another worker) and after a scene was perceived with another model (inside
-        :func:`stating_size_ranges`); nothing is done when the same model's are stated already (two file stamps,
-        about 10 us). The first call imports perception."""
+        changed (here or in another worker) and after a scene was perceived with another model (which states
+        that model's: :func:`kb.api.size_range_statements` changes); nothing is done when the same model's are
+        stated already (two file stamps, about 10 us). The first call imports perception."""
         global _stated
+        from qsn3d.kb import api
+
         key = self._active_model_key()
         with _stated_lock:
-            if _stated == (key, _restated):
+            if _stated == (key, api.size_range_statements()):
                 return
-            seen = _restated
-        from qsn3d.server.capture import choose, load_model
+        from qsn3d.server.capture import load_model, state_ranges
 
-        model = load_model(self.active_path()[1])
-        choose((), model.threshold, model)      # no cluster to choose for: only the ranges are stated
+        statement = state_ranges(load_model(self.active_path()[1]))
         with _stated_lock:
-            if seen == _restated:   # nothing perceived meanwhile (it may have stated another model's)
-                _stated = (key, seen)
+            _stated = (key, statement)
 
     def activate(self, name: str) -> None:
         self.path(name)         # ready, or refused
